@@ -1,0 +1,13 @@
+"""skslice: slicing-based topological descriptors for recognising occluded objects.
+
+The method of Samani & Banerjee, *Topologically Persistent Features-based Object
+Recognition in Cluttered Indoor Environments*, as scikit-learn estimators:
+:class:`ViewNormalizer` → :class:`Slicer` → :class:`SlicePersistence` →
+:class:`PersistenceImager` → :class:`ObjectUnityLibrary`.
+"""
+
+from ._cloud import ObjectCloud
+
+__version__ = "0.1.0"
+
+__all__ = ["ObjectCloud", "__version__"]
