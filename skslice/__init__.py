@@ -6,8 +6,9 @@ Recognition in Cluttered Indoor Environments*, as scikit-learn estimators:
 :class:`PersistenceImager` → :class:`ObjectUnityLibrary`.
 """
 
+from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 
 __version__ = "0.1.0"
 
-__all__ = ["ObjectCloud", "__version__"]
+__all__ = ["Intrinsics", "ObjectCloud", "__version__"]

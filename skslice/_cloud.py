@@ -100,12 +100,17 @@ class ObjectCloud:
         Whether the object is occluded; None when unknown. When ``boundary`` is
         given and ``occluded`` is None, the object counts as occluded exactly
         when some point lies on the boundary.
-    view_set : str, default=None
-        The view set ("front", "side", "top", ...) a training view belongs to.
+    view_set : str or tuple of str, default=None
+        The view set ("front", "side", "top", ...) a training view belongs to;
+        a tuple when it belongs to several (the published view sets overlap).
     camera : array-like of shape (3,), default=None
         Camera position in the frame of ``points``; None means the origin.
     instance_id : int, default=None
         The instance id of the object in its frame, when it came from one.
+    mirror : {0, 1, 2, 3}, default=0
+        Mirroring augmentation applied by :class:`~skslice.ViewNormalizer`
+        before its final ``alpha`` rotation, as the authors do: 0 none, 1 mirror
+        x, 2 mirror y, 3 both. Training views carry it; real views leave it 0.
     transform : ndarray of shape (4, 4), default=None
         Set by :class:`~skslice.ViewNormalizer`: the affine map from the input
         frame to the normalised frame (``points = (R @ p_in + t)``, in
@@ -149,6 +154,7 @@ class ObjectCloud:
     view_set: str | None = None
     camera: np.ndarray | None = None
     instance_id: int | None = None
+    mirror: int = 0
     transform: np.ndarray | None = None
     box_extent: np.ndarray | None = None
     viewed_face: int | None = None
@@ -174,8 +180,17 @@ class ObjectCloud:
         if occluded is None and self.boundary is not None:
             occluded = bool(self.boundary.any())
         object.__setattr__(self, "occluded", None if occluded is None else bool(occluded))
-        if self.view_set is not None and not isinstance(self.view_set, str):
-            raise TypeError(f"view_set must be a string or None, got {self.view_set!r}")
+        view_set = self.view_set
+        if view_set is not None and not isinstance(view_set, str):
+            if not isinstance(view_set, (tuple, list)) or not all(
+                isinstance(v, str) for v in view_set
+            ):
+                raise TypeError(
+                    f"view_set must be a string, a tuple of strings or None, got {view_set!r}"
+                )
+            object.__setattr__(self, "view_set", tuple(view_set))
+        if self.mirror not in (0, 1, 2, 3):
+            raise ValueError(f"mirror must be 0, 1, 2 or 3, got {self.mirror!r}")
         camera = np.zeros(3) if self.camera is None else _numeric_array(self.camera, "camera")
         if camera.shape != (3,) or not np.isfinite(camera).all():
             raise ValueError(f"camera must be 3 finite numbers, got {camera!r}")
@@ -210,6 +225,13 @@ class ObjectCloud:
             return None
         ex, ey, ez = self.box_extent
         return np.array([ey * ez, ex * ez, ex * ey])
+
+    @property
+    def view_sets(self) -> tuple:
+        """The view sets this view belongs to, as a tuple (empty when unknown)."""
+        if self.view_set is None:
+            return ()
+        return (self.view_set,) if isinstance(self.view_set, str) else self.view_set
 
     @property
     def n_slices(self) -> int | None:
