@@ -8,7 +8,16 @@ Recognition in Cluttered Indoor Environments*, as scikit-learn estimators:
 
 from ._camera import Intrinsics
 from ._cloud import ObjectCloud
+from ._render import DepthNoise, render_view, viewpoint_grid, viewpoint_view_sets
 
 __version__ = "0.1.0"
 
-__all__ = ["Intrinsics", "ObjectCloud", "__version__"]
+__all__ = [
+    "DepthNoise",
+    "Intrinsics",
+    "ObjectCloud",
+    "__version__",
+    "render_view",
+    "viewpoint_grid",
+    "viewpoint_view_sets",
+]

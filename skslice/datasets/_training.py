@@ -1,0 +1,216 @@
+"""Training views: synthetic depth views of meshes from all around."""
+
+from __future__ import annotations
+
+import numbers
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from .._camera import Intrinsics
+from .._render import (
+    VIEW_SET_NAMES,
+    DepthNoise,
+    _cloud,
+    _MeshScene,
+    _render_views,
+    _view_set_masks,
+    mesh_arrays,
+    viewpoint_grid,
+)
+
+__all__ = ["make_training_views"]
+
+#: Views rendered by one ``cast_rays`` call (and one joblib task).
+CHUNK_SIZE = 64
+
+#: Embree threads per ``cast_rays`` call when rendering in one process (0: all).
+#: Worker processes (``n_jobs`` > 1) always use one thread each.
+_NTHREADS = 0
+
+
+def _entropy(random_state: Any) -> int:
+    """A non-negative integer seed from an sklearn-style ``random_state``."""
+    if random_state is None:
+        return int(np.random.SeedSequence().entropy)
+    if isinstance(random_state, numbers.Integral) and not isinstance(random_state, bool):
+        if random_state < 0:
+            raise ValueError(f"random_state must be >= 0, got {random_state}")
+        return int(random_state)
+    if isinstance(random_state, np.random.Generator):
+        return int(random_state.integers(0, 2**63 - 1))
+    if isinstance(random_state, np.random.RandomState):
+        return int(random_state.randint(0, 2**31 - 1))
+    raise TypeError(
+        f"random_state must be None, an int, a numpy Generator or RandomState, "
+        f"got {random_state!r}"
+    )
+
+
+def _render_chunk(
+    vertices: np.ndarray,
+    triangles: np.ndarray,
+    name: str,
+    views: np.ndarray,
+    view_index: np.ndarray,
+    mesh_index: int,
+    intrinsics: Intrinsics,
+    noise: DepthNoise | None,
+    entropy: int,
+    nthreads: int,
+) -> list:
+    ms = _MeshScene(vertices, triangles, name)
+    rngs = None
+    if noise is not None:
+        rngs = [
+            np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, int(i)]))
+            for i in view_index
+        ]
+    results = _render_views(ms, [tuple(v) for v in views], intrinsics, noise, rngs, nthreads)
+    return [_cloud(points, boundary) for points, boundary, *_ in results]
+
+
+def make_training_views(
+    meshes: Mapping | list,
+    *,
+    azimuth_step: float = 5.0,
+    elevation_step: float = 5.0,
+    distance: float = 1.0,
+    view_sets: str | None = "viewpoint",
+    mirror: bool = True,
+    noise: DepthNoise | None = None,
+    random_state: Any = None,
+    n_jobs: int | None = None,
+    progress: bool = True,
+    intrinsics: Intrinsics | None = None,
+) -> tuple[list, np.ndarray]:
+    """Render training views of meshes from a grid of viewpoints around each.
+
+    Parameters
+    ----------
+    meshes : dict of str to open3d TriangleMesh, or list of str
+        The objects, keyed by label (as :func:`load_meshes` returns them); a
+        list of names loads those bundled meshes.
+    azimuth_step, elevation_step : float, default=5.0
+        Steps of the viewpoint grid (:func:`skslice.viewpoint_grid`: azimuth
+        0..360, elevation 10..170). The authors' 5 degrees give 2,376 views
+        per mesh.
+    distance : float, default=1.0
+        Camera distance from the centre of each mesh's bounding box, metres
+        (the authors used 1.5).
+    view_sets : {"viewpoint"} or None, default="viewpoint"
+        How to set each view's ``view_set``: "viewpoint" by the authors'
+        azimuth-elevation rule (:func:`skslice.viewpoint_view_sets`; a string
+        for one set, a tuple for several); None leaves it None.
+    mirror : bool, default=True
+        Emit each view four times with ``mirror`` = 0, 1, 2, 3 (the points are
+        shared; :class:`~skslice.ViewNormalizer` applies the mirroring).
+    noise : DepthNoise, default=None
+        Depth-sensor noise; None: exact depth (as the authors).
+    random_state : int, numpy Generator or None
+        Seed of the noise. Each view gets its own stream derived from it, so
+        the result does not depend on ``n_jobs``.
+    n_jobs : int, default=None
+        Processes for joblib (None: 1, -1: all cores). Views are rendered in
+        chunks of many views per task and returned in input order.
+    progress : bool, default=True
+        Show a tqdm progress bar.
+    intrinsics : Intrinsics, default=None
+        The camera; None: OCID's (640x480, fx = fy = 570.3).
+
+    Returns
+    -------
+    X : list of ObjectCloud
+        Camera-frame clouds, mesh by mesh, viewpoint by viewpoint
+        (azimuth-major, as :func:`skslice.viewpoint_grid`), then mirror.
+    y : ndarray of str
+        The mesh name of each view.
+
+    Raises
+    ------
+    ValueError
+        For an invalid mesh or a viewpoint that cannot see it, naming both.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_training_views
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.1, 0.2)
+    >>> X, y = make_training_views({"box": box}, azimuth_step=90, elevation_step=80,
+    ...                            progress=False)
+    >>> len(X), str(y[0]), X[0].view_set, X[1].mirror
+    (48, 'box', 'top', 1)
+    """
+    from joblib import Parallel, delayed
+    from tqdm.auto import tqdm
+
+    if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
+        from ._meshes import load_meshes
+
+        meshes = load_meshes(meshes)
+    if not isinstance(meshes, Mapping):
+        raise TypeError(
+            "meshes must be a dict of name -> open3d TriangleMesh (as load_meshes returns) "
+            f"or a list of bundled mesh names, got {type(meshes).__name__}"
+        )
+    if not meshes:
+        raise ValueError("meshes is empty")
+    if view_sets not in ("viewpoint", None):
+        raise ValueError(f"view_sets must be 'viewpoint' or None, got {view_sets!r}")
+    if not isinstance(distance, numbers.Real) or not np.isfinite(distance) or distance <= 0:
+        raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
+    if noise is not None and not isinstance(noise, DepthNoise):
+        raise TypeError(f"noise must be a DepthNoise or None, got {type(noise).__name__}")
+    K = Intrinsics.ocid() if intrinsics is None else intrinsics
+    if not isinstance(K, Intrinsics):
+        raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
+    entropy = _entropy(random_state)
+    grid = viewpoint_grid(azimuth_step, elevation_step)
+    views = np.column_stack([grid, np.full(len(grid), float(distance))])
+    arrays = {}
+    for name, mesh in meshes.items():
+        arrays[name] = mesh_arrays(mesh, str(name))
+
+    n_workers = 1 if n_jobs is None else int(n_jobs)
+    nthreads = _NTHREADS if n_workers == 1 else 1
+    tasks = []
+    for m, (name, (vertices, triangles)) in enumerate(arrays.items()):
+        for start in range(0, len(views), CHUNK_SIZE):
+            idx = np.arange(start, min(start + CHUNK_SIZE, len(views)))
+            tasks.append(
+                (len(idx), delayed(_render_chunk)(
+                    vertices, triangles, str(name), views[idx], idx, m, K, noise, entropy,
+                    nthreads,
+                ))
+            )
+    total = len(views) * len(arrays)
+    bar = tqdm(total=total, disable=not progress, desc="rendering views", unit="view")
+    clouds: list = []
+    try:
+        if n_workers == 1:
+            for n, (func, args, kwargs) in tasks:
+                clouds.extend(func(*args, **kwargs))
+                bar.update(n)
+        else:
+            parallel = Parallel(n_jobs=n_workers, return_as="generator")
+            for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
+                clouds.extend(chunk)
+                bar.update(n)
+    finally:
+        bar.close()
+
+    if view_sets == "viewpoint":
+        masks = _view_set_masks(grid[:, 0], grid[:, 1])
+        labels = []
+        for row in masks:
+            sets = tuple(n for n, keep in zip(VIEW_SET_NAMES, row) if keep)
+            labels.append(sets[0] if len(sets) == 1 else sets)
+        labels = labels * len(arrays)
+        clouds = [c._evolve(view_set=s) for c, s in zip(clouds, labels)]
+
+    names = np.repeat(np.array([str(n) for n in arrays]), len(views))
+    if mirror:
+        clouds = [c._evolve(mirror=k) for c in clouds for k in range(4)]
+        names = np.repeat(names, 4)
+    return clouds, names
