@@ -461,7 +461,7 @@ class DepthNoise:
             rays /= np.linalg.norm(rays, axis=-1, keepdims=True)
             norm = np.linalg.norm(n, axis=-1)
             cos = np.abs((n * rays).sum(-1)) / np.where(norm > 0, norm, 1.0)
-        return self._apply(depth, valid, cos, np.random.default_rng(_as_generator(random_state)))
+        return self._apply(depth, valid, cos, _as_generator(random_state))
 
 
 def _as_generator(random_state: Any) -> np.random.Generator:
@@ -469,7 +469,9 @@ def _as_generator(random_state: Any) -> np.random.Generator:
         return random_state
     if isinstance(random_state, np.random.RandomState):
         return np.random.default_rng(random_state.randint(0, 2**32 - 1, dtype=np.uint64))
-    if random_state is None or isinstance(random_state, (numbers.Integral, np.random.SeedSequence)):
+    if random_state is None or isinstance(
+        random_state, (numbers.Integral, np.random.SeedSequence)
+    ):
         return np.random.default_rng(random_state)
     raise TypeError(
         f"random_state must be None, an int, a SeedSequence or a numpy Generator, "
@@ -543,7 +545,7 @@ def _render_views(
     t_hit = out["t_hit"].numpy()
     normals = out["primitive_normals"].numpy() if need_normals else None
     results, start = [], 0
-    for i, (view, (R, win, n)) in enumerate(zip(views, prepared)):
+    for i, (view, (_, win, n)) in enumerate(zip(views, prepared)):
         v0, v1, u0, u1 = win
         t = t_hit[start : start + n].astype(np.float64).reshape(v1 - v0, u1 - u0)
         hit = np.isfinite(t)
