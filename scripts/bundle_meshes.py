@@ -28,6 +28,32 @@ BUNDLED = (
 ).split()
 
 
+def fill_triangle_holes(triangles: np.ndarray) -> np.ndarray:
+    """Close the holes of exactly three boundary edges with one triangle each.
+
+    Quadric decimation of the meshes that have pinched (non-manifold) vertices
+    sometimes leaves a one-triangle hole; rays would leak through it.
+    """
+    directed = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    undirected = np.sort(directed, axis=1)
+    _, inverse, counts = np.unique(undirected, axis=0, return_inverse=True, return_counts=True)
+    boundary = directed[counts[inverse.ravel()] == 1]  # (a, b) as the one neighbour has it
+    nxt = {int(b): int(a) for a, b in boundary}  # walk the hole the other way round
+    added, seen = [], set()
+    for start in list(nxt):
+        if start in seen:
+            continue
+        loop = [start]
+        while nxt.get(loop[-1]) is not None and nxt[loop[-1]] != start and len(loop) < 4:
+            loop.append(nxt[loop[-1]])
+        seen.update(loop)
+        if len(loop) == 3 and nxt.get(loop[-1]) == start:
+            added.append(loop)
+    if not added:
+        return triangles
+    return np.concatenate([triangles, np.array(added, dtype=triangles.dtype)])
+
+
 def main() -> None:
     root = Path(__file__).resolve().parents[1]
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
@@ -44,7 +70,10 @@ def main() -> None:
         small = mesh.simplify_quadric_decimation(target_number_of_triangles=args.faces)
         small.remove_unreferenced_vertices()
         small.remove_degenerate_triangles()
-        out = o3d.geometry.TriangleMesh(small.vertices, small.triangles)
+        triangles = fill_triangle_holes(np.asarray(small.triangles))
+        out = o3d.geometry.TriangleMesh(
+            small.vertices, o3d.utility.Vector3iVector(triangles.astype(np.int32))
+        )
         path = args.out / f"{name}.ply"
         o3d.io.write_triangle_mesh(
             str(path), out, write_ascii=False, write_vertex_normals=False,
@@ -53,7 +82,8 @@ def main() -> None:
         size = path.stat().st_size
         total += size
         ext = np.ptp(np.asarray(out.vertices), axis=0)
-        print(f"{name}: {len(mesh.triangles)} -> {len(out.triangles)} faces, {size / 1e3:.0f} kB, "
+        print(f"{name}: {len(mesh.triangles)} -> {len(out.triangles)} faces, "
+              f"watertight {out.is_watertight()}, {size / 1e3:.0f} kB, "
               f"extent {np.round(ext, 4)}")
     print(f"total {total / 1e6:.2f} MB")
 
