@@ -1,0 +1,311 @@
+"""Persistence images of the slice diagrams, stacked into one descriptor (DESIGN.md §1.6)."""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+
+import numpy as np
+from scipy.special import ndtr
+from sklearn.base import _fit_context
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_is_fitted
+
+from ._base import RecordTransformer
+from ._cloud import _as_2col_tuple, check_batch
+from ._descriptor import DescriptorBatch
+from ._parallel import chunked_map
+
+__all__ = ["PersistenceImager", "pixel_edges"]
+
+
+def pixel_edges(lo: float, hi: float, pixel_size: float) -> np.ndarray:
+    """Pixel edges covering ``[lo, hi]`` with square pixels of ``pixel_size``.
+
+    When the range is not a whole number of pixels, it is widened equally on
+    both sides to the next whole number (as persim does).
+
+    Examples
+    --------
+    >>> from skslice._images import pixel_edges
+    >>> pixel_edges(0.0, 0.3, 0.1)
+    array([0. , 0.1, 0.2, 0.3])
+    >>> pixel_edges(0.0, 0.25, 0.1)
+    array([-0.025,  0.075,  0.175,  0.275])
+    """
+    width = hi - lo
+    n = max(1, int(np.ceil(width / pixel_size - 1e-9)))
+    pad = n * pixel_size - width
+    if abs(pad) <= 1e-9 * pixel_size:  # a whole number of pixels, up to rounding
+        pad = 0.0
+    return (lo - pad / 2) + pixel_size * np.arange(n + 1)
+
+
+def _axis_mass(edges: np.ndarray, centres: np.ndarray, sd: float) -> np.ndarray:
+    """Mass of N(centre, sd^2) in each interval between edges: (n_points, n_pixels)."""
+    z = (edges[None, :] - centres[:, None]) / sd
+    # right of the mean, differences of the upper tail keep their precision
+    lower, upper = ndtr(z), ndtr(-z)
+    return np.where(
+        z[:, :-1] >= 0, upper[:, :-1] - upper[:, 1:], lower[:, 1:] - lower[:, :-1]
+    )
+
+
+def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.ndarray:
+    """Persistence images of many diagrams at once: (n_diagrams, n_birth, n_pers).
+
+    Each point ``(b, d)`` contributes ``weight(b, d - b)`` times the exact
+    integral over every pixel of an isotropic Gaussian of standard deviation
+    ``bandwidth`` centred at ``(b, d - b)`` in the birth–persistence plane.
+    """
+    nb, npers = b_edges.size - 1, p_edges.size - 1
+    n = len(diagrams)
+    sizes = np.fromiter((d.shape[0] for d in diagrams), dtype=np.int64, count=n)
+    out = np.zeros((n, nb, npers))
+    if sizes.sum() == 0:
+        return out
+    pts = np.concatenate([d for d in diagrams if d.shape[0]], axis=0)
+    birth, pers = pts[:, 0], pts[:, 1] - pts[:, 0]
+    w = weight(birth, pers)
+    mb = _axis_mass(b_edges, birth, bandwidth) * w[:, None]
+    mp = _axis_mass(p_edges, pers, bandwidth)
+    # pad to (n_diagrams, max_points, n_pixels) and contract the point axis
+    m = int(sizes.max())
+    owner = np.repeat(np.arange(n), sizes)
+    slot = np.arange(owner.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
+    step = max(1, int(2**24 // max(1, m * (nb + npers))))
+    for a in range(0, n, step):
+        b = min(n, a + step)
+        sel = (owner >= a) & (owner < b)
+        pb = np.zeros((b - a, m, nb))
+        pp = np.zeros((b - a, m, npers))
+        pb[owner[sel] - a, slot[sel]] = mb[sel]
+        pp[owner[sel] - a, slot[sel]] = mp[sel]
+        out[a:b] = np.matmul(pb.transpose(0, 2, 1), pp)
+    return out
+
+
+def _linear(birth, pers):
+    return pers
+
+
+def _constant(birth, pers):
+    return np.ones_like(pers)
+
+
+_WEIGHTS = {"linear": _linear, "constant": _constant}
+
+
+class PersistenceImager(RecordTransformer):
+    """Persistence images of each slice's diagram, stacked in slice order.
+
+    Every diagram point ``(birth, death)`` is mapped to ``(birth, persistence
+    = death - birth)``, weighted (``weight="linear"``: by its persistence) and
+    spread by an isotropic Gaussian of standard deviation ``bandwidth``; the
+    image holds the exact integral of that sum over each pixel. The pixel grid
+    covers ``birth_range`` × ``persistence_range`` with square pixels of
+    ``pixel_size`` (a range that is not a whole number of pixels is widened
+    equally on both sides, as persim does). For the same grid and covariance
+    ``bandwidth**2``, the images equal persim's ``PersistenceImager``.
+
+    The images of a cloud's slices are flattened (birth-major, persim's array
+    order) and concatenated in slice order; a cloud with fewer than
+    ``n_slices`` slices is padded with ``pad_value`` (the authors pad with
+    ones), one with more keeps its first ``n_slices`` (its observed count is
+    still reported to the library).
+
+    Points outside the ranges are not dropped: each contributes the part of its
+    Gaussian that falls on the grid, which is nothing for points far outside
+    (as in persim). Widen the ranges when objects are larger than the defaults
+    cover (30 cm birth, i.e. width along x, and 30 cm persistence).
+
+    Parameters
+    ----------
+    pixel_size : float, default=0.01
+        Pixel side in metres (the authors' 0.025 in units scaled by 2.5).
+    birth_range : tuple of float, default=(0.0, 0.3)
+        Birth range in metres (the authors' (0, 0.75) scaled).
+    persistence_range : tuple of float, default=(0.0, 0.3)
+        Persistence range in metres.
+    bandwidth : float, default=0.0063
+        Standard deviation of the Gaussian kernel in metres (the authors'
+        variance 0.00025 in scaled units: sqrt(0.00025) / 2.5).
+    weight : {"linear", "constant"} or callable, default="linear"
+        Weight of a point: its persistence, 1, or ``weight(birth, persistence)``
+        on arrays.
+    n_slices : int, default=None
+        Number of slices in the descriptor; None learns the largest count seen
+        in ``fit``.
+    pad_value : float, default=1.0
+        Value of the pixels of missing slices.
+    n_jobs : int, default=None
+        Number of joblib workers; clouds are handed over in chunks.
+
+    Attributes
+    ----------
+    n_slices_ : int
+        Slices per descriptor.
+    image_shape_ : tuple of int
+        Pixels along birth and persistence.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import PersistenceImager
+    >>> dgms = [[np.array([[0.05, 0.15]])], [np.array([[0.05, 0.1]]), np.empty((0, 2))]]
+    >>> imager = PersistenceImager().fit(dgms)
+    >>> batch = imager.transform(dgms)
+    >>> np.asarray(batch).shape, imager.n_slices_, batch.n_observed_slices.tolist()
+    ((2, 1800), 2, [1, 2])
+    >>> float(np.asarray(batch)[0, 900:].min())  # the missing second slice
+    1.0
+    """
+
+    _parameter_constraints: dict = {
+        "pixel_size": [Interval(Real, 0, None, closed="neither")],
+        "birth_range": [tuple, list],
+        "persistence_range": [tuple, list],
+        "bandwidth": [Interval(Real, 0, None, closed="neither")],
+        "weight": [StrOptions(set(_WEIGHTS)), callable],
+        "n_slices": [None, Interval(Integral, 1, None, closed="left")],
+        "pad_value": [Real],
+        "n_jobs": [None, int],
+    }
+
+    def __init__(
+        self,
+        pixel_size: float = 0.01,
+        birth_range: tuple = (0.0, 0.3),
+        persistence_range: tuple = (0.0, 0.3),
+        bandwidth: float = 0.0063,
+        weight="linear",
+        n_slices: int | None = None,
+        pad_value: float = 1.0,
+        n_jobs: int | None = None,
+    ):
+        self.pixel_size = pixel_size
+        self.birth_range = birth_range
+        self.persistence_range = persistence_range
+        self.bandwidth = bandwidth
+        self.weight = weight
+        self.n_slices = n_slices
+        self.pad_value = pad_value
+        self.n_jobs = n_jobs
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.requires_fit = True
+        return tags
+
+    def _grid(self) -> tuple[np.ndarray, np.ndarray]:
+        edges = []
+        for name in ("birth_range", "persistence_range"):
+            r = getattr(self, name)
+            if (
+                len(r) != 2
+                or not all(isinstance(v, Real) and np.isfinite(v) for v in r)
+                or not r[0] < r[1]
+            ):
+                raise ValueError(f"{name} must be two finite numbers (low, high), low < high")
+            e = pixel_edges(float(r[0]), float(r[1]), float(self.pixel_size))
+            if e.size > 4097:
+                raise ValueError(
+                    f"{name} {tuple(r)} with pixel_size {self.pixel_size} gives {e.size - 1} "
+                    "pixels along one axis (more than 4096)"
+                )
+            edges.append(e)
+        return edges[0], edges[1]
+
+    def _diagrams(self, X) -> list:
+        out = []
+        for i, item in enumerate(check_batch(X, "diagram records")):
+            d = getattr(item, "diagrams", None)
+            if d is None:
+                if hasattr(item, "points") or hasattr(item, "slices"):
+                    raise ValueError(
+                        f"X[{i}] has no diagrams; run SlicePersistence before PersistenceImager"
+                    )
+                d = _as_2col_tuple(item, f"X[{i}]")
+                for k, a in enumerate(d):
+                    if not np.isfinite(a).all():
+                        raise ValueError(
+                            f"X[{i}][{k}] holds NaN or infinity (the essential class?); "
+                            "diagrams must be finite (birth, death) pairs"
+                        )
+                    if a.shape[0] and (a[:, 1] < a[:, 0]).any():
+                        raise ValueError(f"X[{i}][{k}] has a point with death < birth")
+            out.append((item, tuple(d)))
+        return out
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Learn the number of slices (when ``n_slices`` is None) and check the grid.
+
+        Parameters
+        ----------
+        X : list of records with a ``diagrams`` attribute, or list of list of ndarray
+            Per cloud, one (birth, death) diagram per slice.
+        y : None
+            Ignored.
+
+        Returns
+        -------
+        self : PersistenceImager
+        """
+        b, p = self._grid()
+        items = self._diagrams(X)
+        self.n_slices_ = (
+            int(self.n_slices)
+            if self.n_slices is not None
+            else max(1, max(len(d) for _, d in items))
+        )
+        self.image_shape_ = (b.size - 1, p.size - 1)
+        return self
+
+    def transform(self, X) -> DescriptorBatch:
+        """The descriptor of each cloud.
+
+        Parameters
+        ----------
+        X : list of records with a ``diagrams`` attribute, or list of list of ndarray
+            Per cloud, one (birth, death) diagram per slice.
+
+        Returns
+        -------
+        batch : DescriptorBatch
+            ``np.asarray(batch)`` is the (n_clouds, n_slices_ * n_pixels)
+            feature matrix; the batch also carries each cloud's observed slice
+            count and view information.
+        """
+        check_is_fitted(self)
+        b_edges, p_edges = self._grid()
+        items = self._diagrams(X)
+        weight = _WEIGHTS[self.weight] if isinstance(self.weight, str) else self.weight
+        work = _Images(
+            b_edges, p_edges, float(self.bandwidth), weight, self.n_slices_, float(self.pad_value)
+        )
+        rows = chunked_map(work, [d for _, d in items], self.n_jobs)
+        features = np.vstack(rows) if rows else np.empty((0, 0))
+        return DescriptorBatch.from_records(
+            features, [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
+        )
+
+
+class _Images:
+    def __init__(self, b_edges, p_edges, bandwidth, weight, n_slices, pad_value):
+        self.b_edges, self.p_edges = b_edges, p_edges
+        self.bandwidth, self.weight = bandwidth, weight
+        self.n_slices, self.pad_value = n_slices, pad_value
+
+    def __call__(self, per_cloud: list) -> list:
+        k = self.n_slices
+        npix = (self.b_edges.size - 1) * (self.p_edges.size - 1)
+        flat, slots = [], []
+        for i, dgms in enumerate(per_cloud):
+            for j, d in enumerate(dgms[:k]):
+                flat.append(d)
+                slots.append(i * k + j)
+        feats = np.full((len(per_cloud) * k, npix), self.pad_value)
+        if flat:
+            imgs = images_of(flat, self.b_edges, self.p_edges, self.bandwidth, self.weight)
+            feats[np.asarray(slots)] = imgs.reshape(len(flat), npix)
+        return list(feats.reshape(len(per_cloud), k * npix))

@@ -1,0 +1,313 @@
+"""View normalisation: each view into the frame of its bounding box (DESIGN.md §1.2)."""
+
+from __future__ import annotations
+
+from numbers import Real
+
+import numpy as np
+from sklearn.utils._param_validation import Interval, StrOptions
+
+from ._base import RecordTransformer
+from ._cloud import ObjectCloud, as_object_cloud, check_batch
+from ._parallel import chunked_map
+
+__all__ = ["ViewNormalizer", "geometric_view_set", "normalize_cloud"]
+
+VIEW_SET_BY_RANK = ("front", "side", "top")
+
+
+def geometric_view_set(face_areas, viewed_face: int) -> str:
+    """The view set named by the rank of the viewed face's area among the three.
+
+    The largest face of the view box seen → ``"front"``, the middle one →
+    ``"side"``, the smallest → ``"top"``. Ties are broken by axis order (x
+    before y before z), so the answer is deterministic.
+
+    Parameters
+    ----------
+    face_areas : array-like of shape (3,)
+        Areas of the box faces perpendicular to x, y and z.
+    viewed_face : {0, 1, 2}
+        The face the camera sees.
+
+    Returns
+    -------
+    view_set : {"front", "side", "top"}
+
+    Examples
+    --------
+    >>> from skslice import geometric_view_set
+    >>> geometric_view_set([0.02, 0.01, 0.005], 0)
+    'front'
+    >>> geometric_view_set([0.02, 0.01, 0.005], 2)
+    'top'
+    """
+    areas = np.asarray(face_areas, dtype=np.float64)
+    if areas.shape != (3,) or not np.isfinite(areas).all():
+        raise ValueError(f"face_areas must be 3 finite numbers, got {face_areas!r}")
+    if viewed_face not in (0, 1, 2):
+        raise ValueError(f"viewed_face must be 0, 1 or 2, got {viewed_face!r}")
+    order = np.argsort(-areas, kind="stable")  # largest first, ties by axis order
+    rank = int(np.flatnonzero(order == viewed_face)[0])
+    return VIEW_SET_BY_RANK[rank]
+
+
+def _sorted_sum(values: np.ndarray) -> float:
+    """A sum that does not depend on the order of ``values``."""
+    return float(np.sort(values).sum())
+
+
+def _pca_axes(centred: np.ndarray) -> np.ndarray:
+    """Principal axes as rows, largest variance first; independent of point order."""
+    n = centred.shape[0]
+    cov = np.empty((3, 3))
+    for i in range(3):
+        for j in range(i, 3):
+            cov[i, j] = cov[j, i] = _sorted_sum(centred[:, i] * centred[:, j]) / n
+    evals, evecs = np.linalg.eigh(cov)
+    return evecs[:, ::-1].T.copy()
+
+
+def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
+    """Axes of open3d's minimal oriented box, ordered by the variance along them."""
+    import open3d as o3d
+
+    spread = np.ptp(centred, axis=0)
+    scale = float(np.max(spread)) if spread.size else 0.0
+    pca = _pca_axes(centred)
+    # qhull needs a full-dimensional cloud: fall back to the PCA box when flat.
+    thickness = np.ptp(centred @ pca[2])
+    if points.shape[0] < 4 or scale == 0.0 or thickness <= 1e-9 * scale:
+        return pca
+    try:
+        box = o3d.geometry.OrientedBoundingBox.create_from_points_minimal(
+            o3d.utility.Vector3dVector(points)
+        )
+    except RuntimeError:
+        return pca
+    axes = np.asarray(box.R).T.copy()
+    var = np.array([_sorted_sum((centred @ a) ** 2) for a in axes])
+    return axes[np.argsort(-var, kind="stable")]
+
+
+def _rot_y(alpha_deg: float) -> np.ndarray:
+    """Rotation about y with z' = x sin(alpha) + z cos(alpha)."""
+    a = np.deg2rad(alpha_deg)
+    c, s = np.cos(a), np.sin(a)
+    return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
+
+
+def normalize_cloud(
+    cloud: ObjectCloud,
+    *,
+    alpha: float = 45.0,
+    bounding_box: str = "pca",
+    scale: float = 1.0,
+    occlusion_end: float = 0.2,
+) -> ObjectCloud:
+    """Normalise one view; see :class:`ViewNormalizer` for the steps.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import ObjectCloud
+    >>> from skslice._normalize import normalize_cloud
+    >>> rng = np.random.default_rng(0)
+    >>> cloud = ObjectCloud(rng.normal(size=(50, 3)) * [0.1, 0.05, 0.01] + [0, 0, 1])
+    >>> out = normalize_cloud(cloud)
+    >>> bool(out.points.min() == 0.0), out.viewed_face
+    (True, 2)
+    """
+    pts = cloud.points * scale if scale != 1.0 else cloud.points
+    cam = cloud.camera * scale
+    n = pts.shape[0]
+    mean = np.array([_sorted_sum(pts[:, k]) for k in range(3)]) / n
+    centred = pts - mean
+    axes = _minimal_axes(pts, centred) if bounding_box == "minimal" else _pca_axes(centred)
+    cam_c = cam - mean
+
+    # Deterministic signs. z: the camera on the negative side (the authors'
+    # "camera at the bottom"); x: positive third moment; y completes a
+    # right-handed frame, so the map is a proper rotation.
+    proj = centred @ axes.T
+    if cam_c @ axes[2] > 0:
+        axes[2] = -axes[2]
+        proj[:, 2] = -proj[:, 2]
+    if _sorted_sum(proj[:, 0] ** 3) < 0:
+        axes[0] = -axes[0]
+        proj[:, 0] = -proj[:, 0]
+    # An occluded object: its occluded end (more boundary points) goes to +x,
+    # i.e. to the last slices after the alpha rotation (a turn by pi about z).
+    if cloud.boundary is not None and cloud.occluded and cloud.boundary.any():
+        x = proj[:, 0]
+        lo, hi = x.min(), x.max()
+        band = occlusion_end * (hi - lo)
+        b = cloud.boundary
+        at_start = int(np.count_nonzero(b & (x <= lo + band)))
+        at_end = int(np.count_nonzero(b & (x >= hi - band)))
+        if at_start > at_end:
+            axes[0] = -axes[0]
+            proj[:, 0] = -proj[:, 0]
+    axes[1] = np.cross(axes[2], axes[0])
+    proj[:, 1] = centred @ axes[1]
+
+    lo, hi = proj.min(axis=0), proj.max(axis=0)
+    extent = hi - lo
+    cam_box = axes @ cam_c - (lo + hi) / 2
+    half = np.maximum(extent / 2, 1e-12 * max(float(extent.max()), 1e-300))
+    viewed_face = int(np.argmax(np.abs(cam_box) / half))
+
+    # Linear part and offset of the whole map, tracked as p -> A p + t.
+    A = axes * scale
+    t = -axes @ mean - lo
+    q = proj - lo
+    if cloud.mirror:
+        flip = np.ones(3)
+        if cloud.mirror in (1, 3):
+            flip[0] = -1.0
+        if cloud.mirror in (2, 3):
+            flip[1] = -1.0
+        q = q * flip
+        A, t = A * flip[:, None], t * flip
+        shift = q.min(axis=0)
+        q, t = q - shift, t - shift
+    R = _rot_y(alpha)
+    q = q @ R.T
+    A, t = R @ A, R @ t
+    shift = q.min(axis=0)
+    q, t = q - shift, t - shift
+    q[:, :] = np.maximum(q, 0.0)  # no -0.0 or rounding below zero
+
+    transform = np.eye(4)
+    transform[:3, :3], transform[:3, 3] = A, t
+    camera = A @ cloud.camera + t
+    for a in (q, camera, transform, extent):
+        a.setflags(write=False)
+    return cloud._evolve(
+        points=q,
+        camera=camera,
+        transform=transform,
+        box_extent=extent,
+        viewed_face=viewed_face,
+        slices=None,
+        diagrams=None,
+    )
+
+
+class ViewNormalizer(RecordTransformer):
+    """Rotate each view into the frame of its bounding box (view normalisation).
+
+    For each cloud, in order (DESIGN.md §1.2):
+
+    1. multiply coordinates by ``scale`` (2.5 reproduces the authors' code);
+    2. rotate into the frame of the view's bounding box — the principal axes
+       (``bounding_box="pca"``) or open3d's minimal oriented box
+       (``"minimal"``) — with the axes ordered by the variance of the points
+       along them, largest first (x), smallest last (z);
+    3. fix the axis signs deterministically: z points away from the camera
+       (the camera lies on the box's negative-z side); x has a positive third
+       moment of the points, or, for an occluded object with boundary points,
+       points towards the occluded end (the end holding more boundary points
+       within ``occlusion_end`` of the x extent), so that the occluded end
+       comes last in the slices; y = z × x;
+    4. translate into the first octant; apply the record's ``mirror``
+       augmentation (mirror x, y or both, then back into the first octant);
+    5. rotate by ``alpha`` degrees about y (``z' = x sin(alpha) + z cos(alpha)``)
+       and translate into the first octant again.
+
+    The camera position goes through the same map, the face of the box that the
+    camera views is recorded (``viewed_face``, with ``box_extent`` giving the
+    face areas), and the whole map is kept in ``transform``.
+
+    Parameters
+    ----------
+    alpha : float, default=45.0
+        Rotation about y, in degrees, before slicing along z.
+    bounding_box : {"pca", "minimal"}, default="pca"
+        The view box: principal axes, or open3d's minimal oriented bounding box
+        (falling back to the principal axes for flat or tiny clouds, where the
+        minimal box is undefined).
+    scale : float, default=1.0
+        Factor applied to all coordinates first.
+    occlusion_end : float, default=0.2
+        Fraction of the x extent at each end in which occlusion-boundary points
+        are counted to decide which end is occluded.
+    n_jobs : int, default=None
+        Number of joblib workers; clouds are handed over in chunks.
+
+    Notes
+    -----
+    The result does not depend on the order of the points (sums are taken in
+    sorted order) and, up to rounding, not on a translation of the cloud or on a
+    rigid rotation of cloud and camera together: the sign rules above replace
+    the arbitrary signs of the principal axes. Principal axes of a cloud whose
+    spread is equal along two axes (a sphere, a square) are not unique, and
+    neither is the normalised frame.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import ObjectCloud, ViewNormalizer
+    >>> rng = np.random.default_rng(0)
+    >>> pts = rng.uniform(size=(200, 3)) * [0.2, 0.1, 0.02] + [0.0, 0.0, 1.0]
+    >>> out = ViewNormalizer().fit_transform([ObjectCloud(pts)])
+    >>> out[0].box_extent.round(2)
+    array([0.2 , 0.1 , 0.02])
+    >>> float(out[0].points.min())
+    0.0
+    """
+
+    _parameter_constraints: dict = {
+        "alpha": [Interval(Real, -360, 360, closed="both")],
+        "bounding_box": [StrOptions({"pca", "minimal"})],
+        "scale": [Interval(Real, 0, None, closed="neither")],
+        "occlusion_end": [Interval(Real, 0, 0.5, closed="right")],
+        "n_jobs": [None, int],
+    }
+
+    def __init__(
+        self,
+        alpha: float = 45.0,
+        bounding_box: str = "pca",
+        scale: float = 1.0,
+        occlusion_end: float = 0.2,
+        n_jobs: int | None = None,
+    ):
+        self.alpha = alpha
+        self.bounding_box = bounding_box
+        self.scale = scale
+        self.occlusion_end = occlusion_end
+        self.n_jobs = n_jobs
+
+    def transform(self, X) -> list[ObjectCloud]:
+        """Normalise each view.
+
+        Parameters
+        ----------
+        X : list of ObjectCloud or of array-like of shape (n_points, 3)
+            The views; plain arrays are taken as points in the camera frame.
+
+        Returns
+        -------
+        clouds : list of ObjectCloud
+            The normalised views, in input order.
+        """
+        self._validate_params()
+        clouds = [as_object_cloud(c, i) for i, c in enumerate(check_batch(X))]
+        params = dict(
+            alpha=float(self.alpha),
+            bounding_box=self.bounding_box,
+            scale=float(self.scale),
+            occlusion_end=float(self.occlusion_end),
+        )
+        return chunked_map(_Normalize(params), clouds, self.n_jobs)
+
+
+class _Normalize:
+    """Picklable chunk worker."""
+
+    def __init__(self, params: dict):
+        self.params = params
+
+    def __call__(self, clouds: list) -> list:
+        return [normalize_cloud(c, **self.params) for c in clouds]
