@@ -10,8 +10,10 @@ from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 from ._descriptor import DescriptorBatch
 from ._images import PersistenceImager
+from ._library import ObjectUnityLibrary, candidate_view_sets, default_estimator
 from ._normalize import ViewNormalizer, geometric_view_set
 from ._persistence import SliceDiagrams, SlicePersistence
+from ._pipeline import slicing_pipeline
 from ._slicing import Slicer
 
 __version__ = "0.1.0"
@@ -19,6 +21,7 @@ __version__ = "0.1.0"
 __all__ = [
     "DescriptorBatch",
     "Intrinsics",
+    "ObjectUnityLibrary",
     "PersistenceImager",
     "ObjectCloud",
     "SliceDiagrams",
@@ -26,5 +29,8 @@ __all__ = [
     "Slicer",
     "ViewNormalizer",
     "__version__",
+    "candidate_view_sets",
+    "default_estimator",
     "geometric_view_set",
+    "slicing_pipeline",
 ]

@@ -1,0 +1,445 @@
+"""The library of classifiers that recognises occluded objects by "object unity".
+
+DESIGN.md §1.7 and §2: one classifier per view set and slice count
+``k = 1..K``, trained on the first ``k`` slices of every training view of that
+view set; at test time the view set(s) come from the area of the face the
+camera views, the slice count from occlusion, and among the models consulted
+the answer of highest calibrated probability wins.
+"""
+
+from __future__ import annotations
+
+from numbers import Integral, Real
+
+import numpy as np
+from joblib import Parallel, delayed
+from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
+from sklearn.utils.multiclass import check_classification_targets
+from sklearn.utils.validation import check_is_fitted
+
+from ._descriptor import DescriptorBatch
+
+__all__ = ["ObjectUnityLibrary", "candidate_view_sets", "default_estimator"]
+
+ALL_VIEWS = "all"
+
+
+def default_estimator():
+    """The authors' classifier: scaling, then an RBF SVM calibrated by sigmoid, cv=3.
+
+    Returns
+    -------
+    estimator : Pipeline
+        ``StandardScaler() -> CalibratedClassifierCV(SVC(gamma="auto"),
+        method="sigmoid", cv=3)``.
+
+    Examples
+    --------
+    >>> from skslice import default_estimator
+    >>> default_estimator().steps[-1][0]
+    'calibratedclassifiercv'
+    """
+    return make_pipeline(
+        StandardScaler(),
+        CalibratedClassifierCV(SVC(gamma="auto"), method="sigmoid", cv=3),
+    )
+
+
+def candidate_view_sets(face_areas, viewed_face: int, tolerance: float = 0.2) -> tuple:
+    """View sets to consult for a view, from the area of the face the camera sees.
+
+    Two faces count as equal when their areas differ by at most ``tolerance``
+    of the larger. The viewed face can then take a range of ranks among the
+    three faces; each possible rank contributes the published view sets:
+    largest → front and side, middle → side, smallest → side and top; when
+    all three faces are equal, front alone. No per-object rule.
+
+    Parameters
+    ----------
+    face_areas : array-like of shape (3,)
+        Areas of the view box's faces perpendicular to x, y, z.
+    viewed_face : {0, 1, 2}
+        The face the camera sees.
+    tolerance : float, default=0.2
+        Relative tolerance for equal areas.
+
+    Returns
+    -------
+    view_sets : tuple of str
+        In the order front, side, top.
+
+    Examples
+    --------
+    >>> from skslice import candidate_view_sets
+    >>> candidate_view_sets([0.01, 0.02, 0.04], 2)
+    ('front', 'side')
+    >>> candidate_view_sets([0.01, 0.02, 0.04], 0)
+    ('side', 'top')
+    >>> candidate_view_sets([0.04, 0.039, 0.041], 1)
+    ('front',)
+    """
+    a = np.asarray(face_areas, dtype=np.float64)
+    if a.shape != (3,) or not np.isfinite(a).all():
+        raise ValueError(f"face_areas must be 3 finite numbers, got {face_areas!r}")
+    v = a[viewed_face]
+    others = np.delete(a, viewed_face)
+
+    def equal(p, q):
+        return abs(p - q) <= tolerance * max(p, q)
+
+    eq = [equal(v, o) for o in others]
+    if all(eq) and equal(others[0], others[1]):
+        return ("front",)
+    larger = sum(o > v and not e for o, e in zip(others, eq))
+    ties = sum(eq)
+    ranks = range(larger, larger + ties + 1)
+    names = {0: ("front", "side"), 1: ("side",), 2: ("side", "top")}
+    chosen = {s for r in ranks for s in names[r]}
+    return tuple(s for s in ("front", "side", "top") if s in chosen)
+
+
+def _fit_one(estimator, X, y):
+    classes = np.unique(y)
+    if classes.size == 1:
+        return _Constant(classes[0])
+    return clone(estimator).fit(X, y)
+
+
+class _Constant:
+    """A view set with a single class: it always answers that class, surely."""
+
+    def __init__(self, label):
+        self.classes_ = np.array([label])
+
+    def predict_proba(self, X):
+        return np.ones((np.asarray(X).shape[0], 1))
+
+
+class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
+    """A library of classifiers, one per view set and slice count ("object unity").
+
+    For each view set and each slice count ``k = 1..K`` (``K`` the number of
+    slices of the descriptor), a clone of ``estimator`` is fitted on all
+    training samples of that view set, their features truncated to the first
+    ``k`` slices (missing slices padded, as in the descriptor). An occluded
+    object is seen only in part; since :class:`ViewNormalizer` turns its
+    occluded end to the last slices, its first slices still match the first
+    slices of whole training views.
+
+    Prediction for a sample: the candidate view sets come from the area of the
+    face the camera views compared with the other two faces
+    (:func:`candidate_view_sets`, tolerance ``area_tolerance``); the slice count
+    is the observed one for an occluded sample and ``K`` otherwise
+    (``slice_rule``), at most ``K``; among the models consulted, the answer of
+    highest calibrated probability wins. :meth:`explain` shows every model
+    consulted with its probabilities.
+
+    Parameters
+    ----------
+    estimator : estimator object, default=None
+        A classifier with ``predict_proba``; None uses :func:`default_estimator`
+        (the authors' calibrated RBF SVM).
+    view_sets : "auto", None or list of str, default="auto"
+        "auto": one set per view-set name found in the training samples (one
+        set of all samples when they have none); None: a single
+        view-independent set of all samples (the ablation); a list: those sets.
+    area_tolerance : float, default=0.2
+        Relative tolerance for equal face areas in the view-set rule.
+    slice_rule : {"occlusion", "observed", "full"}, default="occlusion"
+        Slice count of the model consulted: observed slices for occluded
+        samples and ``K`` for the others; always the observed count; or always
+        ``K`` (a single model per view set).
+    slice_size : int, default=None
+        For plain 2-D feature arrays only: features per slice (None: the whole
+        row is one slice).
+    pad_value : float, default=1.0
+        For plain 2-D feature arrays only: the padding value, from which the
+        observed slice count of a row is read.
+    n_jobs : int, default=None
+        Number of models fitted in parallel (joblib).
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels.
+    n_slices_ : int
+        ``K``, the slice count of the descriptor.
+    view_sets_ : tuple of str
+        The view sets of the library (``("all",)`` for a single set).
+    estimators_ : dict
+        Fitted models keyed by ``(view_set, k)``.
+    n_features_in_ : int
+        Features per sample.
+
+    Notes
+    -----
+    Models of a view set that holds a single class always answer that class.
+    Samples whose view set the library does not hold, or with no view
+    information, consult every view set.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from sklearn.linear_model import LogisticRegression
+    >>> from skslice import DescriptorBatch, ObjectUnityLibrary
+    >>> rng = np.random.default_rng(0)
+    >>> y = np.repeat([0, 1], 20)
+    >>> feats = rng.normal(size=(40, 8)) + 4 * y[:, None]
+    >>> batch = DescriptorBatch(feats, [2] * 40, image_shape=(2, 2))
+    >>> lib = ObjectUnityLibrary(LogisticRegression()).fit(batch, y)
+    >>> sorted(lib.estimators_)
+    [('all', 1), ('all', 2)]
+    >>> float(lib.score(batch, y))
+    1.0
+    """
+
+    _parameter_constraints: dict = {
+        "estimator": [HasMethods(["fit", "predict_proba"]), None],
+        "view_sets": [StrOptions({"auto"}), None, list, tuple],
+        "area_tolerance": [Interval(Real, 0, 1, closed="both")],
+        "slice_rule": [StrOptions({"occlusion", "observed", "full"})],
+        "slice_size": [None, Interval(Integral, 1, None, closed="left")],
+        "pad_value": [Real],
+        "n_jobs": [None, Integral],
+    }
+
+    def __init__(
+        self,
+        estimator=None,
+        view_sets="auto",
+        area_tolerance: float = 0.2,
+        slice_rule: str = "occlusion",
+        slice_size: int | None = None,
+        pad_value: float = 1.0,
+        n_jobs: int | None = None,
+    ):
+        self.estimator = estimator
+        self.view_sets = view_sets
+        self.area_tolerance = area_tolerance
+        self.slice_rule = slice_rule
+        self.slice_size = slice_size
+        self.pad_value = pad_value
+        self.n_jobs = n_jobs
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.two_d_array = True
+        return tags
+
+    # -- input ----------------------------------------------------------------
+    def _as_batch(self, X) -> DescriptorBatch:
+        if isinstance(X, DescriptorBatch):
+            return X
+        if isinstance(X, list) and X and not np.isscalar(X[0]) and hasattr(X[0], "points"):
+            raise TypeError(
+                "ObjectUnityLibrary takes descriptors, not clouds: put it after a "
+                "PersistenceImager (see slicing_pipeline)"
+            )
+        A = np.asarray(X)
+        if A.dtype == object or not np.issubdtype(A.dtype, np.number):
+            raise TypeError(f"X must be a DescriptorBatch or a 2-D numeric array, got {A.dtype}")
+        A = A.astype(np.float64)
+        if A.ndim != 2:
+            raise ValueError(f"X must be 2-D (n_samples, n_features), got shape {A.shape}")
+        if A.shape[0] == 0 or A.shape[1] == 0:
+            raise ValueError(f"X is empty: shape {A.shape}")
+        if not np.isfinite(A).all():
+            raise ValueError("X holds NaN or infinity")
+        size = A.shape[1] if self.slice_size is None else int(self.slice_size)
+        if A.shape[1] % size:
+            raise ValueError(f"{A.shape[1]} features are not a whole number of slices of {size}")
+        k = A.shape[1] // size
+        padded = (A.reshape(A.shape[0], k, size) == self.pad_value).all(axis=2)
+        # observed slices: up to the first run of padded slices reaching the end
+        tail = np.flip(np.cumprod(np.flip(padded, axis=1), axis=1), axis=1).sum(axis=1)
+        observed = np.maximum(k - tail, 1)
+        return DescriptorBatch(A, observed, image_shape=(size,))
+
+    def _view_sets_of(self, batch: DescriptorBatch) -> tuple:
+        if self.view_sets is None:
+            return (ALL_VIEWS,)
+        if self.view_sets == "auto":
+            names = sorted({s for vs in batch.view_sets for s in vs})
+            return tuple(names) if names else (ALL_VIEWS,)
+        names = tuple(self.view_sets)
+        if not names or not all(isinstance(s, str) for s in names):
+            raise ValueError(f"view_sets must be non-empty names, got {self.view_sets!r}")
+        return names
+
+    # -- fit --------------------------------------------------------------------
+    @_fit_context(prefer_skip_nested_validation=False)
+    def fit(self, X, y):
+        """Fit one model per view set and slice count.
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors of the training views (from :class:`PersistenceImager`).
+        y : array-like of shape (n_samples,)
+            Object labels.
+
+        Returns
+        -------
+        self : ObjectUnityLibrary
+        """
+        batch = self._as_batch(X)
+        y = np.asarray(y)
+        if y.ndim != 1 or y.shape[0] != len(batch):
+            raise ValueError(f"y must be 1-D with {len(batch)} labels, got shape {y.shape}")
+        check_classification_targets(y)
+        estimator = default_estimator() if self.estimator is None else self.estimator
+        self.classes_ = np.unique(y)
+        if self.classes_.size < 2:
+            raise ValueError(f"need at least two classes to recognise, got {self.classes_!r}")
+        self.n_slices_ = batch.n_slices
+        self.n_features_in_ = batch.shape[1]
+        self._slice_size = batch.slice_size
+        sets = self._view_sets_of(batch)
+        jobs, members = [], {}
+        for s in sets:
+            if s == ALL_VIEWS:
+                mask = np.ones(len(batch), dtype=bool)
+            else:
+                mask = np.array([s in vs for vs in batch.view_sets], dtype=bool)
+            if not mask.any():
+                continue
+            members[s] = int(mask.sum())
+            for k in range(1, self.n_slices_ + 1):
+                jobs.append(((s, k), batch.first_slices(k)[mask], y[mask]))
+        if not jobs:
+            raise ValueError(
+                f"no training sample belongs to any of the view sets {sets!r}; "
+                "set view_set on the training clouds or use view_sets=None"
+            )
+        fitted = Parallel(n_jobs=self.n_jobs)(
+            delayed(_fit_one)(estimator, Xk, yk) for _, Xk, yk in jobs
+        )
+        self.estimators_ = {key: est for (key, _, _), est in zip(jobs, fitted)}
+        self.view_sets_ = tuple(members)
+        self.view_set_counts_ = members
+        return self
+
+    # -- predict ------------------------------------------------------------------
+    def _plan(self, batch: DescriptorBatch) -> list[list[tuple]]:
+        """For each sample, the (view_set, k) keys of the models to consult."""
+        K = self.n_slices_
+        plans = []
+        for i in range(len(batch)):
+            obs = int(min(max(batch.n_observed_slices[i], 1), K))
+            if self.slice_rule == "full":
+                k = K
+            elif self.slice_rule == "observed":
+                k = obs
+            else:
+                k = obs if batch.occluded[i] else K
+            if self.view_sets_ == (ALL_VIEWS,):
+                sets = self.view_sets_
+            else:
+                sets = ()
+                if batch.viewed_face[i] >= 0 and np.isfinite(batch.face_areas[i]).all():
+                    wanted = candidate_view_sets(
+                        batch.face_areas[i], int(batch.viewed_face[i]), self.area_tolerance
+                    )
+                    sets = tuple(s for s in wanted if s in self.view_sets_)
+                if not sets:
+                    sets = self.view_sets_
+            plans.append([(s, k) for s in sets])
+        return plans
+
+    def _consult(self, X):
+        check_is_fitted(self)
+        batch = self._as_batch(X)
+        if batch.shape[1] != self.n_features_in_:
+            raise ValueError(
+                f"X has {batch.shape[1]} features, the library was fitted with "
+                f"{self.n_features_in_}"
+            )
+        plans = self._plan(batch)
+        n, c = len(batch), self.classes_.size
+        index = {label: j for j, label in enumerate(self.classes_)}
+        results = {}
+        keys = sorted({key for plan in plans for key in plan}, key=str)
+        for key in keys:
+            rows = np.array([i for i, plan in enumerate(plans) if key in plan])
+            est = self.estimators_[key]
+            p = est.predict_proba(batch.first_slices(key[1])[rows])
+            full = np.zeros((rows.size, c))
+            full[:, [index[label] for label in est.classes_]] = p
+            for r, i in enumerate(rows):
+                results[(i, key)] = full[r]
+        return plans, results, n, c
+
+    def predict_proba(self, X) -> np.ndarray:
+        """Class probabilities from the most confident model consulted.
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors.
+
+        Returns
+        -------
+        proba : ndarray of shape (n_samples, n_classes)
+        """
+        plans, results, n, c = self._consult(X)
+        out = np.zeros((n, c))
+        for i, plan in enumerate(plans):
+            probs = [results[(i, key)] for key in plan]
+            out[i] = max(probs, key=lambda p: p.max())
+        return out
+
+    def predict(self, X) -> np.ndarray:
+        """The class of each sample.
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors.
+
+        Returns
+        -------
+        y : ndarray of shape (n_samples,)
+        """
+        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+
+    def explain(self, X) -> list[list[dict]]:
+        """Which models each sample consulted, and what they answered.
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors.
+
+        Returns
+        -------
+        consultations : list of list of dict
+            Per sample, one dict per model consulted, with keys ``view_set``,
+            ``n_slices``, ``prediction``, ``probability`` (of that prediction),
+            ``probabilities`` (dict class -> probability) and ``chosen`` (True
+            for the model whose answer was taken).
+        """
+        plans, results, n, c = self._consult(X)
+        out = []
+        for i, plan in enumerate(plans):
+            probs = [results[(i, key)] for key in plan]
+            best = int(np.argmax([p.max() for p in probs]))
+            entries = []
+            for j, (key, p) in enumerate(zip(plan, probs)):
+                top = int(np.argmax(p))
+                entries.append(
+                    {
+                        "view_set": key[0],
+                        "n_slices": key[1],
+                        "prediction": self.classes_[top],
+                        "probability": float(p[top]),
+                        "probabilities": dict(zip(self.classes_.tolist(), p.tolist())),
+                        "chosen": j == best,
+                    }
+                )
+            out.append(entries)
+        return out
