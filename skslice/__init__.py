@@ -3,21 +3,40 @@
 The method of Samani & Banerjee, *Topologically Persistent Features-based Object
 Recognition in Cluttered Indoor Environments*, as scikit-learn estimators:
 :class:`ViewNormalizer` → :class:`Slicer` → :class:`SlicePersistence` →
-:class:`PersistenceImager` → :class:`ObjectUnityLibrary`.
+:class:`PersistenceImager` → :class:`ObjectUnityLibrary`, or all of them at once
+with :func:`slicing_pipeline`.
 """
 
 from ._camera import Intrinsics
 from ._cloud import ObjectCloud
+from ._descriptor import DescriptorBatch
+from ._images import PersistenceImager
+from ._library import ObjectUnityLibrary, candidate_view_sets, default_estimator
+from ._normalize import ViewNormalizer, geometric_view_set
+from ._persistence import SliceDiagrams, SlicePersistence
+from ._pipeline import slicing_pipeline
 from ._render import DepthNoise, render_view, viewpoint_grid, viewpoint_view_sets
+from ._slicing import Slicer
 
 __version__ = "0.1.0"
 
 __all__ = [
     "DepthNoise",
+    "DescriptorBatch",
     "Intrinsics",
     "ObjectCloud",
+    "ObjectUnityLibrary",
+    "PersistenceImager",
+    "SliceDiagrams",
+    "SlicePersistence",
+    "Slicer",
+    "ViewNormalizer",
     "__version__",
+    "candidate_view_sets",
+    "default_estimator",
+    "geometric_view_set",
     "render_view",
+    "slicing_pipeline",
     "viewpoint_grid",
     "viewpoint_view_sets",
 ]
