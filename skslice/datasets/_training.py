@@ -59,6 +59,7 @@ def _render_chunk(
     noise: DepthNoise | None,
     entropy: int,
     nthreads: int,
+    geometric: bool = False,
 ) -> list:
     ms = _MeshScene(vertices, triangles, name)
     rngs = None
@@ -68,7 +69,23 @@ def _render_chunk(
             for i in view_index
         ]
     results = _render_views(ms, [tuple(v) for v in views], intrinsics, noise, rngs, nthreads)
-    return [_cloud(points, boundary) for points, boundary, *_ in results]
+    clouds = [_cloud(points, boundary) for points, boundary, *_ in results]
+    if geometric:
+        from .._normalize import geometric_view_set, normalize_cloud
+
+        out = []
+        for cloud, view in zip(clouds, views):
+            try:
+                n = normalize_cloud(cloud)
+                view_set = geometric_view_set(n.face_areas, n.viewed_face)
+            except ValueError as exc:
+                raise ValueError(
+                    f"mesh {name!r} at azimuth {view[0]:g}, elevation {view[1]:g}: "
+                    f"cannot find the viewed face: {exc}"
+                ) from exc
+            out.append(cloud._evolve(view_set=view_set))
+        clouds = out
+    return clouds
 
 
 def make_training_views(
@@ -99,10 +116,14 @@ def make_training_views(
     distance : float, default=1.0
         Camera distance from the centre of each mesh's bounding box, metres
         (the authors used 1.5).
-    view_sets : {"viewpoint"} or None, default="viewpoint"
+    view_sets : {"viewpoint", "geometric"} or None, default="viewpoint"
         How to set each view's ``view_set``: "viewpoint" by the authors'
         azimuth-elevation rule (:func:`skslice.viewpoint_view_sets`; a string
-        for one set, a tuple for several); None leaves it None.
+        for one set, a tuple for several); "geometric" by the rank of the
+        viewed face's area in the view box, the quantity known at test time
+        (:func:`skslice.geometric_view_set` of the view as
+        ``ViewNormalizer()`` with its defaults normalises it); None leaves it
+        None.
     mirror : bool, default=True
         Emit each view four times with ``mirror`` = 0, 1, 2, 3 (the points are
         shared; :class:`~skslice.ViewNormalizer` applies the mirroring).
@@ -142,7 +163,7 @@ def make_training_views(
     >>> len(X), str(y[0]), X[0].view_set, X[1].mirror
     (48, 'box', 'top', 1)
     """
-    from joblib import Parallel, delayed
+    from joblib import Parallel, delayed, effective_n_jobs
     from tqdm.auto import tqdm
 
     if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
@@ -156,8 +177,10 @@ def make_training_views(
         )
     if not meshes:
         raise ValueError("meshes is empty")
-    if view_sets not in ("viewpoint", None):
-        raise ValueError(f"view_sets must be 'viewpoint' or None, got {view_sets!r}")
+    if view_sets not in ("viewpoint", "geometric", None):
+        raise ValueError(
+            f"view_sets must be 'viewpoint', 'geometric' or None, got {view_sets!r}"
+        )
     if not isinstance(distance, numbers.Real) or not np.isfinite(distance) or distance <= 0:
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
     if noise is not None and not isinstance(noise, DepthNoise):
@@ -172,7 +195,7 @@ def make_training_views(
     for name, mesh in meshes.items():
         arrays[name] = mesh_arrays(mesh, str(name))
 
-    n_workers = 1 if n_jobs is None else int(n_jobs)
+    n_workers = 1 if n_jobs is None else effective_n_jobs(n_jobs)
     nthreads = _NTHREADS if n_workers == 1 else 1
     tasks = []
     for m, (name, (vertices, triangles)) in enumerate(arrays.items()):
@@ -181,7 +204,7 @@ def make_training_views(
             tasks.append(
                 (len(idx), delayed(_render_chunk)(
                     vertices, triangles, str(name), views[idx], idx, m, K, noise, entropy,
-                    nthreads,
+                    nthreads, view_sets == "geometric",
                 ))
             )
     total = len(views) * len(arrays)
