@@ -26,12 +26,17 @@ def main() -> None:
     args = parser.parse_args()
     meshes = load_meshes(BUNDLED_MESHES[: args.meshes])
     training._NTHREADS = 1  # one core
-    for label, noise in (("clean", None), ("noise", DepthNoise(grazing_angle=75,
-                                                                edge_dropout=0.5))):
+    noisy = DepthNoise(grazing_angle=75, edge_dropout=0.5)
+    for label, noise, view_sets in (
+        ("clean", None, "viewpoint"),
+        ("noise", noisy, "viewpoint"),
+        ("clean, geometric view sets", None, "geometric"),
+    ):
         t0 = time.perf_counter()
         X, _ = make_training_views(meshes, azimuth_step=args.step, elevation_step=args.step,
                                    distance=args.distance, mirror=False, noise=noise,
-                                   random_state=0, progress=False, n_jobs=1)
+                                   view_sets=view_sets, random_state=0, progress=False,
+                                   n_jobs=1)
         dt = time.perf_counter() - t0
         pts = np.mean([c.n_points for c in X])
         print(f"{label}: {len(X)} views of {len(meshes)} meshes in {dt:.2f} s: "
