@@ -150,7 +150,6 @@ def test_decimation_keeps_rendered_points(fidelity_views):
             assert abs(a.n_points - b.n_points) / a.n_points < 0.03, name
 
 
-@pytest.mark.slow
 def test_decimation_changes_descriptors_less_than_a_5_degree_turn(fidelity_views):
     from sklearn.pipeline import make_pipeline
 
