@@ -1,0 +1,54 @@
+"""Partial views of the YCB meshes in ``../shared/data/ycb`` for tests and benchmarks.
+
+The data directory is ``../shared/data`` beside the repository root; the
+environment variable ``SKSLICE_SHARED_DATA`` overrides it (for worktrees that
+do not sit beside ``shared/``).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = Path(os.environ.get("SKSLICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
+YCB = DATA / "ycb"
+
+
+def ycb_meshes() -> list[Path]:
+    """The YCB mesh files, sorted by name (empty when the data is absent)."""
+    return sorted(YCB.glob("*.ply")) if YCB.is_dir() else []
+
+
+def sample_mesh(path: Path, n_points: int, seed: int) -> tuple[np.ndarray, np.ndarray]:
+    """``n_points`` points sampled uniformly on a mesh (with a seed), and their normals."""
+    import open3d as o3d
+
+    mesh = o3d.io.read_triangle_mesh(str(path))
+    if not mesh.has_triangles():
+        raise ValueError(f"{path.name} has no triangles")
+    mesh.compute_triangle_normals()
+    o3d.utility.random.seed(seed)
+    pcd = mesh.sample_points_uniformly(number_of_points=n_points, use_triangle_normal=True)
+    return np.asarray(pcd.points).copy(), np.asarray(pcd.normals).copy()
+
+
+def partial_view(
+    points: np.ndarray, normals: np.ndarray, rng: np.random.Generator, distance: float = 0.8
+) -> tuple[np.ndarray, np.ndarray]:
+    """The points facing a random camera at ``distance`` from the centre, and that camera."""
+    d = rng.normal(size=3)
+    d /= np.linalg.norm(d)
+    camera = points.mean(axis=0) + distance * d
+    facing = np.einsum("ij,ij->i", normals, camera - points) > 0
+    return points[facing], camera
+
+
+def plane_cut(points: np.ndarray, rng: np.random.Generator, keep: float = 0.7) -> np.ndarray:
+    """The points on one side of a random plane, keeping about ``keep`` of them."""
+    d = rng.normal(size=3)
+    d /= np.linalg.norm(d)
+    s = points @ d
+    return points[s <= np.quantile(s, keep)]
