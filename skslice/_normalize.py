@@ -81,11 +81,13 @@ def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
         return pca
     try:
         box = o3d.geometry.OrientedBoundingBox.create_from_points_minimal(
-            o3d.utility.Vector3dVector(points)
+            o3d.utility.Vector3dVector(np.array(points))  # open3d needs a writeable array
         )
     except RuntimeError:
         return pca
-    axes = np.asarray(box.R).T.copy()
+    # open3d's rotation is orthonormal only to about 1e-8: make it exact (polar factor)
+    u, _, vt = np.linalg.svd(np.asarray(box.R).T)
+    axes = u @ vt
     var = np.array([_sorted_sum((centred @ a) ** 2) for a in axes])
     return axes[np.argsort(-var, kind="stable")]
 
