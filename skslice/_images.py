@@ -225,6 +225,8 @@ class PersistenceImager(RecordTransformer):
                         f"X[{i}] has no diagrams; run SlicePersistence before PersistenceImager"
                     )
                 d = _as_2col_tuple(item, f"X[{i}]")
+                if not d:
+                    raise ValueError(f"X[{i}] has no diagrams; a cloud needs at least one slice")
                 for k, a in enumerate(d):
                     if not np.isfinite(a).all():
                         raise ValueError(

@@ -156,8 +156,11 @@ def normalize_cloud(
     lo, hi = proj.min(axis=0), proj.max(axis=0)
     extent = hi - lo
     cam_box = axes @ cam_c - (lo + hi) / 2
-    half = np.maximum(extent / 2, 1e-12 * max(float(extent.max()), 1e-300))
-    viewed_face = int(np.argmax(np.abs(cam_box) / half))
+    if extent.max() > 0:
+        half = np.maximum(extent / 2, 1e-12 * float(extent.max()))
+        viewed_face = int(np.argmax(np.abs(cam_box) / half))
+    else:  # a single (repeated) point: no box, the camera's direction decides
+        viewed_face = int(np.argmax(np.abs(cam_box)))
 
     # Linear part and offset of the whole map, tracked as p -> A p + t.
     A = axes * scale

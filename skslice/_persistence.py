@@ -310,6 +310,8 @@ class SlicePersistence(RecordTransformer):
                         )
                     s = item
                 s = _check_slices(s, f"X[{i}]")
+                if not s:
+                    raise ValueError(f"X[{i}] has no slices; a cloud needs at least one")
                 records.append(None)
                 slices.append(s)
         work = _Diagrams(float(self.column_width), self.method)
