@@ -52,31 +52,53 @@ def geometric_view_set(face_areas, viewed_face: int) -> str:
     return VIEW_SET_BY_RANK[rank]
 
 
-def _sorted_sum(values: np.ndarray) -> float:
-    """A sum that does not depend on the order of ``values``."""
-    return float(np.sort(values).sum())
+def _canonical_order(P: np.ndarray) -> np.ndarray:
+    """An order of the columns of ``P`` (3, n) that depends only on the set of points.
+
+    Sorted by x; when two points share an x, lexicographically by (x, y, z).
+    Equal points are interchangeable, so sums taken in this order do not
+    depend on the order of the input.
+    """
+    order = np.argsort(P[0], kind="stable")
+    xs = P[0][order]
+    if np.any(xs[1:] == xs[:-1]):
+        order = np.lexsort((P[2], P[1], P[0]))
+    return order
+
+
+def _rows_dot(A: np.ndarray, P: np.ndarray) -> np.ndarray:
+    """``A @ P`` for a (3, 3) ``A`` and a (3, n) ``P``, element by element.
+
+    Written out so that each output depends only on its own point (a BLAS
+    kernel may round a column differently depending on where it sits).
+    """
+    return np.stack([A[k, 0] * P[0] + A[k, 1] * P[1] + A[k, 2] * P[2] for k in range(3)])
 
 
 def _pca_axes(centred: np.ndarray) -> np.ndarray:
-    """Principal axes as rows, largest variance first; independent of point order."""
-    n = centred.shape[0]
+    """Principal axes as rows, largest variance first, of canonically ordered (3, n) points."""
+    n = centred.shape[1]
     cov = np.empty((3, 3))
     for i in range(3):
         for j in range(i, 3):
-            cov[i, j] = cov[j, i] = _sorted_sum(centred[:, i] * centred[:, j]) / n
+            cov[i, j] = cov[j, i] = float((centred[i] * centred[j]).sum()) / n
     evals, evecs = np.linalg.eigh(cov)
     return evecs[:, ::-1].T.copy()
 
 
 def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
-    """Axes of open3d's minimal oriented box, ordered by the variance along them."""
+    """Axes of open3d's minimal oriented box, ordered by the variance along them.
+
+    ``points`` is (n, 3); ``centred`` the same points centred, (3, n), in
+    canonical order.
+    """
     import open3d as o3d
 
-    spread = np.ptp(centred, axis=0)
+    spread = np.ptp(centred, axis=1)
     scale = float(np.max(spread)) if spread.size else 0.0
     pca = _pca_axes(centred)
     # qhull needs a full-dimensional cloud: fall back to the PCA box when flat.
-    thickness = np.ptp(centred @ pca[2])
+    thickness = np.ptp(pca[2] @ centred)
     if points.shape[0] < 4 or scale == 0.0 or thickness <= 1e-9 * scale:
         return pca
     try:
@@ -88,7 +110,7 @@ def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
     # open3d's rotation is orthonormal only to about 1e-8: make it exact (polar factor)
     u, _, vt = np.linalg.svd(np.asarray(box.R).T)
     axes = u @ vt
-    var = np.array([_sorted_sum((centred @ a) ** 2) for a in axes])
+    var = np.array([float(((_rows_dot(axes, centred)[k]) ** 2).sum()) for k in range(3)])
     return axes[np.argsort(-var, kind="stable")]
 
 
@@ -120,28 +142,36 @@ def normalize_cloud(
     >>> bool(out.points.min() == 0.0), out.viewed_face
     (True, 2)
     """
-    pts = cloud.points * scale if scale != 1.0 else cloud.points
+    # Work on (3, n) rows: reductions along contiguous rows are fast.
+    P = np.ascontiguousarray(cloud.points.T)
+    if scale != 1.0:
+        P = P * scale
     cam = cloud.camera * scale
-    n = pts.shape[0]
-    mean = np.array([_sorted_sum(pts[:, k]) for k in range(3)]) / n
-    centred = pts - mean
-    axes = _minimal_axes(pts, centred) if bounding_box == "minimal" else _pca_axes(centred)
+    n = P.shape[1]
+    # Statistics in a canonical point order, so that they do not depend on
+    # the order of the input points.
+    order = _canonical_order(P)
+    S = P[:, order]
+    mean = S.sum(axis=1) / n
+    S -= mean[:, None]
+    if bounding_box == "minimal":
+        axes = _minimal_axes(cloud.points * scale if scale != 1.0 else cloud.points, S)
+    else:
+        axes = _pca_axes(S)
     cam_c = cam - mean
 
     # Deterministic signs. z: the camera on the negative side (the authors'
     # "camera at the bottom"); x: positive third moment; y completes a
     # right-handed frame, so the map is a proper rotation.
-    proj = centred @ axes.T
     if cam_c @ axes[2] > 0:
         axes[2] = -axes[2]
-        proj[:, 2] = -proj[:, 2]
-    if _sorted_sum(proj[:, 0] ** 3) < 0:
+    if float(((axes[0] @ S) ** 3).sum()) < 0:
         axes[0] = -axes[0]
-        proj[:, 0] = -proj[:, 0]
+    centred = P - mean[:, None]
     # An occluded object: its occluded end (more boundary points) goes to +x,
     # i.e. to the last slices after the alpha rotation (a turn by pi about z).
     if cloud.boundary is not None and cloud.occluded and cloud.boundary.any():
-        x = proj[:, 0]
+        x = axes[0, 0] * centred[0] + axes[0, 1] * centred[1] + axes[0, 2] * centred[2]
         lo, hi = x.min(), x.max()
         band = occlusion_end * (hi - lo)
         b = cloud.boundary
@@ -149,11 +179,10 @@ def normalize_cloud(
         at_end = int(np.count_nonzero(b & (x >= hi - band)))
         if at_start > at_end:
             axes[0] = -axes[0]
-            proj[:, 0] = -proj[:, 0]
     axes[1] = np.cross(axes[2], axes[0])
-    proj[:, 1] = centred @ axes[1]
+    proj = _rows_dot(axes, centred)
 
-    lo, hi = proj.min(axis=0), proj.max(axis=0)
+    lo, hi = proj.min(axis=1), proj.max(axis=1)
     extent = hi - lo
     cam_box = axes @ cam_c - (lo + hi) / 2
     if extent.max() > 0:
@@ -165,23 +194,24 @@ def normalize_cloud(
     # Linear part and offset of the whole map, tracked as p -> A p + t.
     A = axes * scale
     t = -axes @ mean - lo
-    q = proj - lo
+    q = proj - lo[:, None]
     if cloud.mirror:
         flip = np.ones(3)
         if cloud.mirror in (1, 3):
             flip[0] = -1.0
         if cloud.mirror in (2, 3):
             flip[1] = -1.0
-        q = q * flip
+        q = q * flip[:, None]
         A, t = A * flip[:, None], t * flip
-        shift = q.min(axis=0)
-        q, t = q - shift, t - shift
+        shift = q.min(axis=1)
+        q, t = q - shift[:, None], t - shift
     R = _rot_y(alpha)
-    q = q @ R.T
+    q = _rows_dot(R, q)
     A, t = R @ A, R @ t
-    shift = q.min(axis=0)
-    q, t = q - shift, t - shift
-    q[:, :] = np.maximum(q, 0.0)  # no -0.0 or rounding below zero
+    shift = q.min(axis=1)
+    q, t = q - shift[:, None], t - shift
+    np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
+    q = q.T  # (n, 3), a view of the (3, n) rows
 
     transform = np.eye(4)
     transform[:3, :3], transform[:3, 3] = A, t

@@ -120,15 +120,28 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
         col, _ = _column_births(xy[:, 0], column_width)
         n_cols = int(col.max()) + 1
         key = slice_id * n_cols + col
-        order = np.argsort(key)
-        key = key[order]
-        y = xy[order, 1]
-        starts = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
-        pers = np.maximum.reduceat(y, starts) - np.minimum.reduceat(y, starts)
-        keep = pers > 0
-        gkey = key[starts][keep]
+        y = xy[:, 1]
+        n_keys = n_slices * n_cols
+        if n_keys <= 4 * key.size + 65536:
+            # dense keys: per-column extremes by unbuffered scatter, no sort
+            ymax = np.full(n_keys, -np.inf)
+            ymin = np.full(n_keys, np.inf)
+            np.maximum.at(ymax, key, y)
+            np.minimum.at(ymin, key, y)
+            pers = ymax - ymin  # -inf for empty columns
+            gkey = np.flatnonzero(pers > 0)
+            pers = pers[gkey]
+        else:  # very sparse keys: group by sorting
+            order = np.argsort(key)
+            key = key[order]
+            y = y[order]
+            starts = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
+            pers = np.maximum.reduceat(y, starts) - np.minimum.reduceat(y, starts)
+            keep = pers > 0
+            gkey = key[starts][keep]
+            pers = pers[keep]
         birth = (gkey % n_cols + 1) * column_width
-        dgm = np.column_stack([birth, birth + pers[keep]])
+        dgm = np.column_stack([birth, birth + pers])
         per_slice = np.bincount(gkey // n_cols, minlength=n_slices)
         diagrams = np.split(dgm, np.cumsum(per_slice)[:-1])
     out, at = [], 0

@@ -34,17 +34,22 @@ def slice_cloud(points: np.ndarray, thickness: float, empty: str = "keep") -> tu
     >>> [s.shape[0] for s in slice_cloud(pts, 0.04, empty="drop")]
     [1, 1, 1]
     """
-    lo = points.min(axis=0)
-    rel = points - lo if lo.any() else points
-    n_slices = int(np.floor(rel[:, 2].max() / thickness)) + 1
+    P = points.T  # (3, n) rows: reductions along contiguous rows are fast
+    if not P.flags.c_contiguous:
+        P = np.ascontiguousarray(P)
+    lo = P.min(axis=1)
+    z = P[2] - lo[2] if lo[2] else P[2]
+    n_slices = int(np.floor(z.max() / thickness)) + 1
     if n_slices > MAX_SLICES:
         raise ValueError(
-            f"thickness {thickness!r} cuts a cloud of height {rel[:, 2].max():.4g} into "
+            f"thickness {thickness!r} cuts a cloud of height {z.max():.4g} into "
             f"{n_slices} slices (more than {MAX_SLICES}); is the cloud in metres?"
         )
-    idx = np.floor(rel[:, 2] / thickness).astype(np.int64)
-    order = np.argsort(idx, kind="stable")
-    xy = np.ascontiguousarray(rel[order, :2])
+    idx = np.floor(z / thickness).astype(np.int16)  # MAX_SLICES < 2**15
+    order = np.argsort(idx, kind="stable")  # a radix sort for 16-bit keys
+    xy = np.empty((P.shape[1], 2))
+    for k in range(2):
+        xy[:, k] = P[k, order] - lo[k] if lo[k] else P[k, order]
     counts = np.bincount(idx, minlength=int(idx.max()) + 1)
     if empty == "drop":
         counts = counts[counts > 0]
