@@ -43,11 +43,12 @@ def pixel_edges(lo: float, hi: float, pixel_size: float) -> np.ndarray:
 def _axis_mass(edges: np.ndarray, centres: np.ndarray, sd: float) -> np.ndarray:
     """Mass of N(centre, sd^2) in each interval between edges: (n_points, n_pixels)."""
     z = (edges[None, :] - centres[:, None]) / sd
-    # right of the mean, differences of the upper tail keep their precision
-    lower, upper = ndtr(z), ndtr(-z)
-    return np.where(
-        z[:, :-1] >= 0, upper[:, :-1] - upper[:, 1:], lower[:, 1:] - lower[:, :-1]
-    )
+    # one tail evaluation per edge; right of the mean, differences of the upper
+    # tail keep their precision, left of it those of the lower tail
+    tail = ndtr(-np.abs(z))
+    right = z >= 0
+    lower = np.where(right, 1.0 - tail, tail)
+    return np.where(right[:, :-1], tail[:, :-1] - tail[:, 1:], lower[:, 1:] - lower[:, :-1])
 
 
 def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.ndarray:
@@ -66,7 +67,9 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     pts = np.concatenate([d for d in diagrams if d.shape[0]], axis=0)
     birth, pers = pts[:, 0], pts[:, 1] - pts[:, 0]
     w = weight(birth, pers)
-    mb = _axis_mass(b_edges, birth, bandwidth) * w[:, None]
+    # births repeat (they lie on the column grid): one row per distinct birth
+    ub, inv = np.unique(birth, return_inverse=True)
+    mb = _axis_mass(b_edges, ub, bandwidth)[inv] * w[:, None]
     mp = _axis_mass(p_edges, pers, bandwidth)
     # pad to (n_diagrams, max_points, n_pixels) and contract the point axis
     m = int(sizes.max())
