@@ -277,7 +277,7 @@ class PersistenceImager(RecordTransformer):
         Returns
         -------
         batch : DescriptorBatch
-            ``np.asarray(batch)`` is the (n_clouds, n_slices_ * n_pixels)
+            ``np.asarray(batch)`` is the ``(n_clouds, n_slices_ * n_pixels)``
             feature matrix; the batch also carries each cloud's observed slice
             count and view information.
         """
