@@ -1,0 +1,506 @@
+"""Synthetic cluttered table-top scenes like OCID's, with ground truth."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from scipy.spatial import ConvexHull, QhullError
+from scipy.spatial.transform import Rotation
+from sklearn.utils import check_random_state
+
+from .._camera import Intrinsics
+
+__all__ = ["Scene", "SceneObject", "make_cluttered_scenes", "resting_poses"]
+
+TABLE_LABEL = 2
+BACKGROUND_LABEL = 1
+FIRST_OBJECT_LABEL = 3
+
+
+@dataclass(frozen=True)
+class SceneObject:
+    """Ground truth of one object of a synthetic scene.
+
+    Attributes
+    ----------
+    label_id : int
+        Its instance id in the scene's ``labels``.
+    name : str
+        The key of its mesh.
+    pose : ndarray of shape (4, 4)
+        Mesh frame to camera frame (metres; camera looking along +z).
+    hidden_fraction : float
+        ``1 - visible_pixels / full_pixels``: the share of the object hidden by
+        other objects or cut off by the image border.
+    visible_pixels : int
+        Pixels of the object in the scene.
+    full_pixels : int
+        Pixels it would cover if it were alone, on an image without borders.
+    """
+
+    label_id: int
+    name: str
+    pose: np.ndarray = field(repr=False)
+    hidden_fraction: float
+    visible_pixels: int
+    full_pixels: int
+
+
+@dataclass(frozen=True, eq=False)
+class Scene:
+    """A synthetic frame under OCID's conventions, and its ground truth.
+
+    Attributes
+    ----------
+    depth : ndarray of shape (height, width), uint16
+        Millimetres along the optical axis, 0 = no reading.
+    labels : ndarray of shape (height, width), uint16
+        0 no depth, 1 background (the floor beyond the table), 2 table, objects
+        from 3.
+    rgb : ndarray of shape (height, width, 3), uint8, or None
+        Flat-coloured Lambertian shading, when asked for.
+    intrinsics : Intrinsics
+        The camera.
+    objects : tuple of SceneObject
+        Ground truth, one per placed object (an object entirely out of view has
+        ``visible_pixels == 0``).
+    camera_pose : ndarray of shape (4, 4)
+        Camera frame to table frame (table top at z = 0, z up).
+    ignore : tuple of int
+        The label ids that are not objects, ``(0, 1, 2)``.
+    """
+
+    depth: np.ndarray = field(repr=False)
+    labels: np.ndarray = field(repr=False)
+    rgb: np.ndarray | None = field(repr=False)
+    intrinsics: Intrinsics
+    objects: tuple
+    camera_pose: np.ndarray = field(repr=False)
+    ignore: tuple = (0, 1, 2)
+
+    @property
+    def camera_height(self) -> float:
+        """Distance of the camera above the table plane, metres."""
+        return float(self.camera_pose[2, 3])
+
+    @property
+    def camera_tilt(self) -> float:
+        """Angle between the optical axis and the table normal, degrees."""
+        return float(np.degrees(np.arccos(np.clip(-self.camera_pose[2, 2], -1.0, 1.0))))
+
+
+# -- meshes and their resting poses ------------------------------------------------------------
+def _mesh_arrays(mesh: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
+    try:
+        import open3d as o3d
+    except ImportError:  # pragma: no cover
+        o3d = None
+    if o3d is not None and isinstance(mesh, o3d.t.geometry.TriangleMesh):
+        mesh = mesh.to_legacy()
+    if not (hasattr(mesh, "vertices") and hasattr(mesh, "triangles")):
+        raise TypeError(
+            f"mesh {name!r} must be an open3d TriangleMesh, got {type(mesh).__name__}"
+        )
+    v = np.asarray(mesh.vertices, dtype=np.float64)
+    t = np.asarray(mesh.triangles, dtype=np.int64)
+    if v.shape[0] < 4 or t.shape[0] < 4:
+        raise ValueError(
+            f"mesh {name!r} has {v.shape[0]} vertices and {t.shape[0]} triangles; "
+            "a solid needs at least 4 of each"
+        )
+    if not np.isfinite(v).all():
+        raise ValueError(f"mesh {name!r} has non-finite vertex coordinates")
+    if t.min() < 0 or t.max() >= v.shape[0]:
+        raise ValueError(f"mesh {name!r} has triangle indices outside its vertex list")
+    return v, t
+
+
+def _hull_centroid(hull: ConvexHull) -> np.ndarray:
+    """Centre of mass of the solid convex hull (uniform density)."""
+    pts = hull.points
+    ref = pts[hull.vertices].mean(axis=0)
+    tri = pts[hull.simplices]
+    vol = np.abs(np.einsum("ij,ij->i", tri[:, 0] - ref, np.cross(tri[:, 1] - ref,
+                                                              tri[:, 2] - ref))) / 6.0
+    cen = (tri.sum(axis=1) + ref) / 4.0
+    return (vol[:, None] * cen).sum(axis=0) / vol.sum()
+
+
+def resting_poses(
+    mesh: Any, *, angle_tol: float = 5.0, name: str = "mesh"
+) -> list[tuple[np.ndarray, float]]:
+    """Stable resting poses of a mesh on a plane, from the faces of its convex hull.
+
+    Hull facets whose normals agree within ``angle_tol`` degrees form one
+    candidate face. A face is stable when the projection of the hull's centre
+    of mass falls strictly inside the convex hull of the contact points (hull
+    vertices within 2 mm, or 1 % of the mesh's size, of the face's plane). The
+    weight of a pose is the area of its face (large faces are landed on more
+    often) — a drop-simulation-free heuristic.
+
+    Parameters
+    ----------
+    mesh : open3d.geometry.TriangleMesh
+        The mesh.
+    angle_tol : float, default=5.0
+        Normal tolerance for merging hull facets into one face, degrees.
+    name : str, default="mesh"
+        The mesh's name, for error messages.
+
+    Returns
+    -------
+    poses : list of (ndarray of shape (3, 3), float)
+        Rotations that put each stable face down (its outward normal along -z),
+        with normalised weights, heaviest first.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice.datasets._scenes import resting_poses
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.2, 0.1, 0.05)
+    >>> poses = resting_poses(box)
+    >>> len(poses), round(sum(w for _, w in poses), 6)
+    (6, 1.0)
+    """
+    v, _ = _mesh_arrays(mesh, name)
+    try:
+        hull = ConvexHull(v)
+    except QhullError as exc:
+        raise ValueError(f"mesh {name!r} is flat or degenerate: {exc}".split("\n")[0]) from None
+    com = _hull_centroid(hull)
+    hv = v[hull.vertices]
+    size = float(np.linalg.norm(v.max(axis=0) - v.min(axis=0)))
+    tri = v[hull.simplices]
+    areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
+    normals = hull.equations[:, :3]
+    cos_tol = np.cos(np.radians(angle_tol))
+    groups: list[list] = []  # [normal_sum, area]
+    for i in np.argsort(-areas):
+        n = normals[i]
+        for g in groups:
+            if g[0] @ n / np.linalg.norm(g[0]) > cos_tol:
+                g[0] = g[0] + areas[i] * n
+                g[1] += areas[i]
+                break
+        else:
+            groups.append([areas[i] * n, areas[i]])
+    tol = max(0.002, 0.01 * size)
+    poses = []
+    for nsum, area in groups:
+        n = nsum / np.linalg.norm(nsum)
+        h = hv @ n
+        contact = hv[h >= h.max() - tol]
+        if contact.shape[0] < 3:
+            continue
+        e1 = np.cross(n, [1.0, 0.0, 0.0])
+        if np.linalg.norm(e1) < 0.1:
+            e1 = np.cross(n, [0.0, 1.0, 0.0])
+        e1 /= np.linalg.norm(e1)
+        e2 = np.cross(n, e1)
+        c2 = np.stack([contact @ e1, contact @ e2], axis=1)
+        try:
+            chull = ConvexHull(c2)
+        except QhullError:
+            continue
+        p = np.array([com @ e1, com @ e2])
+        if np.all(chull.equations[:, :2] @ p + chull.equations[:, 2] < -1e-4):
+            rot, _ = Rotation.align_vectors([[0.0, 0.0, -1.0]], [n])
+            poses.append((rot.as_matrix(), float(area)))
+    if not poses:  # nothing stable found (odd mesh): rest it on its own base
+        poses = [(np.eye(3), 1.0)]
+    total = sum(w for _, w in poses)
+    poses = [(r, w / total) for r, w in poses]
+    poses.sort(key=lambda rw: -rw[1])
+    return poses
+
+
+# -- placement ---------------------------------------------------------------------------------
+def _polygon(xy: np.ndarray) -> np.ndarray:
+    hull = ConvexHull(xy)
+    return xy[hull.vertices]
+
+
+def _separated(a: np.ndarray, b: np.ndarray, gap: float) -> bool:
+    """Whether convex polygons ``a`` and ``b`` are at least ``gap`` apart (separating axes)."""
+    for poly in (a, b):
+        edges = np.roll(poly, -1, axis=0) - poly
+        axes = np.stack([edges[:, 1], -edges[:, 0]], axis=1)
+        axes /= np.linalg.norm(axes, axis=1, keepdims=True)
+        pa, pb = a @ axes.T, b @ axes.T
+        sep = np.maximum(pb.min(axis=0) - pa.max(axis=0), pa.min(axis=0) - pb.max(axis=0))
+        if np.any(sep >= gap):
+            return True
+    return False
+
+
+def _look_at(position: np.ndarray, forward: np.ndarray, roll: float) -> np.ndarray:
+    f = forward / np.linalg.norm(forward)
+    x = np.cross(f, [0.0, 0.0, 1.0])
+    x /= np.linalg.norm(x)
+    y = np.cross(f, x)
+    c, s = np.cos(roll), np.sin(roll)
+    x, y = c * x + s * y, -s * x + c * y
+    pose = np.eye(4)
+    pose[:3, :3] = np.stack([x, y, f], axis=1)
+    pose[:3, 3] = position
+    return pose
+
+
+def _n_range(n_objects: Any) -> tuple[int, int]:
+    if isinstance(n_objects, (int, np.integer)):
+        lo = hi = int(n_objects)
+    else:
+        try:
+            lo, hi = (int(x) for x in n_objects)
+        except (TypeError, ValueError):
+            raise TypeError(
+                f"n_objects must be an int or a (min, max) pair, got {n_objects!r}"
+            ) from None
+    if lo < 1 or hi < lo:
+        raise ValueError(f"n_objects must satisfy 1 <= min <= max, got {n_objects!r}")
+    return lo, hi
+
+
+def make_cluttered_scenes(
+    meshes: dict,
+    n_scenes: int,
+    n_objects: int | tuple[int, int] = (2, 10),
+    *,
+    random_state: Any = None,
+    intrinsics: Intrinsics | None = None,
+    noise: Any = None,
+    camera_height: tuple[float, float] = (0.95, 1.10),
+    camera_tilt: tuple[float, float] = (25.0, 35.0),
+    min_gap: float = 0.005,
+    rgb: bool = False,
+    pad: int = 200,
+) -> list[Scene]:
+    """Synthetic table-top scenes like OCID's: depth, instance labels and ground truth.
+
+    Each scene places ``n_objects`` meshes (distinct when there are enough) on a
+    table top, each in a stable resting pose (:func:`resting_poses`: on any
+    stable face of its convex hull, not only upright) with a random yaw, packed
+    closely: every new object goes to the feasible spot, of 64 random spots
+    around the objects already placed, nearest the cluster's centre, at least
+    ``min_gap`` from every other footprint, so that objects hide each other.
+    The camera looks at the cluster from ``camera_height`` metres above the
+    table, its optical axis ``camera_tilt`` degrees from the table normal, at a
+    random azimuth, with a roll of up to ±5° and the aim point jittered by up
+    to 3 cm. Depth and labels come from one open3d raycasting scene holding all
+    the meshes, a finite table (label 2) and a floor 0.75 m below it
+    (label 1, "background"); rays that hit nothing get depth 0 and label 0.
+    The hidden fraction of an object is ``1 - visible / alone``, where
+    ``alone`` counts the pixels the object covers when rendered by itself on
+    an image extended by ``pad`` pixels on every side (so that parts cut off by
+    the image border count as hidden).
+
+    Parameters
+    ----------
+    meshes : dict of str to open3d.geometry.TriangleMesh
+        The objects, in metres.
+    n_scenes : int
+        Number of scenes.
+    n_objects : int or (int, int), default=(2, 10)
+        Objects per scene, or the inclusive range it is drawn from.
+    random_state : int, RandomState or None, default=None
+        Seed; the same seed and meshes give the same scenes.
+    intrinsics : Intrinsics, default=None
+        The camera; None means OCID's.
+    noise : None
+        Sensor noise. Not implemented yet: anything but None raises
+        NotImplementedError.
+    camera_height : (float, float), default=(0.95, 1.10)
+        Range of the camera's height above the table, metres.
+    camera_tilt : (float, float), default=(25.0, 35.0)
+        Range of the angle between optical axis and table normal, degrees.
+    min_gap : float, default=0.005
+        Smallest distance between two objects' footprints, metres.
+    rgb : bool, default=False
+        Also render a flat-shaded colour image.
+    pad : int, default=200
+        Border added around the image when counting an object's full pixels.
+
+    Returns
+    -------
+    scenes : list of Scene
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.1, 0.06, 0.04),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> K = Intrinsics(fx=120.0, fy=120.0, cx=79.5, cy=59.5, width=160, height=120)
+    >>> scene, = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=0, intrinsics=K)
+    >>> scene.depth.shape, sorted(o.label_id for o in scene.objects)
+    ((120, 160), [3, 4])
+    >>> 0.9 < scene.camera_height < 1.15
+    True
+    """
+    import open3d as o3d
+
+    if noise is not None:
+        raise NotImplementedError(
+            "depth noise is not implemented in make_cluttered_scenes yet (it waits for "
+            "skslice._render.DepthNoise); pass noise=None"
+        )
+    if not isinstance(meshes, dict) or not meshes:
+        raise TypeError("meshes must be a non-empty dict of name -> open3d TriangleMesh")
+    if int(n_scenes) != n_scenes or n_scenes < 0:
+        raise ValueError(f"n_scenes must be a non-negative integer, got {n_scenes!r}")
+    lo, hi = _n_range(n_objects)
+    if intrinsics is None:
+        intrinsics = Intrinsics.ocid()
+    if not isinstance(intrinsics, Intrinsics):
+        raise TypeError(f"intrinsics must be a skslice.Intrinsics or None, got {intrinsics!r}")
+    for nm, rng_ in (("camera_height", camera_height), ("camera_tilt", camera_tilt)):
+        a, b = rng_
+        if not (0 <= a <= b):
+            raise ValueError(f"{nm} must be a (min, max) range of non-negative numbers")
+    if not camera_tilt[1] < 80:
+        raise ValueError("camera_tilt must stay below 80 degrees to see the table")
+    rng = check_random_state(random_state)
+    names = sorted(meshes)
+    info = {}
+    for nm in names:
+        v, t = _mesh_arrays(meshes[nm], nm)
+        hull_v = v[ConvexHull(v).vertices]
+        info[nm] = (v, t.astype(np.uint32), hull_v, resting_poses(meshes[nm], name=nm))
+    K = intrinsics
+    h, w = K.height, K.width
+    rays_cam = K.pixel_rays().reshape(-1, 3)
+    Kp = Intrinsics(fx=K.fx, fy=K.fy, cx=K.cx + pad, cy=K.cy + pad,
+                    width=w + 2 * pad, height=h + 2 * pad)
+    rays_pad = Kp.pixel_rays().reshape(-1, 3)
+    scenes = []
+    for _ in range(int(n_scenes)):
+        n = int(rng.randint(lo, hi + 1))
+        chosen = list(rng.choice(names, n, replace=n > len(names)))
+        placed = []  # (name, R, t, polygon, radius)
+        for nm in chosen:
+            v, _, hull_v, poses = info[nm]
+            k = rng.choice(len(poses), p=[wt for _, wt in poses])
+            yaw = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix()
+            R = yaw @ poses[k][0]
+            hv = hull_v @ R.T
+            base = np.array([*(hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2,
+                             hv[:, 2].min()])
+            poly0 = _polygon(hv[:, :2] - base[:2])
+            radius = float(np.linalg.norm(poly0, axis=1).max())
+            if not placed:
+                pos = rng.uniform(-0.02, 0.02, 2)
+            else:
+                centre = np.mean([p[2][:2] for p in placed], axis=0)
+                pos = None
+                for attempt in range(20):
+                    j = rng.randint(len(placed))
+                    ang = rng.uniform(0, 2 * np.pi, 64)
+                    reach = (placed[j][4] + radius) * rng.uniform(0.3, 1.0, 64) * (
+                        1 + 0.25 * attempt)
+                    cand = placed[j][2][:2] + reach[:, None] * np.stack(
+                        [np.cos(ang), np.sin(ang)], axis=1)
+                    order = np.argsort(np.linalg.norm(cand - centre, axis=1))
+                    for c in cand[order]:
+                        if all(_separated(poly0 + c, p[3], min_gap) for p in placed):
+                            pos = c
+                            break
+                    if pos is not None:
+                        break
+                if pos is None:
+                    continue
+            t = np.array([pos[0], pos[1], 0.0]) - base
+            placed.append((nm, R, np.array([pos[0], pos[1], 0.0]), poly0 + pos, radius, t))
+        # -- camera
+        cluster = np.mean([p[2] for p in placed], axis=0)
+        target = cluster + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
+        tilt = np.radians(rng.uniform(*camera_tilt))
+        height = rng.uniform(*camera_height)
+        az = rng.uniform(0, 2 * np.pi)
+        roll = np.radians(rng.uniform(-5, 5))
+        fwd = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), -np.cos(tilt)])
+        cam = target - fwd * height / np.cos(tilt)
+        cam_pose = _look_at(cam, fwd, roll)
+        Rwc, cpos = cam_pose[:3, :3], cam_pose[:3, 3]
+        # -- the scene: objects, table, floor
+        scene = o3d.t.geometry.RaycastingScene()
+        obj_v = []
+        for nm, R, _, _, _, t in placed:
+            v, tri, _, _ = info[nm]
+            vw = (v @ R.T + t).astype(np.float32)
+            obj_v.append(vw)
+            scene.add_triangles(o3d.core.Tensor(vw), o3d.core.Tensor(tri))
+        tw, td = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.0)
+        tc = cluster[:2] + rng.uniform(-0.1, 0.1, 2)
+        tyaw = rng.uniform(0, np.pi)
+        ex = np.array([np.cos(tyaw), np.sin(tyaw)]) * tw / 2
+        ey = np.array([-np.sin(tyaw), np.cos(tyaw)]) * td / 2
+        corners = np.array([tc - ex - ey, tc + ex - ey, tc + ex + ey, tc - ex + ey])
+        quad = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
+        scene.add_triangles(
+            o3d.core.Tensor(np.c_[corners, np.zeros(4)].astype(np.float32)),
+            o3d.core.Tensor(quad))
+        fl = np.array([[-10, -10, -0.75], [10, -10, -0.75], [10, 10, -0.75], [-10, 10, -0.75]])
+        scene.add_triangles(o3d.core.Tensor((fl + np.r_[cluster[:2], 0]).astype(np.float32)),
+                            o3d.core.Tensor(quad))
+        n_obj = len(placed)
+        dirs = rays_cam @ Rwc.T
+        rays = np.concatenate([np.broadcast_to(cpos, dirs.shape), dirs], axis=1)
+        hit = scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
+        th = hit["t_hit"].numpy().reshape(h, w).astype(np.float64)
+        gid = hit["geometry_ids"].numpy().reshape(h, w).astype(np.int64)
+        ok = np.isfinite(th) & (th > 0) & (th < 60.0)
+        lut = np.r_[np.arange(FIRST_OBJECT_LABEL, FIRST_OBJECT_LABEL + n_obj),
+                    TABLE_LABEL, BACKGROUND_LABEL]
+        labels = np.zeros((h, w), dtype=np.uint16)
+        labels[ok] = lut[gid[ok]]
+        depth = np.zeros((h, w), dtype=np.uint16)
+        depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
+        labels[ok & (depth == 0)] = 0
+        image = None
+        if rgb:
+            nrm = hit["primitive_normals"].numpy().reshape(h, w, 3)
+            d = dirs.reshape(h, w, 3)
+            d = d / np.linalg.norm(d, axis=2, keepdims=True)
+            shade = np.where(ok, 0.3 + 0.7 * np.abs((nrm * d).sum(axis=2)), 0.0)
+            palette = np.array([[0, 0, 0], [90, 90, 110], [170, 150, 120]]
+                               + [[(53 * i) % 200 + 55, (97 * i) % 200 + 55,
+                                   (151 * i) % 200 + 55] for i in range(3, 256)],
+                               dtype=np.float64)
+            image = (palette[np.minimum(labels, 255)] * shade[:, :, None]).astype(np.uint8)
+        # -- ground truth: each object alone, on the padded image
+        Tcw = np.linalg.inv(cam_pose)
+        objs = []
+        for k, (nm, R, _, _, _, t) in enumerate(placed):
+            lid = FIRST_OBJECT_LABEL + k
+            visible = int((labels == lid).sum())
+            pc = (obj_v[k] - cpos) @ Rwc  # camera frame
+            full = 0
+            if np.all(pc[:, 2] > 1e-3):
+                uv = Kp.project(pc)
+                u0, v0 = np.floor(uv.min(axis=0)).astype(int) - 1
+                u1, v1 = np.ceil(uv.max(axis=0)).astype(int) + 1
+                u0, v0 = max(u0, 0), max(v0, 0)
+                u1, v1 = min(u1, Kp.width - 1), min(v1, Kp.height - 1)
+                if u1 >= u0 and v1 >= v0:
+                    idx = (np.arange(v0, v1 + 1)[:, None] * Kp.width
+                           + np.arange(u0, u1 + 1)[None, :]).ravel()
+                    d = rays_pad[idx] @ Rwc.T
+                    alone = o3d.t.geometry.RaycastingScene()
+                    alone.add_triangles(o3d.core.Tensor(obj_v[k]),
+                                        o3d.core.Tensor(info[nm][1]))
+                    r = np.concatenate([np.broadcast_to(cpos, d.shape), d], axis=1)
+                    ta = alone.cast_rays(o3d.core.Tensor(r.astype(np.float32)))["t_hit"].numpy()
+                    full = int(np.isfinite(ta).sum())
+            full = max(full, visible)
+            hidden = 1.0 - visible / full if full > 0 else 1.0
+            Two = np.eye(4)
+            Two[:3, :3], Two[:3, 3] = R, t
+            objs.append(SceneObject(label_id=lid, name=str(nm), pose=Tcw @ Two,
+                                    hidden_fraction=float(hidden), visible_pixels=visible,
+                                    full_pixels=full))
+        scenes.append(Scene(depth=depth, labels=labels, rgb=image, intrinsics=K,
+                            objects=tuple(objs), camera_pose=cam_pose))
+    return scenes
