@@ -139,7 +139,7 @@ def test_rgb_and_errors():
     (s,) = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=0, intrinsics=K, rgb=True)
     assert s.rgb.shape == (240, 320, 3) and s.rgb.dtype == np.uint8
     assert s.rgb[s.labels == 0].max(initial=0) == 0 and s.rgb[s.labels == 2].max() > 0
-    with pytest.raises(NotImplementedError, match="noise"):
+    with pytest.raises(TypeError, match="DepthNoise"):
         make_cluttered_scenes(meshes, 1, noise=0.01)
     with pytest.raises(TypeError, match="mesh 'x'"):
         make_cluttered_scenes({"x": np.zeros((4, 3))}, 1)
@@ -148,6 +148,25 @@ def test_rgb_and_errors():
     with pytest.raises(ValueError, match="n_objects"):
         make_cluttered_scenes(meshes, 1, n_objects=(5, 2))
     assert make_cluttered_scenes(meshes, 0) == []
+
+
+def test_noise():
+    from skslice import DepthNoise
+
+    meshes = simple_meshes()
+    clean = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K)
+    noisy = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K,
+                                  noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5))
+    again = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K,
+                                  noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5))
+    for c, n, a in zip(clean, noisy, again):
+        np.testing.assert_array_equal(n.depth, a.depth)
+        both = (c.depth > 0) & (n.depth > 0)
+        diff = n.depth[both].astype(float) - c.depth[both]
+        assert 0 < np.abs(diff).mean() < 10  # millimetres
+        assert (n.depth == 0).sum() > (c.depth == 0).sum()
+        assert np.all((n.depth == 0) == (n.labels == 0))
+        assert [o.hidden_fraction for o in c.objects] == [o.hidden_fraction for o in n.objects]
 
 
 @pytest.mark.slow

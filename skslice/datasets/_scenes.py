@@ -35,7 +35,7 @@ class SceneObject:
         ``1 - visible_pixels / full_pixels``: the share of the object hidden by
         other objects or cut off by the image border.
     visible_pixels : int
-        Pixels of the object in the scene.
+        Pixels of the object in the scene (in the clean rendering, before noise).
     full_pixels : int
         Pixels it would cover if it were alone, on an image without borders.
     """
@@ -308,9 +308,11 @@ def make_cluttered_scenes(
         Seed; the same seed and meshes give the same scenes.
     intrinsics : Intrinsics, default=None
         The camera; None means OCID's.
-    noise : None
-        Sensor noise. Not implemented yet: anything but None raises
-        NotImplementedError.
+    noise : DepthNoise, default=None
+        Sensor noise (:class:`skslice.DepthNoise`), applied to the rendered
+        depth with the surfaces' normals; pixels it drops get depth 0 and
+        label 0. The ground truth (hidden fraction, visible pixels) describes
+        the clean rendering: dropouts are not occlusion.
     camera_height : (float, float), default=(0.95, 1.10)
         Range of the camera's height above the table, metres.
     camera_tilt : (float, float), default=(25.0, 35.0)
@@ -342,11 +344,10 @@ def make_cluttered_scenes(
     """
     import open3d as o3d
 
-    if noise is not None:
-        raise NotImplementedError(
-            "depth noise is not implemented in make_cluttered_scenes yet (it waits for "
-            "skslice._render.DepthNoise); pass noise=None"
-        )
+    from .._render import DepthNoise
+
+    if noise is not None and not isinstance(noise, DepthNoise):
+        raise TypeError(f"noise must be a skslice.DepthNoise or None, got {noise!r}")
     if not isinstance(meshes, dict) or not meshes:
         raise TypeError("meshes must be a non-empty dict of name -> open3d TriangleMesh")
     if int(n_scenes) != n_scenes or n_scenes < 0:
@@ -456,6 +457,12 @@ def make_cluttered_scenes(
                     TABLE_LABEL, BACKGROUND_LABEL]
         labels = np.zeros((h, w), dtype=np.uint16)
         labels[ok] = lut[gid[ok]]
+        clean_labels = labels
+        if noise is not None:
+            nrm_c = hit["primitive_normals"].numpy().reshape(h, w, 3) @ Rwc
+            th, ok = noise(np.where(ok, th, 0.0), ok, normals=nrm_c, intrinsics=K,
+                           random_state=int(rng.randint(2**31 - 1)))
+            labels = np.where(ok, labels, 0).astype(np.uint16)
         depth = np.zeros((h, w), dtype=np.uint16)
         depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
         labels[ok & (depth == 0)] = 0
@@ -475,7 +482,7 @@ def make_cluttered_scenes(
         objs = []
         for k, (nm, R, _, _, _, t) in enumerate(placed):
             lid = FIRST_OBJECT_LABEL + k
-            visible = int((labels == lid).sum())
+            visible = int((clean_labels == lid).sum())
             pc = (obj_v[k] - cpos) @ Rwc  # camera frame
             full = 0
             if np.all(pc[:, 2] > 1e-3):
