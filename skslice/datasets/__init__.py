@@ -1,6 +1,18 @@
 """Data for skslice: bundled meshes, training views, the OCID reader, synthetic scenes."""
 
 from ._meshes import BUNDLED_MESHES, load_meshes
+from ._ocid import OCIDFrame, read_ocid, write_ocid
+from ._scenes import Scene, SceneObject, make_cluttered_scenes
 from ._training import make_training_views
 
-__all__: list[str] = ["BUNDLED_MESHES", "load_meshes", "make_training_views"]
+__all__: list[str] = [
+    "BUNDLED_MESHES",
+    "OCIDFrame",
+    "Scene",
+    "SceneObject",
+    "load_meshes",
+    "make_cluttered_scenes",
+    "make_training_views",
+    "read_ocid",
+    "write_ocid",
+]
