@@ -11,7 +11,12 @@ from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 from ._descriptor import DescriptorBatch
 from ._images import PersistenceImager
-from ._library import ObjectUnityLibrary, candidate_view_sets, default_estimator
+from ._library import (
+    ObjectUnityLibrary,
+    candidate_view_sets,
+    default_estimator,
+    published_estimator,
+)
 from ._normalize import ViewNormalizer, geometric_view_set
 from ._persistence import SliceDiagrams, SlicePersistence
 from ._pipeline import slicing_pipeline
@@ -35,6 +40,7 @@ __all__ = [
     "candidate_view_sets",
     "default_estimator",
     "geometric_view_set",
+    "published_estimator",
     "render_view",
     "slicing_pipeline",
     "viewpoint_grid",

@@ -15,6 +15,8 @@ import numpy as np
 from joblib import Parallel, delayed
 from sklearn.base import BaseEstimator, ClassifierMixin, _fit_context, clone
 from sklearn.calibration import CalibratedClassifierCV
+from sklearn.decomposition import PCA
+from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
@@ -24,24 +26,51 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._descriptor import DescriptorBatch
 
-__all__ = ["ObjectUnityLibrary", "candidate_view_sets", "default_estimator"]
+__all__ = [
+    "ObjectUnityLibrary",
+    "candidate_view_sets",
+    "default_estimator",
+    "published_estimator",
+]
 
 ALL_VIEWS = "all"
 
 
 def default_estimator():
+    """skslice's default classifier: gradient-boosted trees on the projected slices.
+
+    ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``, used by
+    :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
+    probabilities come from a log-loss fit. See the Notes of
+    :class:`ObjectUnityLibrary` for the measurement against
+    :func:`published_estimator`.
+
+    Returns
+    -------
+    estimator : HistGradientBoostingClassifier
+
+    Examples
+    --------
+    >>> from skslice import default_estimator
+    >>> default_estimator().max_iter
+    100
+    """
+    return HistGradientBoostingClassifier(max_iter=100, random_state=0)
+
+
+def published_estimator():
     """The authors' classifier: scaling, then an RBF SVM calibrated by sigmoid, cv=3.
 
     Returns
     -------
     estimator : Pipeline
         ``StandardScaler() -> CalibratedClassifierCV(SVC(gamma="auto"),
-        method="sigmoid", cv=3)``.
+        method="sigmoid", cv=3)`` (DESIGN.md §2).
 
     Examples
     --------
-    >>> from skslice import default_estimator
-    >>> default_estimator().steps[-1][0]
+    >>> from skslice import published_estimator
+    >>> published_estimator().steps[-1][0]
     'calibratedclassifiercv'
     """
     return make_pipeline(
@@ -143,11 +172,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     ----------
     estimator : estimator object, default=None
         A classifier with ``predict_proba``; None uses :func:`default_estimator`
-        (the authors' calibrated RBF SVM).
-    view_sets : "auto", None or list of str, default="auto"
-        "auto": one set per view-set name found in the training samples (one
-        set of all samples when they have none); None: a single
-        view-independent set of all samples (the ablation); a list: those sets.
+        (gradient-boosted trees). :func:`published_estimator` is the authors'
+        calibrated RBF SVM (use it with ``slice_components=None``).
+    view_sets : "auto", None or list of str, default=None
+        None: a single view-independent set of all samples (measured best, see
+        Notes); "auto": one set per view-set name found in the training
+        samples, as published (one set of all samples when they have none); a
+        list: those sets.
     area_tolerance : float, default=0.2
         Relative tolerance for equal face areas in the view-set rule.
     slice_rule : {"occlusion", "observed", "full"}, default="occlusion"
@@ -160,6 +191,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     pad_value : float, default=1.0
         For plain 2-D feature arrays only: the padding value, from which the
         observed slice count of a row is read.
+    slice_components : int, default=16
+        When set, every slice image is first projected on this many principal
+        components, learned once from the observed (unpadded) slices of the
+        training samples and shared by all models; a descriptor of ``K``
+        slices then has ``K * slice_components`` features. None keeps the
+        images as they are (the published method).
+    max_pca_samples : int, default=20000
+        At most this many slice images (evenly spaced) fit the slice PCA.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -173,11 +212,37 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The view sets of the library (``("all",)`` for a single set).
     estimators_ : dict
         Fitted models keyed by ``(view_set, k)``.
+    slice_pca_ : PCA or None
+        The per-slice projection (``slice_components`` set), else None.
     n_features_in_ : int
         Features per sample.
 
     Notes
     -----
+    Measured on 6 bundled objects (cracker box, sugar box, soup can, mustard
+    bottle, mug, foam brick), training views on a 15° grid ×4 mirrors, each
+    with one copy occluded by :func:`skslice.datasets.occlude_views`; test
+    views on a 30° grid offset by 7.5° (432 views), clean and with 30–50 % of
+    each view hidden behind a straight edge (``benchmarks/bench_library.py``
+    reproduces the comparison):
+
+    ========================================  =====  ========  =========
+    configuration                             clean  occluded  fit (2 cores, loaded)
+    ========================================  =====  ========  =========
+    published SVM, no occluded training views 0.947  0.556     398 s
+    published SVM + occluded training views   0.954  0.708     139 s
+    16 slice components + boosted trees       0.993  0.921     75 s
+    same, published view sets ("auto")        0.956  0.880     141 s
+    same, K-slice model only (``"full"``)     0.993  0.912     63 s
+    ========================================  =====  ========  =========
+
+    So the defaults are: :func:`default_estimator` on ``slice_components=16``,
+    a single view set, and the published slice-count rule. The published
+    view-set split did not help (it hurt by 4 points clean and occluded) and is
+    kept as ``view_sets="auto"``; the observed-slice models help a little under
+    occlusion (0.921 against 0.912). Training on occluded copies of the
+    training views is what lifts occluded accuracy most.
+
     Models of a view set that holds a single class always answer that class.
     Samples whose view set the library does not hold, or with no view
     information, consult every view set.
@@ -205,17 +270,21 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "slice_rule": [StrOptions({"occlusion", "observed", "full"})],
         "slice_size": [None, Interval(Integral, 1, None, closed="left")],
         "pad_value": [Real],
+        "slice_components": [None, Interval(Integral, 1, None, closed="left")],
+        "max_pca_samples": [Interval(Integral, 1, None, closed="left")],
         "n_jobs": [None, Integral],
     }
 
     def __init__(
         self,
         estimator=None,
-        view_sets="auto",
+        view_sets=None,
         area_tolerance: float = 0.2,
         slice_rule: str = "occlusion",
         slice_size: int | None = None,
         pad_value: float = 1.0,
+        slice_components: int | None = 16,
+        max_pca_samples: int = 20000,
         n_jobs: int | None = None,
     ):
         self.estimator = estimator
@@ -224,6 +293,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.slice_rule = slice_rule
         self.slice_size = slice_size
         self.pad_value = pad_value
+        self.slice_components = slice_components
+        self.max_pca_samples = max_pca_samples
         self.n_jobs = n_jobs
 
     def __sklearn_tags__(self):
@@ -298,7 +369,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             raise ValueError(f"need at least two classes to recognise, got {self.classes_!r}")
         self.n_slices_ = batch.n_slices
         self.n_features_in_ = batch.shape[1]
-        self._slice_size = batch.slice_size
+        self.slice_pca_ = self._fit_slice_pca(batch)
+        features, width = self._reduce(batch)
         sets = self._view_sets_of(batch)
         jobs, members = [], {}
         for s in sets:
@@ -310,7 +382,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 continue
             members[s] = int(mask.sum())
             for k in range(1, self.n_slices_ + 1):
-                jobs.append(((s, k), batch.first_slices(k)[mask], y[mask]))
+                jobs.append(((s, k), features[mask, : k * width], y[mask]))
         if not jobs:
             raise ValueError(
                 f"no training sample belongs to any of the view sets {sets!r}; "
@@ -323,6 +395,27 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.view_sets_ = tuple(members)
         self.view_set_counts_ = members
         return self
+
+    def _fit_slice_pca(self, batch: DescriptorBatch):
+        if self.slice_components is None:
+            return None
+        K, S = batch.n_slices, batch.slice_size
+        obs = np.minimum(batch.n_observed_slices, K)
+        rows = np.flatnonzero(np.arange(K)[None, :] < obs[:, None])  # (sample, slice) cells
+        if rows.size > self.max_pca_samples:
+            rows = rows[np.linspace(0, rows.size - 1, self.max_pca_samples).astype(np.int64)]
+        n_comp = min(int(self.slice_components), S, rows.size)
+        images = batch.features.reshape(-1, S)[rows]
+        return PCA(n_components=n_comp, svd_solver="auto", random_state=0).fit(images)
+
+    def _reduce(self, batch: DescriptorBatch) -> tuple[np.ndarray, int]:
+        """Features of every sample (per slice projected when ``slice_pca_`` is set),
+        and the number of features per slice."""
+        if self.slice_pca_ is None:
+            return batch.features, batch.slice_size
+        K, S = batch.n_slices, batch.slice_size
+        reduced = self.slice_pca_.transform(batch.features.reshape(-1, S))
+        return reduced.reshape(len(batch), -1), reduced.shape[1]
 
     # -- predict ------------------------------------------------------------------
     def _plan(self, batch: DescriptorBatch) -> list[list[tuple]]:
@@ -360,6 +453,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 f"{self.n_features_in_}"
             )
         plans = self._plan(batch)
+        features, width = self._reduce(batch)
         n, c = len(batch), self.classes_.size
         index = {label: j for j, label in enumerate(self.classes_)}
         results = {}
@@ -367,7 +461,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         for key in keys:
             rows = np.array([i for i, plan in enumerate(plans) if key in plan])
             est = self.estimators_[key]
-            p = est.predict_proba(batch.first_slices(key[1])[rows])
+            p = est.predict_proba(features[rows, : key[1] * width])
             full = np.zeros((rows.size, c))
             full[:, [index[label] for label in est.classes_]] = p
             for r, i in enumerate(rows):

@@ -1,6 +1,7 @@
 """Data for skslice: bundled meshes, training views, the OCID reader, synthetic scenes."""
 
 from ._meshes import BUNDLED_MESHES, load_meshes
+from ._occlusion import occlude_views
 from ._ocid import OCIDFrame, read_ocid, write_ocid
 from ._scenes import Scene, SceneObject, make_cluttered_scenes
 from ._training import make_training_views
@@ -13,6 +14,7 @@ __all__: list[str] = [
     "load_meshes",
     "make_cluttered_scenes",
     "make_training_views",
+    "occlude_views",
     "read_ocid",
     "write_ocid",
 ]
