@@ -39,7 +39,6 @@ sphinx_gallery_conf = {
     "filename_pattern": r"/plot_",
     "download_all_examples": False,
     "abort_on_example_error": True,
-    "reference_url": {"skslice": None},
     "within_subsection_order": "FileNameSortKey",
 }
 

@@ -51,6 +51,17 @@ class OCIDFrame:
         Label ids that are not objects: ``(0, 1, 2)`` in table scenes,
         ``(0, 1)`` in floor scenes (a sequence is a floor scene when a folder
         of its path is called ``floor``).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from pathlib import Path
+    >>> from skslice.datasets import OCIDFrame
+    >>> labels = np.array([[0, 2, 3], [2, 3, 4]], dtype=np.uint16)
+    >>> frame = OCIDFrame(Path("seq01"), "result_0", np.zeros((2, 3), np.uint16), labels,
+    ...                   objects={3: "banana", 4: "apple"})
+    >>> frame.scene_type, frame.instance_ids
+    ('table', [3, 4])
     """
 
     sequence: Path
@@ -301,7 +312,21 @@ def write_ocid(
 
     Examples
     --------
-    See :func:`read_ocid`.
+    >>> import tempfile
+    >>> import open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes, write_ocid
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.06, 0.04)
+    >>> K = Intrinsics(fx=80.0, fy=80.0, cx=39.5, cy=29.5, width=80, height=60)
+    >>> scenes = make_cluttered_scenes({"box": box}, 1, n_objects=1, random_state=0,
+    ...                                intrinsics=K)
+    >>> root = write_ocid(scenes, tempfile.mkdtemp())
+    >>> sorted(p.name for p in (root / "synthetic/table/top/mixed/seq000").iterdir())
+    ['depth', 'label']
+    >>> (root / "annotations.tsv").read_text().split()[:3]
+    ['frame', 'label_id', 'object']
+
+    :func:`read_ocid` reads them back.
     """
     from PIL import Image
 

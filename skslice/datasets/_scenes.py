@@ -38,6 +38,19 @@ class SceneObject:
         Pixels of the object in the scene (in the clean rendering, before noise).
     full_pixels : int
         Pixels it would cover if it were alone, on an image without borders.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.06, 0.04)
+    >>> K = Intrinsics(fx=80.0, fy=80.0, cx=39.5, cy=29.5, width=80, height=60)
+    >>> scene, = make_cluttered_scenes({"box": box}, 1, n_objects=1, random_state=0,
+    ...                                intrinsics=K)
+    >>> obj = scene.objects[0]
+    >>> obj.label_id, obj.name, obj.pose.shape, 0.0 <= obj.hidden_fraction <= 1.0
+    (3, 'box', (4, 4), True)
     """
 
     label_id: int
@@ -70,6 +83,20 @@ class Scene:
         Camera frame to table frame (table top at z = 0, z up).
     ignore : tuple of int
         The label ids that are not objects, ``(0, 1, 2)``.
+
+    Examples
+    --------
+    >>> import numpy as np, open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.06, 0.04)
+    >>> K = Intrinsics(fx=80.0, fy=80.0, cx=39.5, cy=29.5, width=80, height=60)
+    >>> scene, = make_cluttered_scenes({"box": box}, 1, n_objects=1, random_state=0,
+    ...                                intrinsics=K)
+    >>> scene.depth.shape, scene.depth.dtype, sorted(np.unique(scene.labels).tolist())
+    ((60, 80), dtype('uint16'), [1, 2, 3])
+    >>> 0.95 <= scene.camera_height <= 1.10, 25.0 <= scene.camera_tilt <= 35.0
+    (True, True)
     """
 
     depth: np.ndarray = field(repr=False)

@@ -33,6 +33,15 @@ class TablePlane:
         (0: looking straight down onto the table).
     rms : float
         Root-mean-square distance of the inliers from the plane, metres.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice.scene import TablePlane
+    >>> plane = TablePlane(np.array([0.0, 0.0, -1.0]), 1.0, n_inliers=0, height=1.0,
+    ...                    tilt=0.0, rms=0.0)
+    >>> plane.distance([[0.0, 0.0, 0.9], [0.0, 0.0, 1.0]])
+    array([0.1, 0. ])
     """
 
     normal: np.ndarray
