@@ -1,0 +1,110 @@
+"""
+Recognising the objects of a cluttered scene
+============================================
+
+From a depth frame and its instance segmentation to a name for every object:
+:func:`skslice.scene.extract_objects` turns each instance into an
+:class:`~skslice.ObjectCloud` (flying pixels removed, occlusion boundary
+marked), and a pipeline trained on rendered views of the meshes names each
+cloud, with the calibrated probability of its answer.
+
+The scene is first a synthetic one (:func:`skslice.datasets.make_cluttered_scenes`,
+OCID's conventions), then — when the OCID frames are present beside the
+repository, in ``../shared/data/ocid`` — a real OCID frame.
+"""
+
+# %%
+# Train on rendered views
+# -----------------------
+# The objects of OCID's ``YCB10/table/top/cuboid`` sequence that have a mesh,
+# rendered from a 30° grid of viewpoints, four mirror augmentations each.
+import time
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+from sklearn.calibration import CalibratedClassifierCV
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+
+from skslice import slicing_pipeline
+from skslice.datasets import load_meshes, make_cluttered_scenes, make_training_views, read_ocid
+from skslice.scene import extract_objects
+
+names = ["004_sugar_box", "008_pudding_box", "009_gelatin_box", "036_wood_block",
+         "071_nine_hole_peg_test", "077_rubiks_cube"]
+meshes = load_meshes(names)
+X, y = make_training_views(meshes, azimuth_step=30, elevation_step=30, progress=False)
+# Isotonic calibration keeps the example fast; default_estimator() is the authors'.
+svm = make_pipeline(StandardScaler(),
+                    CalibratedClassifierCV(SVC(gamma="auto"), method="isotonic", cv=3))
+t0 = time.perf_counter()
+pipe = slicing_pipeline(library__estimator=svm).fit(X, y)
+print(f"{len(X)} training views, fitted in {time.perf_counter() - t0:.1f} s")
+
+
+def recognise(depth, labels, intrinsics=None, ignore=(0, 1, 2)):
+    """Object clouds of a frame, with the predicted name and its probability."""
+    clouds = extract_objects(depth, labels, intrinsics, ignore=ignore)
+    proba = pipe.predict_proba(clouds)
+    classes = pipe.classes_
+    return [(c, classes[np.argmax(p)], float(p.max())) for c, p in zip(clouds, proba)]
+
+
+def show(image, labels, results, truth, title):
+    """The image with each object's predicted name and probability at its centre."""
+    fig, ax = plt.subplots(figsize=(9, 6.75))
+    ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
+    ax.contour(labels >= 3, levels=[0.5], colors="w", linewidths=0.5)
+    for cloud, name, p in results:
+        rows, cols = np.nonzero(labels == cloud.instance_id)
+        right = truth.get(cloud.instance_id) == name
+        ax.text(cols.mean(), rows.mean(), f"{name[4:]}\n{p:.2f}" + (" (occl.)" * cloud.occluded),
+                ha="center", va="center", fontsize=8,
+                bbox={"facecolor": "palegreen" if right else "salmon", "alpha": 0.85,
+                      "boxstyle": "round,pad=0.2"})
+    ax.set_axis_off()
+    n_right = sum(truth.get(c.instance_id) == name for c, name, _ in results)
+    ax.set_title(f"{title}: {n_right} of {len(results)} right (green)")
+    fig.tight_layout()
+
+
+# %%
+# A synthetic scene
+# -----------------
+# Five of the objects packed on a table, seen from about a metre. The ground
+# truth tells how much of each object is hidden.
+scene, = make_cluttered_scenes(meshes, 1, n_objects=5, random_state=3, rgb=True)
+results = recognise(scene.depth, scene.labels, scene.intrinsics)
+truth = {o.label_id: o.name for o in scene.objects}
+for cloud, name, p in results:
+    o = next(o for o in scene.objects if o.label_id == cloud.instance_id)
+    print(f"{o.name:24s} hidden {o.hidden_fraction:4.0%}  ->  {name} ({p:.2f})")
+show(scene.rgb, scene.labels, results, truth, "synthetic scene")
+
+# %%
+# A real OCID frame
+# -----------------
+# OCID (Suchi et al., ICRA 2019) is not redistributed with skslice. When its
+# frames are present in ``../shared/data/ocid`` beside the repository, the last
+# frame of the sequence — the most cluttered — is recognised with the same
+# pipeline. OCID gives no class per instance; ``annotations.tsv`` names the
+# YCB object behind each instance id (``076_timer`` has no mesh, so it cannot
+# be named right).
+try:
+    repository = Path(__file__).resolve().parent.parent
+except NameError:  # run interactively from examples/
+    repository = Path.cwd().resolve().parent
+ocid = repository.parent / "shared" / "data" / "ocid"
+if ocid.is_dir():
+    frames = [f for f in read_ocid(ocid) if "cuboid" in str(f.sequence)]
+    frame = max(frames, key=lambda f: len(f.objects))
+    results = recognise(frame.depth, frame.labels, ignore=frame.ignore)
+    for cloud, name, p in results:
+        print(f"{frame.objects.get(cloud.instance_id, '?'):24s} ->  {name} ({p:.2f})")
+    image = frame.rgb if frame.rgb is not None else frame.depth
+    show(image, frame.labels, results, dict(frame.objects), f"OCID {frame.stem}")
+else:
+    print(f"no OCID frames in {ocid}: skipping the real scene")
+plt.show()
