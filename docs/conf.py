@@ -49,3 +49,14 @@ html_theme_options = {
     "show_toc_level": 2,
 }
 html_show_sourcelink = False
+
+
+# docs/scaling.rst ("Scaling out") comes with its own branch. index.rst lists it; until the page
+# exists, the entry is dropped from the toctree instead of failing the -W build.
+def _optional_pages(app, docname, source):
+    if docname == "index" and not os.path.exists(os.path.join(app.srcdir, "scaling.rst")):
+        source[0] = source[0].replace("   scaling\n", "")
+
+
+def setup(app):
+    app.connect("source-read", _optional_pages)
