@@ -83,6 +83,8 @@ for i in range(n):
     ax.scatter(xy[:, 0], xy[:, 1], s=1, c="tab:blue")
     if len(xy):
         col = np.floor(xy[:, 0] / 0.01).astype(int)
+        for edge in np.arange(col.min(), col.max() + 2) * 0.01:
+            ax.axvline(edge, c="0.85", lw=0.5, zorder=0)
         for j in np.unique(col):
             y = xy[col == j, 1]
             ax.plot([(j + 0.5) * 0.01] * 2, [y.min(), y.max()], c="tab:red", lw=0.8)

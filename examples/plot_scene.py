@@ -52,21 +52,30 @@ def recognise(depth, labels, intrinsics=None, ignore=(0, 1, 2)):
     return [(c, classes[np.argmax(p)], float(p.max())) for c, p in zip(clouds, proba)]
 
 
-def show(image, labels, results, truth, title):
-    """The image with each object's predicted name and probability at its centre."""
-    fig, ax = plt.subplots(figsize=(9, 6.75))
-    ax.imshow(image, cmap="gray" if image.ndim == 2 else None)
-    ax.contour(labels >= 3, levels=[0.5], colors="w", linewidths=0.5)
+def show(image, labels, results, truth, title, ignore=(0, 1, 2)):
+    """The image around the objects, each with its predicted name and probability.
+
+    Green: right; red: wrong, with the true name below.
+    """
+    objects = ~np.isin(labels, ignore)
+    rows, cols = np.nonzero(objects)
+    r0, r1 = max(rows.min() - 30, 0), min(rows.max() + 30, labels.shape[0])
+    c0, c1 = max(cols.min() - 30, 0), min(cols.max() + 30, labels.shape[1])
+    fig, ax = plt.subplots(figsize=(8, 8 * (r1 - r0) / (c1 - c0)))
+    ax.imshow(image[r0:r1, c0:c1], cmap="gray" if image.ndim == 2 else None)
+    ax.contour(objects[r0:r1, c0:c1], levels=[0.5], colors="w", linewidths=0.5)
     for cloud, name, p in results:
         rows, cols = np.nonzero(labels == cloud.instance_id)
-        right = truth.get(cloud.instance_id) == name
-        ax.text(cols.mean(), rows.mean(), f"{name[4:]}\n{p:.2f}" + (" (occl.)" * cloud.occluded),
-                ha="center", va="center", fontsize=8,
-                bbox={"facecolor": "palegreen" if right else "salmon", "alpha": 0.85,
+        true = truth.get(cloud.instance_id, "?")
+        text = f"{name[4:]} {p:.2f}" + (" (occluded)" if cloud.occluded else "")
+        if true != name:
+            text += f"\ntrue: {true[4:]}"
+        ax.text(cols.mean() - c0, rows.mean() - r0, text, ha="center", va="center", fontsize=8,
+                bbox={"facecolor": "palegreen" if true == name else "salmon", "alpha": 0.85,
                       "boxstyle": "round,pad=0.2"})
     ax.set_axis_off()
     n_right = sum(truth.get(c.instance_id) == name for c, name, _ in results)
-    ax.set_title(f"{title}: {n_right} of {len(results)} right (green)")
+    ax.set_title(f"{title}: {n_right} of {len(results)} named right")
     fig.tight_layout()
 
 
@@ -104,7 +113,8 @@ if ocid.is_dir():
     for cloud, name, p in results:
         print(f"{frame.objects.get(cloud.instance_id, '?'):24s} ->  {name} ({p:.2f})")
     image = frame.rgb if frame.rgb is not None else frame.depth
-    show(image, frame.labels, results, dict(frame.objects), f"OCID {frame.stem}")
+    show(image, frame.labels, results, dict(frame.objects), f"OCID {frame.stem}",
+         ignore=frame.ignore)
 else:
     print(f"no OCID frames in {ocid}: skipping the real scene")
 plt.show()
