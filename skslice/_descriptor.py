@@ -120,22 +120,27 @@ class DescriptorBatch:
     # -- array behaviour ------------------------------------------------------
     @property
     def slice_size(self) -> int:
+        """Features per slice: the pixels of one persistence image."""
         return int(np.prod(self.image_shape))
 
     @property
     def n_slices(self) -> int:
+        """Slices per sample (``K``)."""
         return self.features.shape[1] // self.slice_size
 
     @property
     def shape(self) -> tuple:
+        """``(n_samples, n_features)``, as for the feature array."""
         return self.features.shape
 
     @property
     def ndim(self) -> int:
+        """Always 2: a batch behaves as a 2-D feature array."""
         return 2
 
     @property
     def dtype(self):
+        """The dtype of the features."""
         return self.features.dtype
 
     def __len__(self) -> int:

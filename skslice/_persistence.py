@@ -75,6 +75,7 @@ class SliceDiagrams:
 
     @property
     def n_slices(self) -> int:
+        """The number of slices (of diagrams)."""
         return len(self.diagrams)
 
 
