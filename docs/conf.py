@@ -58,5 +58,25 @@ def _optional_pages(app, docname, source):
         source[0] = source[0].replace("   scaling\n", "")
 
 
+def _check_api_complete(app):
+    """Warn (an error under -W) about a public name that docs/api.rst does not list."""
+    import importlib
+    import re
+
+    from sphinx.util import logging
+
+    with open(os.path.join(app.srcdir, "api.rst"), encoding="utf-8") as f:
+        listed = set(re.findall(r"^\s+([A-Za-z_][A-Za-z0-9_]*)\s*$", f.read(), re.M))
+        f.seek(0)
+        listed |= set(re.findall(r"^\.\. data:: ([A-Za-z_][A-Za-z0-9_]*)", f.read(), re.M))
+    for module in ("skslice", "skslice.datasets", "skslice.scene"):
+        for name in importlib.import_module(module).__all__:
+            if name not in listed and not name.startswith("__"):
+                logging.getLogger(__name__).warning(
+                    "%s.%s is public (in __all__) but not in docs/api.rst: add it there",
+                    module, name)
+
+
 def setup(app):
     app.connect("source-read", _optional_pages)
+    app.connect("builder-inited", _check_api_complete)
