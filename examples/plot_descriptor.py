@@ -61,6 +61,42 @@ ax.set_zlabel("z (m)")
 ax.set_title("The normalised cloud, coloured by slice")
 
 # %%
+# The filtration of one slice
+# ---------------------------
+# Inside a slice, x is binned into columns of width :math:`\sigma_2` = 1 cm.
+# Column :math:`j` gets an *origin* point at its lowest y and a *termination*
+# point at its highest y, both at :math:`x_j = (j + 1)\sigma_2`. Slice and
+# origin points of the column are born at :math:`x_j`; the termination points
+# form one component born at 0. The column's component can only reach it by
+# the origin–termination edge, at :math:`x_j + h_j`: the column's diagram
+# point is :math:`(x_j, x_j + h_j)`, of persistence :math:`h_j`, the
+# column's height.
+xy = record.slices[1]
+col = np.floor(xy[:, 0] / 0.01).astype(int)
+heights = {j: np.ptp(xy[col == j, 1]) for j in np.unique(col)}
+shown_cols = [j for j, h in heights.items() if h > 0.01][:4]
+fig, ax = plt.subplots(figsize=(7.5, 4))
+for j in shown_cols:
+    pts = xy[col == j]
+    xj = (j + 1) * 0.01
+    lo, hi = pts[:, 1].min(), pts[:, 1].max()
+    first = j == shown_cols[0]
+    ax.scatter(pts[:, 0], pts[:, 1], s=3, c="tab:blue", label="slice points" if first else None)
+    ax.plot([xj, xj], [lo, hi], c="tab:red", lw=1)
+    ax.scatter([xj], [lo], marker="^", s=50, c="tab:green", zorder=3,
+               label="origin point" if first else None)
+    ax.scatter([xj], [hi], marker="s", s=40, c="tab:purple", zorder=3,
+               label="termination point" if first else None)
+    ax.annotate(f"$h_{{{j}}}$ = {100 * (hi - lo):.1f} cm", (xj, lo + 0.3 * (hi - lo)),
+                xytext=(4, 0), textcoords="offset points", fontsize=8, color="tab:red")
+    ax.axvspan(j * 0.01, (j + 1) * 0.01, color="0.93" if j % 2 else "0.97", zorder=0)
+ax.set_xlabel("x (m)")
+ax.set_ylabel("y (m)")
+ax.set_title("Slice 1: the first columns")
+ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=8)
+fig.tight_layout()
+
+# %%
 # Each slice, its diagram and its image
 # -------------------------------------
 # Left: the slice's points in the (x, y) plane with the 1 cm columns; the
