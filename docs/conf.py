@@ -39,7 +39,6 @@ sphinx_gallery_conf = {
     "filename_pattern": r"/plot_",
     "download_all_examples": False,
     "abort_on_example_error": True,
-    "reference_url": {"skslice": None},
     "within_subsection_order": "FileNameSortKey",
 }
 
@@ -50,3 +49,34 @@ html_theme_options = {
     "show_toc_level": 2,
 }
 html_show_sourcelink = False
+
+
+# docs/scaling.rst ("Scaling out") comes with its own branch. index.rst lists it; until the page
+# exists, the entry is dropped from the toctree instead of failing the -W build.
+def _optional_pages(app, docname, source):
+    if docname == "index" and not os.path.exists(os.path.join(app.srcdir, "scaling.rst")):
+        source[0] = source[0].replace("   scaling\n", "")
+
+
+def _check_api_complete(app):
+    """Warn (an error under -W) about a public name that docs/api.rst does not list."""
+    import importlib
+    import re
+
+    from sphinx.util import logging
+
+    with open(os.path.join(app.srcdir, "api.rst"), encoding="utf-8") as f:
+        listed = set(re.findall(r"^\s+([A-Za-z_][A-Za-z0-9_]*)\s*$", f.read(), re.M))
+        f.seek(0)
+        listed |= set(re.findall(r"^\.\. data:: ([A-Za-z_][A-Za-z0-9_]*)", f.read(), re.M))
+    for module in ("skslice", "skslice.datasets", "skslice.scene"):
+        for name in importlib.import_module(module).__all__:
+            if name not in listed and not name.startswith("__"):
+                logging.getLogger(__name__).warning(
+                    "%s.%s is public (in __all__) but not in docs/api.rst: add it there",
+                    module, name)
+
+
+def setup(app):
+    app.connect("source-read", _optional_pages)
+    app.connect("builder-inited", _check_api_complete)
