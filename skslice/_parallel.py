@@ -19,15 +19,20 @@ def chunked_map(
 ) -> list:
     """Apply ``func`` (list -> list of the same length) to chunks of ``items``.
 
-    With ``n_jobs`` None or 1, or a batch too small to split, ``func`` runs
-    once in this process. Otherwise the items are cut into a few contiguous
-    chunks per worker (at least ``min_chunk`` items each), so that a remote
-    joblib backend pays its overhead once per chunk, and the results are
-    concatenated in input order.
+    ``n_jobs`` follows joblib (and scikit-learn): None means 1 unless a
+    ``joblib.parallel_config`` context sets the backend or ``n_jobs``; under
+    the Dask backend the worker count is the cluster's thread count. With one
+    worker, or a batch too small to split, ``func`` runs once in this process.
+    Otherwise the items are cut into a few contiguous chunks per worker (at
+    least ``min_chunk`` items each), so that a remote backend pays its overhead
+    once per chunk, and the results are concatenated in input order. ``func``
+    and the items travel to the workers by pickle: ``func`` must be a
+    module-level function or an instance of a module-level class holding
+    only picklable state.
     """
     items = list(items)
     n = len(items)
-    workers = 1 if n_jobs is None else effective_n_jobs(n_jobs)
+    workers = effective_n_jobs(n_jobs)
     if workers <= 1 or n < 2 * min_chunk:
         return list(func(items))
     n_chunks = max(1, min(4 * workers, n // min_chunk))

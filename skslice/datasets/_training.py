@@ -133,8 +133,10 @@ def make_training_views(
         Seed of the noise. Each view gets its own stream derived from it, so
         the result does not depend on ``n_jobs``.
     n_jobs : int, default=None
-        Processes for joblib (None: 1, -1: all cores). Views are rendered in
-        chunks of many views per task and returned in input order.
+        Processes for joblib (None: 1 unless a ``joblib.parallel_config``
+        context says otherwise, -1: all cores; under the Dask backend, the
+        cluster's workers). Views are rendered in chunks of many views per
+        task and returned in input order.
     progress : bool, default=True
         Show a tqdm progress bar.
     intrinsics : Intrinsics, default=None
@@ -195,7 +197,7 @@ def make_training_views(
     for name, mesh in meshes.items():
         arrays[name] = mesh_arrays(mesh, str(name))
 
-    n_workers = 1 if n_jobs is None else effective_n_jobs(n_jobs)
+    n_workers = effective_n_jobs(n_jobs)
     nthreads = _NTHREADS if n_workers == 1 else 1
     tasks = []
     for m, (name, (vertices, triangles)) in enumerate(arrays.items()):

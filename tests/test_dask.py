@@ -1,0 +1,131 @@
+"""The same code on a Dask cluster: joblib's dask backend gives the local results.
+
+One ``LocalCluster`` of two worker processes serves the module. Each check runs the work
+locally (loky) and under ``joblib.parallel_config(backend="dask")``, asserts that the tasks
+ran on the cluster's workers, and that the results are identical.
+"""
+
+import joblib
+import numpy as np
+import pytest
+from sklearn.model_selection import GridSearchCV, StratifiedKFold
+
+distributed = pytest.importorskip(
+    "dask.distributed", reason="dask[distributed] is not installed (extra 'distributed')"
+)
+
+from skslice import ObjectUnityLibrary, slicing_pipeline  # noqa: E402
+from skslice.datasets import load_meshes, make_training_views  # noqa: E402
+
+MESHES = ["003_cracker_box", "005_tomato_soup_can"]
+GRID = {"azimuth_step": 90, "elevation_step": 40}  # 20 viewpoints x 4 mirrors per mesh
+
+
+@pytest.fixture(scope="module")
+def client():
+    cluster = distributed.LocalCluster(
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    )
+    client = distributed.Client(cluster)
+    yield client
+    client.close()
+    cluster.close()
+
+
+@pytest.fixture(scope="module")
+def meshes():
+    return load_meshes(MESHES)
+
+
+@pytest.fixture(scope="module")
+def views(meshes):
+    return make_training_views(meshes, progress=False, **GRID)
+
+
+@pytest.fixture(scope="module")
+def descriptors(views):
+    X, _ = views
+    return slicing_pipeline()[:-1].fit_transform(X)
+
+
+def on_cluster(client, func):
+    """Run ``func`` on the dask backend; return its result and the workers that ran tasks."""
+    with joblib.parallel_config(backend="dask"), distributed.get_task_stream(client) as ts:
+        out = func()
+    return out, [t["worker"] for t in ts.data]
+
+
+def check_ran_on(client, workers, at_least):
+    assert len(workers) >= at_least
+    assert set(workers) <= set(client.scheduler_info()["workers"])
+
+
+def same_clouds(a, b):
+    return len(a) == len(b) and all(
+        np.array_equal(p.points, q.points)
+        and np.array_equal(p.boundary, q.boundary)
+        and p.view_set == q.view_set
+        and p.mirror == q.mirror
+        for p, q in zip(a, b)
+    )
+
+
+def test_training_views(client, meshes, views):
+    X, y = views
+    (Xd, yd), workers = on_cluster(
+        client, lambda: make_training_views(meshes, n_jobs=2, progress=False, **GRID)
+    )
+    # one task per chunk of views (20 views of a mesh fit in one chunk): one per mesh
+    check_ran_on(client, workers, len(MESHES))
+    assert len(X) == 2 * 20 * 4
+    assert same_clouds(X, Xd)
+    np.testing.assert_array_equal(y, yd)
+
+
+def test_descriptors(client, views, descriptors):
+    X, _ = views
+    local = slicing_pipeline(n_jobs=2)[:-1].fit_transform(X)
+    dask, workers = on_cluster(client, lambda: slicing_pipeline(n_jobs=2)[:-1].fit_transform(X))
+    # four transformers, each hands its 160 clouds over in chunks of >= 16
+    check_ran_on(client, workers, 4 * 2)
+    assert np.asarray(dask).shape == np.asarray(local).shape == (160, descriptors.shape[1])
+    assert np.array_equal(np.asarray(local), np.asarray(descriptors))
+    assert np.array_equal(np.asarray(dask), np.asarray(descriptors))
+    np.testing.assert_array_equal(dask.n_observed_slices, descriptors.n_observed_slices)
+    assert list(dask.view_sets) == list(descriptors.view_sets)
+    # n_jobs=None follows the joblib context, as in scikit-learn
+    default, workers = on_cluster(client, lambda: slicing_pipeline()[:-1].fit_transform(X))
+    check_ran_on(client, workers, 4)
+    assert np.array_equal(np.asarray(default), np.asarray(descriptors))
+
+
+def test_library(client, views, descriptors):
+    _, y = views
+    local = ObjectUnityLibrary(n_jobs=2).fit(descriptors, y)
+    dask, workers = on_cluster(client, lambda: ObjectUnityLibrary(n_jobs=2).fit(descriptors, y))
+    assert sorted(dask.estimators_) == sorted(local.estimators_)
+    check_ran_on(client, workers, len(local.estimators_))
+    np.testing.assert_array_equal(dask.predict(descriptors), local.predict(descriptors))
+    np.testing.assert_array_equal(
+        dask.predict_proba(descriptors), local.predict_proba(descriptors)
+    )
+    assert local.score(descriptors, y) > 0.7  # two objects: chance is 0.5
+
+
+def test_grid_search(client, views):
+    X, y = views
+    params = {"slice__thickness": [0.03, 0.05]}
+
+    def search():
+        pipe = slicing_pipeline(library__view_sets=None, library__slice_rule="full")
+        cv = StratifiedKFold(2, shuffle=True, random_state=0)
+        return GridSearchCV(pipe, params, cv=cv, n_jobs=2).fit(X, y)
+
+    local = search()
+    dask, workers = on_cluster(client, search)
+    check_ran_on(client, workers, 2 * 2)
+    for key in ("split0_test_score", "split1_test_score", "mean_test_score", "rank_test_score"):
+        np.testing.assert_array_equal(dask.cv_results_[key], local.cv_results_[key])
+    assert dask.best_params_ == local.best_params_
+    np.testing.assert_array_equal(dask.predict(X), local.predict(X))
+    assert local.cv_results_["mean_test_score"].max() > 0.8
