@@ -129,3 +129,14 @@ def test_grid_search(client, views):
     assert dask.best_params_ == local.best_params_
     np.testing.assert_array_equal(dask.predict(X), local.predict(X))
     assert local.cv_results_["mean_test_score"].max() > 0.8
+
+
+def test_parallel_workers(client):
+    from skslice._parallel import parallel_workers
+
+    assert parallel_workers(None) == 0 and parallel_workers(1) == 0
+    with joblib.parallel_config(n_jobs=2):
+        assert parallel_workers(None) == 2
+    with joblib.parallel_config(backend="dask"):
+        assert parallel_workers(None) == parallel_workers(-1) == 2  # the cluster's threads
+        assert parallel_workers(1) == 0  # n_jobs=1 stays in this process

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 from .._camera import Intrinsics
+from .._parallel import parallel_workers
 from .._render import (
     VIEW_SET_NAMES,
     DepthNoise,
@@ -165,7 +166,7 @@ def make_training_views(
     >>> len(X), str(y[0]), X[0].view_set, X[1].mirror
     (48, 'box', 'top', 1)
     """
-    from joblib import Parallel, delayed, effective_n_jobs
+    from joblib import Parallel, delayed
     from tqdm.auto import tqdm
 
     if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
@@ -197,8 +198,8 @@ def make_training_views(
     for name, mesh in meshes.items():
         arrays[name] = mesh_arrays(mesh, str(name))
 
-    n_workers = effective_n_jobs(n_jobs)
-    nthreads = _NTHREADS if n_workers == 1 else 1
+    n_workers = parallel_workers(n_jobs)
+    nthreads = _NTHREADS if n_workers == 0 else 1
     tasks = []
     for m, (name, (vertices, triangles)) in enumerate(arrays.items()):
         for start in range(0, len(views), CHUNK_SIZE):
@@ -213,12 +214,12 @@ def make_training_views(
     bar = tqdm(total=total, disable=not progress, desc="rendering views", unit="view")
     clouds: list = []
     try:
-        if n_workers == 1:
+        if n_workers == 0:
             for n, (func, args, kwargs) in tasks:
                 clouds.extend(func(*args, **kwargs))
                 bar.update(n)
         else:
-            parallel = Parallel(n_jobs=n_workers, return_as="generator")
+            parallel = Parallel(n_jobs=n_jobs, return_as="generator")
             for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
                 clouds.extend(chunk)
                 bar.update(n)
