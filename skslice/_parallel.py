@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import copy
 from collections.abc import Callable, Sequence
 from typing import Any
 
+import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 from joblib._parallel_backends import (
     LokyBackend,
@@ -14,7 +16,7 @@ from joblib._parallel_backends import (
 )
 from joblib.parallel import get_active_backend
 
-__all__ = ["chunked_map", "parallel_workers"]
+__all__ = ["chunked_map", "parallel_workers", "transform_in_chunks"]
 
 _LOCAL_BACKENDS = (LokyBackend, MultiprocessingBackend, SequentialBackend, ThreadingBackend)
 
@@ -61,9 +63,91 @@ def chunked_map(
     workers = parallel_workers(n_jobs)
     if workers == 0 or n < 2 * min_chunk:
         return list(func(items))
-    n_chunks = max(1, min(4 * workers, n // min_chunk))
-    bounds = [round(i * n / n_chunks) for i in range(n_chunks + 1)]
-    parts = Parallel(n_jobs=n_jobs)(
-        delayed(func)(items[a:b]) for a, b in zip(bounds[:-1], bounds[1:]) if b > a
+    parts = Parallel(n_jobs=n_jobs, batch_size=1)(
+        delayed(func)(items[a:b]) for a, b in _bounds(n, workers, min_chunk)
     )
     return [r for part in parts for r in part]
+
+
+def _bounds(n: int, workers: int, min_chunk: int) -> list[tuple[int, int]]:
+    """Contiguous chunks of ``range(n)``: about four per worker, ``min_chunk`` items at least."""
+    n_chunks = max(1, min(4 * workers, n // min_chunk))
+    bounds = [round(i * n / n_chunks) for i in range(n_chunks + 1)]
+    return [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+
+
+class _Apply:
+    """A chunk task: one method of a fitted estimator, run in one process."""
+
+    def __init__(self, estimator, method: str):
+        self.estimator, self.method = estimator, method
+
+    def __call__(self, chunk: list):
+        return getattr(self.estimator, self.method)(chunk)
+
+
+def _concatenate(parts: list):
+    from ._descriptor import DescriptorBatch
+
+    first = parts[0]
+    if all(isinstance(p, DescriptorBatch) for p in parts):
+        return DescriptorBatch(
+            np.vstack([p.features for p in parts]),
+            np.concatenate([p.n_observed_slices for p in parts]),
+            first.image_shape,
+            occluded=np.concatenate([p.occluded for p in parts]),
+            view_sets=[v for p in parts for v in p.view_sets],
+            face_areas=np.vstack([p.face_areas for p in parts]),
+            viewed_face=np.concatenate([p.viewed_face for p in parts]),
+        )
+    if all(isinstance(p, np.ndarray) for p in parts):
+        return np.concatenate(parts)
+    return [r for part in parts for r in part]
+
+
+def transform_in_chunks(
+    estimator,
+    X: Sequence[Any],
+    n_jobs: int | None = None,
+    *,
+    method: str = "transform",
+    min_chunk: int = 64,
+):
+    """Apply a fitted estimator (e.g. the descriptor part of a pipeline) to ``X`` in chunks.
+
+    Unlike the transformers' own ``n_jobs``, which hand every step's input to
+    the workers and take its output back, each chunk of ``X`` goes to a worker
+    once and only the result of the whole ``method`` comes back: with a
+    remote backend (Dask) the clouds cross the network once, and the small
+    descriptors return. Inside a chunk every ``n_jobs`` parameter of the
+    estimator is 1. Results are concatenated in input order: lists,
+    arrays, or a :class:`~skslice.DescriptorBatch`; equal to
+    ``getattr(estimator, method)(X)``.
+
+    Parameters
+    ----------
+    estimator : fitted estimator or Pipeline
+        Whose results do not depend on the other samples of the batch (all
+        skslice transformers once fitted; the library's ``predict``).
+    X : sequence
+        The samples (clouds).
+    n_jobs : int, default=None
+        As :func:`parallel_workers`; under ``joblib.parallel_config(backend="dask")``
+        the chunks run on the cluster.
+    method : str, default="transform"
+        The method to apply ("transform", "predict", "predict_proba", ...).
+    min_chunk : int, default=64
+        Fewest samples per chunk.
+    """
+    single = copy.deepcopy(estimator)
+    keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
+    single.set_params(**dict.fromkeys(keys, 1))
+    func = _Apply(single, method)
+    items = list(X)
+    workers = parallel_workers(n_jobs)
+    if workers == 0 or len(items) < 2 * min_chunk:
+        return func(items)
+    parts = Parallel(n_jobs=n_jobs, batch_size=1)(
+        delayed(func)(items[a:b]) for a, b in _bounds(len(items), workers, min_chunk)
+    )
+    return _concatenate(parts)

@@ -219,7 +219,7 @@ def make_training_views(
                 clouds.extend(func(*args, **kwargs))
                 bar.update(n)
         else:
-            parallel = Parallel(n_jobs=n_jobs, return_as="generator")
+            parallel = Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")
             for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
                 clouds.extend(chunk)
                 bar.update(n)
