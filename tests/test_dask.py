@@ -18,6 +18,9 @@ from skslice import DescriptorBatch, ObjectUnityLibrary, slicing_pipeline  # noq
 from skslice._parallel import transform_in_chunks  # noqa: E402
 from skslice.datasets import load_meshes, make_training_views  # noqa: E402
 
+# the chunks of clouds travel inside the task graph; dask warns about graphs over 10 MB
+pytestmark = pytest.mark.filterwarnings("ignore:Sending large graph:UserWarning")
+
 MESHES = ["003_cracker_box", "005_tomato_soup_can"]
 GRID = {"azimuth_step": 90, "elevation_step": 40}  # 20 viewpoints x 4 mirrors per mesh
 
