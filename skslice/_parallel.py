@@ -138,6 +138,27 @@ def transform_in_chunks(
         The method to apply ("transform", "predict", "predict_proba", ...).
     min_chunk : int, default=64
         Fewest samples per chunk.
+
+    Returns
+    -------
+    result : list, ndarray or DescriptorBatch
+        What ``method`` returns for the whole of ``X``.
+
+    Examples
+    --------
+    >>> import joblib
+    >>> import numpy as np
+    >>> import open3d as o3d
+    >>> from skslice import slicing_pipeline
+    >>> from skslice.datasets import make_training_views
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.1, 0.2)
+    >>> X, _ = make_training_views({"box": box}, azimuth_step=180, elevation_step=80,
+    ...                            progress=False)
+    >>> featurizer = slicing_pipeline()[:-1].fit(X)
+    >>> with joblib.parallel_config(backend="threading"):
+    ...     D = transform_in_chunks(featurizer, X, n_jobs=2, min_chunk=4)
+    >>> len(D), bool(np.array_equal(np.asarray(D), np.asarray(featurizer.transform(X))))
+    (24, True)
     """
     single = copy.deepcopy(estimator)
     keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
