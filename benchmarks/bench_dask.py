@@ -5,12 +5,17 @@ Run: ``PYTHONPATH=$PWD python benchmarks/bench_dask.py [--clouds 5000] [--repeat
 The clouds are training views of a few bundled meshes, rendered once (15 x 10 degree
 viewpoint grid, x4 mirrors, evenly subsampled to ``--clouds``). The descriptor is the four
 transformers of :func:`skslice.slicing_pipeline` (ViewNormalizer -> Slicer -> SlicePersistence
--> PersistenceImager), ``fit_transform`` on all clouds, timed:
+-> PersistenceImager) on all clouds, timed:
 
 * in one process (``n_jobs=1``);
 * on joblib's loky backend with 2 processes (the local reference);
-* under ``joblib.parallel_config(backend="dask")`` on a ``LocalCluster`` of 1 and of 2 worker
-  processes (one thread each).
+* under ``joblib.parallel_config(backend="dask")`` on a ``LocalCluster`` of 2 worker processes
+  (one thread each), using 1 worker (tasks restricted to it) and both.
+
+Two ways: "per step" is ``fit_transform`` of the pipeline's transformers, each handing its
+input to the workers in chunks and taking its output back; "fused" applies the fitted four
+transformers with ``transform_in_chunks``: each chunk of clouds goes to a worker once and only
+its descriptors come back.
 
 Every result is checked equal (``np.array_equal``) to the one-process descriptor. Reported: the
 best of ``--repeat`` runs per setting, the Dask speed-up 1 -> 2 workers (target >= 1.7x on a
@@ -69,11 +74,11 @@ def fused(clouds, n_jobs):
 PATHS = {"per step": per_step, "fused": fused}
 
 
-def best_time(path, clouds, n_jobs, repeat, reference, backend=None):
+def best_time(path, clouds, n_jobs, repeat, reference, **config):
     times = []
     for _ in range(repeat):
         t = time.perf_counter()
-        with joblib.parallel_config(backend=backend or "loky"):
+        with joblib.parallel_config(**(config or {"backend": "loky"})):
             out = PATHS[path](clouds, n_jobs)
         times.append(time.perf_counter() - t)
         if reference is not None and not np.array_equal(out, reference):
@@ -81,17 +86,31 @@ def best_time(path, clouds, n_jobs, repeat, reference, backend=None):
     return min(times), out
 
 
-def on_dask(clouds, n_workers, repeat, references):
+def on_dask(clouds, repeat, references):
+    """Times on 1 and on 2 workers of one cluster of 2 worker processes.
+
+    A one-worker Dask pool would make joblib run everything in the client (it
+    sees one worker); instead both runs cut the same chunks (for two workers)
+    and the one-worker run restricts the tasks to the first worker.
+    """
     from dask.distributed import Client, LocalCluster
 
     with LocalCluster(
-        n_workers=n_workers, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster, Client(cluster):
+        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+    ) as cluster, Client(cluster) as client:
+        first = sorted(client.scheduler_info()["workers"])[:1]
         best_time("fused", clouds[:200], None, 1, None, backend="dask")  # warm-up: imports
-        return {
-            path: best_time(path, clouds, None, repeat, references[path], backend="dask")[0]
-            for path in PATHS
-        }
+        times = {}
+        for label, config in [
+            ("dask, 1 worker", {"backend": "dask", "workers": first}),
+            ("dask, 2 workers", {"backend": "dask"}),
+        ]:
+            times[label] = {
+                path: best_time(path, clouds, None, repeat, references[path], **config)[0]
+                for path in PATHS
+            }
+            print(f"load: {load()}")
+    return times["dask, 1 worker"], times["dask, 2 workers"]
 
 
 def main() -> None:
@@ -114,9 +133,7 @@ def main() -> None:
         one[path], refs[path] = best_time(path, clouds, 1, args.repeat, None)
         loky[path], _ = best_time(path, clouds, 2, args.repeat, refs[path])
     print(f"load: {load()}")
-    dask1 = on_dask(clouds, 1, args.repeat, refs)
-    print(f"load: {load()}")
-    dask2 = on_dask(clouds, 2, args.repeat, refs)
+    dask1, dask2 = on_dask(clouds, args.repeat, refs)
     print(f"\n{'seconds':26s}" + "".join(f"{p:>10s}" for p in PATHS))
     for name, row in [
         ("one process (n_jobs=1)", one),

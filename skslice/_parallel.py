@@ -8,35 +8,20 @@ from typing import Any
 
 import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
-from joblib._parallel_backends import (
-    LokyBackend,
-    MultiprocessingBackend,
-    SequentialBackend,
-    ThreadingBackend,
-)
-from joblib.parallel import get_active_backend
 
 __all__ = ["chunked_map", "parallel_workers", "transform_in_chunks"]
-
-_LOCAL_BACKENDS = (LokyBackend, MultiprocessingBackend, SequentialBackend, ThreadingBackend)
 
 
 def parallel_workers(n_jobs: int | None) -> int:
     """Workers to cut the work for, or 0 to run it in this process.
 
     ``n_jobs`` follows joblib (and scikit-learn): None means 1 unless a
-    ``joblib.parallel_config`` context sets the backend or ``n_jobs``. With
-    one worker of a local backend (loky, threading, ...) the work runs here;
-    with a remote backend such as Dask's it goes to the cluster even when the
-    cluster has a single worker, unless ``n_jobs`` is 1.
+    ``joblib.parallel_config`` context sets the backend or ``n_jobs``; under
+    the Dask backend any ``n_jobs`` but 1 means all threads of the cluster.
+    One worker means this process (joblib too runs a one-worker pool here).
     """
-    if n_jobs == 1:
-        return 0
     workers = effective_n_jobs(n_jobs)
-    if workers > 1:
-        return workers
-    backend, _ = get_active_backend()
-    return 0 if isinstance(backend, _LOCAL_BACKENDS) else 1
+    return workers if workers > 1 else 0
 
 
 def chunked_map(
@@ -64,9 +49,38 @@ def chunked_map(
     if workers == 0 or n < 2 * min_chunk:
         return list(func(items))
     parts = Parallel(n_jobs=n_jobs, batch_size=1)(
-        delayed(func)(items[a:b]) for a, b in _bounds(n, workers, min_chunk)
+        delayed(_run)(func, _Chunk(items[a:b])) for a, b in _bounds(n, workers, min_chunk)
     )
     return [r for part in parts for r in part]
+
+
+class _Chunk:
+    """Items of one task, in a box that joblib's Dask backend scatters to a worker.
+
+    joblib sends an argument that is weak-referenceable and larger than 1 kB
+    (by ``dask.sizeof``) to the workers with ``client.scatter`` instead of
+    embedding it in the task graph, which the scheduler would unpickle and
+    pickle again; a plain list qualifies for neither.
+    """
+
+    __slots__ = ("items", "__weakref__")
+
+    def __init__(self, items: list):
+        self.items = items
+
+    def __sizeof__(self) -> int:
+        return 1024 + sum(_nbytes(item) for item in self.items)
+
+
+def _nbytes(item) -> int:
+    if isinstance(item, np.ndarray):
+        return item.nbytes
+    points = getattr(item, "points", None)
+    return 1024 + (points.nbytes if isinstance(points, np.ndarray) else 0)
+
+
+def _run(func: Callable, chunk: _Chunk):
+    return func(chunk.items)
 
 
 def _bounds(n: int, workers: int, min_chunk: int) -> list[tuple[int, int]]:
@@ -169,6 +183,7 @@ def transform_in_chunks(
     if workers == 0 or len(items) < 2 * min_chunk:
         return func(items)
     parts = Parallel(n_jobs=n_jobs, batch_size=1)(
-        delayed(func)(items[a:b]) for a, b in _bounds(len(items), workers, min_chunk)
+        delayed(_run)(func, _Chunk(items[a:b]))
+        for a, b in _bounds(len(items), workers, min_chunk)
     )
     return _concatenate(parts)
