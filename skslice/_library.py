@@ -22,7 +22,7 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted
+from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._descriptor import DescriptorBatch
 
@@ -303,33 +303,31 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return tags
 
     # -- input ----------------------------------------------------------------
-    def _as_batch(self, X) -> DescriptorBatch:
-        if isinstance(X, DescriptorBatch):
-            return X
-        if isinstance(X, list) and X and not np.isscalar(X[0]) and hasattr(X[0], "points"):
+    def _as_batch(self, X, y=None, *, reset: bool):
+        """``X`` as a validated DescriptorBatch (and ``y`` validated when fitting)."""
+        if isinstance(X, list) and X and hasattr(X[0], "points"):
             raise TypeError(
                 "ObjectUnityLibrary takes descriptors, not clouds: put it after a "
                 "PersistenceImager (see slicing_pipeline)"
             )
-        A = np.asarray(X)
-        if A.dtype == object or not np.issubdtype(A.dtype, np.number):
-            raise TypeError(f"X must be a DescriptorBatch or a 2-D numeric array, got {A.dtype}")
-        A = A.astype(np.float64)
-        if A.ndim != 2:
-            raise ValueError(f"X must be 2-D (n_samples, n_features), got shape {A.shape}")
-        if A.shape[0] == 0 or A.shape[1] == 0:
-            raise ValueError(f"X is empty: shape {A.shape}")
-        if not np.isfinite(A).all():
-            raise ValueError("X holds NaN or infinity")
-        size = A.shape[1] if self.slice_size is None else int(self.slice_size)
-        if A.shape[1] % size:
-            raise ValueError(f"{A.shape[1]} features are not a whole number of slices of {size}")
-        k = A.shape[1] // size
-        padded = (A.reshape(A.shape[0], k, size) == self.pad_value).all(axis=2)
-        # observed slices: up to the first run of padded slices reaching the end
-        tail = np.flip(np.cumprod(np.flip(padded, axis=1), axis=1), axis=1).sum(axis=1)
-        observed = np.maximum(k - tail, 1)
-        return DescriptorBatch(A, observed, image_shape=(size,))
+        batch = X if isinstance(X, DescriptorBatch) else None
+        data = batch.features if batch is not None else X
+        if reset:
+            A, y = validate_data(self, data, y, dtype=np.float64)
+        else:
+            A = validate_data(self, data, dtype=np.float64, reset=False)
+        if batch is None:
+            size = A.shape[1] if self.slice_size is None else int(self.slice_size)
+            if A.shape[1] % size:
+                raise ValueError(
+                    f"{A.shape[1]} features are not a whole number of slices of {size}"
+                )
+            k = A.shape[1] // size
+            padded = (A.reshape(A.shape[0], k, size) == self.pad_value).all(axis=2)
+            # observed slices: all but the run of padded slices that reaches the end
+            tail = np.flip(np.cumprod(np.flip(padded, axis=1), axis=1), axis=1).sum(axis=1)
+            batch = DescriptorBatch(A, np.maximum(k - tail, 1), image_shape=(size,))
+        return batch, y
 
     def _view_sets_of(self, batch: DescriptorBatch) -> tuple:
         if self.view_sets is None:
@@ -358,17 +356,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         self : ObjectUnityLibrary
         """
-        batch = self._as_batch(X)
-        y = np.asarray(y)
-        if y.ndim != 1 or y.shape[0] != len(batch):
-            raise ValueError(f"y must be 1-D with {len(batch)} labels, got shape {y.shape}")
+        batch, y = self._as_batch(X, y, reset=True)
         check_classification_targets(y)
         estimator = default_estimator() if self.estimator is None else self.estimator
         self.classes_ = np.unique(y)
         if self.classes_.size < 2:
-            raise ValueError(f"need at least two classes to recognise, got {self.classes_!r}")
+            raise ValueError(
+                f"ObjectUnityLibrary needs at least two classes; got 1 class: {self.classes_!r}"
+            )
         self.n_slices_ = batch.n_slices
-        self.n_features_in_ = batch.shape[1]
         self.slice_pca_ = self._fit_slice_pca(batch)
         features, width = self._reduce(batch)
         sets = self._view_sets_of(batch)
@@ -446,12 +442,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     def _consult(self, X):
         check_is_fitted(self)
-        batch = self._as_batch(X)
-        if batch.shape[1] != self.n_features_in_:
-            raise ValueError(
-                f"X has {batch.shape[1]} features, the library was fitted with "
-                f"{self.n_features_in_}"
-            )
+        batch, _ = self._as_batch(X, reset=False)
         plans = self._plan(batch)
         features, width = self._reduce(batch)
         n, c = len(batch), self.classes_.size
@@ -499,7 +490,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         y : ndarray of shape (n_samples,)
         """
-        return self.classes_[np.argmax(self.predict_proba(X), axis=1)]
+        proba = self.predict_proba(X)
+        return self.classes_[np.argmax(proba, axis=1)]
 
     def explain(self, X) -> list[list[dict]]:
         """Which models each sample consulted, and what they answered.
