@@ -409,8 +409,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         and the number of features per slice."""
         if self.slice_pca_ is None:
             return batch.features, batch.slice_size
-        K, S = batch.n_slices, batch.slice_size
-        reduced = self.slice_pca_.transform(batch.features.reshape(-1, S))
+        reduced = self.slice_pca_.transform(batch.features.reshape(-1, batch.slice_size))
         return reduced.reshape(len(batch), -1), reduced.shape[1]
 
     # -- predict ------------------------------------------------------------------
