@@ -1,0 +1,130 @@
+"""The whole method as one Pipeline: fit/predict, CV, grid search, persistence, accuracy."""
+
+from __future__ import annotations
+
+import pickle
+
+import joblib
+import numpy as np
+import pytest
+from sklearn.model_selection import GridSearchCV, cross_val_score
+
+from skslice import ObjectUnityLibrary, render_view, slicing_pipeline, viewpoint_grid
+from skslice.datasets import load_meshes, make_training_views, occlude_views
+
+SMALL = ["004_sugar_box", "005_tomato_soup_can", "025_mug"]
+SIX = [
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "025_mug",
+    "061_foam_brick",
+]
+
+
+@pytest.fixture(scope="module")
+def small_views():
+    meshes = load_meshes(SMALL)
+    X, y = make_training_views(
+        meshes, azimuth_step=45, elevation_step=40, mirror=False, random_state=0, progress=False
+    )
+    return meshes, X, np.asarray(y)
+
+
+def held_out(meshes, step, offset):
+    X, y = [], []
+    for name, mesh in meshes.items():
+        for az, el in viewpoint_grid(step, step, offset=(offset, offset)):
+            X.append(render_view(mesh, az, el))
+            y.append(name)
+    return X, np.asarray(y)
+
+
+def test_fit_predict_on_clouds(small_views):
+    meshes, X, y = small_views
+    pipe = slicing_pipeline(n_jobs=1).fit(X, y)
+    assert pipe.named_steps["image"].n_slices_ == pipe.named_steps["library"].n_slices_
+    assert set(pipe.predict(X[:6])) <= set(SMALL)
+    assert pipe.score(X, y) >= 0.9
+    proba = pipe.predict_proba(X[:5])
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+
+
+def test_pickle_and_joblib_round_trip(small_views, tmp_path):
+    meshes, X, y = small_views
+    pipe = slicing_pipeline().fit(X, y)
+    again = pickle.loads(pickle.dumps(pipe))
+    np.testing.assert_array_equal(again.predict_proba(X), pipe.predict_proba(X))
+    joblib.dump(pipe, tmp_path / "pipe.joblib")
+    np.testing.assert_array_equal(joblib.load(tmp_path / "pipe.joblib").predict(X), pipe.predict(X))
+
+
+def test_cross_val_score_and_grid_search(small_views):
+    meshes, X, y = small_views
+    scores = cross_val_score(slicing_pipeline(), X, y, cv=3)
+    assert scores.shape == (3,) and (scores > 0.5).all()
+    grid = GridSearchCV(
+        slicing_pipeline(),
+        {
+            "slice__thickness": [0.03, 0.05],
+            "persistence__column_width": [0.01],
+            "image__pixel_size": [0.01],
+        },
+        cv=2,
+    ).fit(X, y)
+    assert set(grid.cv_results_["param_slice__thickness"]) == {0.03, 0.05}
+    assert grid.best_estimator_.named_steps["slice"].thickness in (0.03, 0.05)
+
+
+def test_parameters_and_errors():
+    pipe = slicing_pipeline(slice__thickness=0.05, library__slice_components=8, n_jobs=2)
+    params = pipe.get_params()
+    assert params["slice__thickness"] == 0.05 and params["library__slice_components"] == 8
+    assert params["persistence__n_jobs"] == 2 and params["library__n_jobs"] == 2
+    with pytest.raises(ValueError, match="unknown pipeline parameters"):
+        slicing_pipeline(thickness=0.05)
+    with pytest.raises(ValueError, match="unknown pipeline parameters"):
+        slicing_pipeline(slicer__thickness=0.05)
+
+
+@pytest.mark.slow
+def test_held_out_viewpoints_and_synthetic_occlusion(capsys):
+    """Issue 4's measurement: held-out viewpoints of 6 objects, clean and 30-50 % occluded."""
+    meshes = load_meshes(SIX)
+    X, y = make_training_views(
+        meshes, azimuth_step=20, elevation_step=20, mirror=True, random_state=0, progress=False
+    )
+    y = np.asarray(y)
+    Xa = X + occlude_views(X, random_state=1)
+    ya = np.concatenate([y, y])
+    Xt, yt = held_out(meshes, 40, 10)
+    Xo = occlude_views(Xt, hidden=(0.3, 0.5), random_state=2)
+
+    pipe = slicing_pipeline(n_jobs=2)
+    features = pipe[:-1].fit(Xa)
+    F, Ft, Fo = features.transform(Xa), features.transform(Xt), features.transform(Xo)
+    results = {}
+    configs = {
+        "library (defaults)": {},
+        "K-slice model alone": {"slice_rule": "full"},
+        "no occluded training views": {"train": "clean"},
+    }
+    for name, cfg in configs.items():
+        cfg = dict(cfg)
+        train = cfg.pop("train", "augmented")
+        lib = ObjectUnityLibrary(n_jobs=2, **cfg)
+        if train == "clean":
+            lib.fit(F[: len(X)], y)
+        else:
+            lib.fit(F, ya)
+        results[name] = (lib.score(Ft, yt), lib.score(Fo, yt))
+    with capsys.disabled():
+        print("\nheld-out viewpoints, 6 objects (accuracy clean / 30-50 % occluded):")
+        for name, (clean, occ) in results.items():
+            print(f"  {name:32s} {clean:.3f} / {occ:.3f}")
+    clean, occ = results["library (defaults)"]
+    assert clean >= 0.95
+    assert occ >= 0.8
+    # training on occluded copies is what makes occluded views recognisable
+    assert occ > results["no occluded training views"][1] + 0.1
