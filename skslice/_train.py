@@ -18,12 +18,12 @@ from ._render import DepthNoise
 __all__ = ["TRAINING_DEFAULTS", "train_library", "training_config"]
 
 #: Options of the training views (:func:`skslice.datasets.make_training_views`)
-#: used by :func:`train_library` when not given. 15 degree steps (264
-#: viewpoints per mesh) with the four mirrorings: a library of a few objects
-#: trains in about a minute on two cores.
+#: used by :func:`train_library` when not given. 20 degree steps (162
+#: viewpoints per mesh) with the four mirrorings: a library of six objects
+#: trains in about two minutes on two cores (the calibrated SVMs dominate).
 TRAINING_DEFAULTS: dict[str, Any] = {
-    "azimuth_step": 15.0,
-    "elevation_step": 15.0,
+    "azimuth_step": 20.0,
+    "elevation_step": 20.0,
     "mirror": True,
     "noise": None,
     "view_sets": "viewpoint",
@@ -36,7 +36,8 @@ def training_config(**options) -> dict:
     """The full training configuration: :data:`TRAINING_DEFAULTS` updated by ``options``.
 
     Options set to None keep their default, except ``noise``, where None means
-    no noise. Unknown names raise a ValueError.
+    no noise; ``view_sets="none"`` means no view sets (one view-independent
+    set). Unknown names raise a ValueError.
 
     Examples
     --------
@@ -58,6 +59,8 @@ def training_config(**options) -> dict:
         if not cfg[key] > 0:
             raise ValueError(f"{key} must be positive, got {cfg[key]}")
     cfg["mirror"] = bool(cfg["mirror"])
+    if cfg["view_sets"] == "none":
+        cfg["view_sets"] = None
     if cfg["noise"] is True:
         cfg["noise"] = DepthNoise()
     elif cfg["noise"] is False:
@@ -97,7 +100,7 @@ def train_library(
     azimuth_step, elevation_step, mirror, noise, view_sets, distance, random_state
         Options of :func:`~skslice.datasets.make_training_views`; None (for
         ``noise``: not given) takes :data:`TRAINING_DEFAULTS`. ``noise=True``
-        means ``DepthNoise()``.
+        means ``DepthNoise()``; ``view_sets="none"`` no view sets.
     n_jobs : int, default=None
         Processes for rendering and for every pipeline step.
     progress : bool, default=True

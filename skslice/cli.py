@@ -89,6 +89,10 @@ def _pipeline_params(args) -> dict:
             raise CLIError(f"--param {item!r}: expected step__name=value")
         key, value = item.split("=", 1)
         params[key.strip()] = _parse_value(value.strip())
+    if params:
+        from ._pipeline import slicing_pipeline
+
+        slicing_pipeline(**params)  # unknown or invalid names fail here, before any work
     return params
 
 
@@ -105,7 +109,7 @@ def _train_options(args) -> dict:
         opts["noise"] = True
     view_sets = getattr(args, "view_sets", None)
     if view_sets is not None:
-        opts["view_sets"] = None if view_sets == "none" else view_sets
+        opts["view_sets"] = view_sets
     return opts
 
 
@@ -321,12 +325,13 @@ def cmd_train(args) -> int:
                 f"unknown object(s) {', '.join(missing)}: no such mesh in "
                 f"{args.meshes or 'the bundled meshes'}"
             )
+    params = _pipeline_params(args)
     meshes = _load_meshes(args.meshes, names)
     if len(meshes) < 2:
         raise CLIError(f"a library needs at least two objects, got {sorted(meshes)}")
     _say(args, f"training a library of {len(meshes)} objects")
     t0 = time.perf_counter()
-    pipe = train_library(meshes, **_train_options(args), **_pipeline_params(args))
+    pipe = train_library(meshes, **_train_options(args), **params)
     path = save_library(pipe, args.out, list(meshes), pipe.training_config_)
     _say(args, f"wrote {path} ({len(meshes)} objects, {time.perf_counter() - t0:.0f} s)")
     return 0
@@ -437,6 +442,7 @@ def cmd_evaluate_ocid(args) -> int:
         config = shared.training_config_
 
     seq_rows, instances = [], []
+    trained: dict = {}  # in memory only: sequences of the same objects share a library
     per_object = defaultdict(Counter)
     for seq, frames in sequences.items():
         rel = seq.relative_to(root).as_posix() if seq != root else "."
@@ -444,21 +450,27 @@ def cmd_evaluate_ocid(args) -> int:
         meshed = [n for n in names if n in available]
         if shared is not None:
             pipe = shared
+        elif tuple(meshed) in trained:
+            pipe = trained[tuple(meshed)]  # the same objects as an earlier sequence
         elif len(meshed) >= 2:
             _say(args, f"{rel}: training a library of {len(meshed)} objects")
             pipe = train_library(_load_meshes(args.meshes, meshed), **opts, **params)
+            trained[tuple(meshed)] = pipe
             config = pipe.training_config_
         elif len(meshed) == 1:
             _say(args, f"{rel}: a single object with a mesh, {meshed[0]}: nothing to tell apart")
             pipe = _OneObject(meshed[0])
         else:
             pipe = None
-        n = correct = skipped = missed = 0
+        n = correct = skipped = missed = absent = 0
         annotated = [f for f in frames if f.objects]
         for frame in _progress(annotated, args, desc=f"recognising {rel}", unit="frame"):
-            wanted = {i: o for i, o in frame.objects.items() if o in available}
-            skipped += len(frame.objects) - len(wanted)
-            for o in frame.objects.values():
+            present = set(frame.instance_ids)
+            absent += sum(i not in present for i in frame.objects)
+            here = {i: o for i, o in frame.objects.items() if i in present}
+            wanted = {i: o for i, o in here.items() if o in available}
+            skipped += len(here) - len(wanted)
+            for o in here.values():
                 if o not in available:
                     per_object[o]["skipped"] += 1
             if not wanted:
@@ -500,6 +512,7 @@ def cmd_evaluate_ocid(args) -> int:
                 "accuracy": _acc(correct, n),
                 "skipped": skipped,
                 "missed": missed,
+                "absent": absent,
                 "objects": meshed if shared is None else sorted(available),
             }
         )
@@ -530,6 +543,7 @@ def cmd_evaluate_ocid(args) -> int:
             "accuracy": _acc(correct, n),
             "skipped": sum(s["skipped"] for s in seq_rows),
             "missed": sum(s["missed"] for s in seq_rows),
+            "absent": sum(s["absent"] for s in seq_rows),
             "mean_sequence_accuracy": round(float(np.mean(accs)), 4) if accs else None,
         },
         "per_object": {
@@ -601,6 +615,8 @@ def _print_report(report) -> None:
         print(f"mean over sequences: {_pct(o['mean_sequence_accuracy']).strip()}")
     if o["missed"]:
         print(f"{o['missed']} annotated instance(s) could not be extracted (counted wrong)")
+    if o["absent"]:
+        print(f"{o['absent']} annotated id(s) absent from their label image (not counted)")
     flag = report["by_occlusion"]["flag"]
     print(
         "by occlusion flag: "

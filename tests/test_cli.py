@@ -1,0 +1,400 @@
+"""The ``skslice`` command: demo, train, recognize, evaluate-ocid, and its error exits."""
+
+from __future__ import annotations
+
+import csv
+import json
+import shutil
+from pathlib import Path
+
+import joblib
+import numpy as np
+import pytest
+from PIL import Image
+
+import skslice
+from skslice.cli import build_parser, load_library, main, recognise
+from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid, write_ocid
+from skslice.scene import extract_objects
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+             if p.is_dir()), ROOT.parent / "shared" / "data")
+OCID = DATA / "ocid"
+
+#: Three bundled meshes of clearly different shapes, and a tiny viewpoint grid.
+OBJECTS = ["003_cracker_box", "058_golf_ball", "077_rubiks_cube"]
+GRID = ["--azimuth-step", "90", "--elevation-step", "80"]
+
+
+def run(capsys, *argv):
+    """``main(argv)``: (exit code, stdout, stderr)."""
+    code = main([str(a) for a in argv])
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code, err, *words):
+    assert code != 0
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    for w in words:
+        assert w in lines[0], lines[0]
+
+
+@pytest.fixture(scope="module")
+def library(tmp_path_factory):
+    path = tmp_path_factory.mktemp("lib") / "lib.joblib"
+    assert main(["train", "--objects", *OBJECTS, "--out", str(path), "-q", *GRID]) == 0
+    return path
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return make_cluttered_scenes(load_meshes(OBJECTS), 2, n_objects=3, random_state=3)
+
+
+# ---------------------------------------------------------------------------
+# help
+# ---------------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "command, option",
+    [("demo", "--out"), ("train", "--meshes"), ("recognize", "--intrinsics"),
+     ("evaluate-ocid", "--protocol")],
+)
+def test_help_of_each_command(capsys, command, option):
+    with pytest.raises(SystemExit) as exc:
+        main([command, "--help"])
+    assert exc.value.code == 0
+    out = capsys.readouterr().out
+    assert option in out and "--quiet" in out
+
+
+def test_no_command_is_a_usage_error(capsys):
+    with pytest.raises(SystemExit) as exc:
+        main([])
+    assert exc.value.code == 2
+
+
+# ---------------------------------------------------------------------------
+# train
+# ---------------------------------------------------------------------------
+def test_train_writes_a_versioned_library(library):
+    data = joblib.load(library)
+    assert data["format"] == "skslice-library"
+    assert data["skslice_version"] == skslice.__version__
+    assert data["objects"] == OBJECTS
+    assert data["training"]["azimuth_step"] == 90.0
+    assert data["training"]["elevation_step"] == 80.0
+    assert data["training"]["mirror"] is True
+    pipe = data["pipeline"]
+    assert [n for n, _ in pipe.steps] == ["normalize", "slice", "persistence", "image", "library"]
+    assert [str(c) for c in pipe.classes_] == OBJECTS
+    # 3 viewpoint sets x K slice counts, every one fitted
+    lib = pipe[-1]
+    assert len(lib.estimators_) == len(lib.view_sets_) * lib.n_slices_
+
+
+def test_train_descriptor_options_reach_the_pipeline(tmp_path, capsys):
+    path = tmp_path / "lib.joblib"
+    code, _, _ = run(capsys, "train", "--objects", "058_golf_ball,077_rubiks_cube", "--out", path,
+                     "-q", "--no-mirror", "--view-sets", "none", "--thickness", "0.05",
+                     "--param", "library__area_tolerance=0.3", *GRID)
+    assert code == 0
+    data = load_library(path)
+    params = data["pipeline"].get_params()
+    assert params["slice__thickness"] == 0.05
+    assert params["library__area_tolerance"] == 0.3
+    assert data["training"]["mirror"] is False
+    assert data["training"]["view_sets"] is None
+    assert data["pipeline"][-1].view_sets_ == ("all",)
+
+
+def test_train_from_a_mesh_folder(tmp_path, capsys):
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    src = Path(skslice.__file__).parent / "datasets" / "data" / "meshes"
+    for name in ("058_golf_ball", "077_rubiks_cube"):
+        shutil.copy(src / f"{name}.ply", folder / f"{name}.ply")
+    code, _, _ = run(capsys, "train", "--meshes", folder, "--out", tmp_path / "l.joblib", "-q",
+                     *GRID)
+    assert code == 0
+    assert load_library(tmp_path / "l.joblib")["objects"] == ["058_golf_ball", "077_rubiks_cube"]
+
+
+def test_train_errors(tmp_path, capsys):
+    out = tmp_path / "l.joblib"
+    code, _, err = run(capsys, "train", "--objects", "058_golf_ball", "999_nothing", "--out", out)
+    assert_one_line_error(code, err, "999_nothing")
+    code, _, err = run(capsys, "train", "--objects", "058_golf_ball", "--out", out)
+    assert_one_line_error(code, err, "at least two")
+    code, _, err = run(capsys, "train", "--meshes", tmp_path / "none", "--out", out)
+    assert_one_line_error(code, err, "none")
+    code, _, err = run(capsys, "train", "--objects", *OBJECTS[:2], "--out", out,
+                       "--param", "nosuchstep__x=1", *GRID)
+    assert_one_line_error(code, err, "nosuchstep__x")
+    assert not out.exists()
+
+
+# ---------------------------------------------------------------------------
+# recognize
+# ---------------------------------------------------------------------------
+def frame_files(scenes, tmp_path):
+    write_ocid(scenes, tmp_path / "ocid")
+    frame = next(iter(read_ocid(tmp_path / "ocid")))
+    seq = frame.sequence
+    return frame, seq / "depth" / f"{frame.stem}.png", seq / "label" / f"{frame.stem}.png"
+
+
+def test_recognize_round_trip(library, scenes, tmp_path, capsys):
+    frame, depth, labels = frame_files(scenes, tmp_path)
+    code, out, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
+                       "--labels", labels, "--json", "-q")
+    assert code == 0
+    results = [json.loads(line) for line in out.splitlines()]
+    # the same answers as the library itself gives on the same clouds
+    clouds = extract_objects(frame.depth, frame.labels)
+    pipe = load_library(library)["pipeline"]
+    assert [r["id"] for r in results] == [c.instance_id for c in clouds]
+    assert [r["object"] for r in results] == [str(p) for p in pipe.predict(clouds)]
+    assert {r["id"] for r in results} <= set(frame.objects)
+    for r in results:
+        assert set(r) >= {"id", "object", "probability", "occluded", "n_slices", "view_sets"}
+        assert r["object"] in OBJECTS
+        assert 0 < r["probability"] <= 1
+        assert isinstance(r["occluded"], bool)
+        assert 1 <= r["n_slices"] <= pipe[-1].n_slices_
+        assert r["view_set"] in r["view_sets"]
+        assert set(r["view_sets"]) <= set(pipe[-1].view_sets_)
+    assert recognise(pipe, clouds) == results
+
+    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
+                        "--labels", labels, "-q")
+    assert code == 0
+    rows = [line.split("\t") for line in text.splitlines()]
+    assert [int(r[0]) for r in rows] == [r["id"] for r in results]
+    assert [r[1] for r in rows] == [r["object"] for r in results]
+    assert all(len(r) == 6 and r[3].startswith("occluded=") for r in rows)
+
+
+def test_recognize_errors(library, scenes, tmp_path, capsys):
+    _, depth, labels = frame_files(scenes, tmp_path)
+    base = ["recognize", "--library", library, "--depth", depth, "--labels", labels]
+
+    code, _, err = run(capsys, *base[:2], tmp_path / "missing.joblib", *base[3:])
+    assert_one_line_error(code, err, "missing.joblib", "does not exist")
+
+    code, _, err = run(capsys, *base[:4], tmp_path / "missing.png", *base[5:])
+    assert_one_line_error(code, err, "missing.png")
+
+    eight = tmp_path / "depth8.png"
+    Image.fromarray((np.asarray(Image.open(depth)) // 256).astype(np.uint8)).save(eight)
+    code, _, err = run(capsys, *base[:4], eight, *base[5:])
+    assert_one_line_error(code, err, "depth8.png", "8-bit")
+
+    old = tmp_path / "old.joblib"
+    data = joblib.load(library)
+    data["skslice_version"] = "0.0.1"
+    joblib.dump(data, old)
+    code, _, err = run(capsys, *base[:2], old, *base[3:])
+    assert_one_line_error(code, err, "0.0.1", skslice.__version__)
+
+    junk = tmp_path / "junk.joblib"
+    junk.write_bytes(b"not a library at all")
+    code, _, err = run(capsys, *base[:2], junk, *base[3:])
+    assert_one_line_error(code, err, "junk.joblib", "not")
+
+    other = tmp_path / "other.joblib"
+    joblib.dump({"something": 1}, other)
+    code, _, err = run(capsys, *base[:2], other, *base[3:])
+    assert_one_line_error(code, err, "not an skslice library")
+
+    small = tmp_path / "small.png"
+    Image.fromarray(np.zeros((10, 10), dtype=np.uint16)).save(small)
+    code, _, err = run(capsys, *base[:6], small)
+    assert_one_line_error(code, err, "differ in size")
+
+
+def test_main_returns_one_on_error_as_a_subprocess_would(tmp_path):
+    import subprocess
+    import sys
+
+    proc = subprocess.run(
+        [sys.executable, "-m", "skslice.cli", "recognize", "--library", str(tmp_path / "x"),
+         "--depth", "d.png", "--labels", "l.png"],
+        capture_output=True, text=True, cwd=tmp_path,
+    )
+    assert proc.returncode == 1
+    assert proc.stderr.count("\n") == 1 and "does not exist" in proc.stderr
+    assert list(tmp_path.iterdir()) == []
+
+
+# ---------------------------------------------------------------------------
+# evaluate-ocid
+# ---------------------------------------------------------------------------
+def synthetic_ocid(scenes, root, extra=(), rename=None):
+    """OCID tree of the scenes; ``extra`` rows (frame index, label id, object) appended,
+    ``rename`` = (frame index, label id, object) changes the object of one row."""
+    write_ocid(scenes, root)
+    tsv = root / "annotations.tsv"
+    with open(tsv, newline="") as fh:
+        reader = csv.DictReader(fh, delimiter="\t")
+        fields, rows = reader.fieldnames, list(reader)
+    stems = sorted({r["frame"] for r in rows})
+    if rename is not None:
+        i, lid, obj = rename
+        (row,) = [r for r in rows if r["frame"] == stems[i] and int(r["label_id"]) == lid]
+        row["object"] = obj
+    for i, lid, obj in extra:
+        rows.append({"frame": stems[i], "label_id": lid, "object": obj, "occlusion": "none",
+                     "hidden_fraction": "0"})
+    with open(tsv, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fields, delimiter="\t", lineterminator="\n")
+        w.writeheader()
+        w.writerows(rows)
+    return tsv
+
+
+def check_schema(report):
+    assert set(report) >= {"sequences", "overall", "per_object", "config"}
+    for s in report["sequences"]:
+        assert set(s) >= {"path", "n", "correct", "accuracy", "skipped"}
+        assert 0 <= s["correct"] <= s["n"]
+        if s["n"]:
+            assert s["accuracy"] == pytest.approx(s["correct"] / s["n"], abs=1e-4)
+    o = report["overall"]
+    assert set(o) >= {"n", "correct", "accuracy"}
+    assert o["n"] == sum(s["n"] for s in report["sequences"])
+    assert o["correct"] == sum(s["correct"] for s in report["sequences"])
+    assert o["accuracy"] == pytest.approx(o["correct"] / o["n"], abs=1e-4)
+    assert sum(c["n"] for c in report["per_object"].values()) == o["n"]
+    assert sum(c["correct"] for c in report["per_object"].values()) == o["correct"]
+    json.dumps(report)  # plain JSON all through
+
+
+def test_evaluate_ocid_on_a_synthetic_tree(scenes, tmp_path, capsys):
+    root = tmp_path / "ocid"
+    present = [[o.label_id for o in s.objects if (s.labels == o.label_id).any()] for s in scenes]
+    # an object in sight in the second frame becomes a timer (no mesh: skipped), and the
+    # first frame gets a timer that is absent from its label image (not counted)
+    timer = present[1][0]
+    tsv = synthetic_ocid(scenes, root, extra=[(0, 40, "076_timer")],
+                         rename=(1, timer, "076_timer"))
+    out = tmp_path / "out"
+    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
+                        "--out", out, *GRID)
+    assert code == 0
+    report = json.loads(text)
+    check_schema(report)
+    assert len(report["sequences"]) == 2
+    assert [s["n"] for s in report["sequences"]] == [len(present[0]), len(present[1]) - 1]
+    assert [s["skipped"] for s in report["sequences"]] == [0, 1]
+    assert [s["absent"] for s in report["sequences"]] == [
+        len(scenes[0].objects) - len(present[0]) + 1, len(scenes[1].objects) - len(present[1])]
+    assert report["per_object"]["076_timer"] == {"n": 0, "correct": 0, "accuracy": None,
+                                                 "skipped": 1}
+    assert report["config"]["protocol"] == "sequence"
+    assert report["config"]["training"]["azimuth_step"] == 90.0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "ocid_sequence.json", "ocid_sequence_instances.tsv"]
+    assert json.loads((out / "ocid_sequence.json").read_text())["overall"] == report["overall"]
+    lines = (out / "ocid_sequence_instances.tsv").read_text().splitlines()
+    assert len(lines) == 1 + report["overall"]["n"]
+
+    # the text table: one row per sequence and an overall row
+    code, text, _ = run(capsys, "evaluate-ocid", root, "-q", *GRID)
+    assert code == 0
+    assert text.count("seq0") == 2
+    assert f"{report['overall']['n']:9d}  {report['overall']['correct']:7d}" in text
+
+
+def test_evaluate_ocid_protocol_all_with_a_mesh_folder(scenes, tmp_path, capsys):
+    root = tmp_path / "ocid"
+    synthetic_ocid(scenes, root)
+    folder = tmp_path / "meshes"
+    folder.mkdir()
+    src = Path(skslice.__file__).parent / "datasets" / "data" / "meshes"
+    for name in [*OBJECTS, "025_mug"]:
+        shutil.copy(src / f"{name}.ply", folder / f"{name}.ply")
+    code, text, _ = run(capsys, "evaluate-ocid", root, "--meshes", folder, "--protocol", "all",
+                        "--json", "-q", *GRID)
+    assert code == 0
+    report = json.loads(text)
+    check_schema(report)
+    assert report["config"]["protocol"] == "all"
+    # one library of every mesh in the folder, the mug included
+    assert all(s["objects"] == sorted([*OBJECTS, "025_mug"]) for s in report["sequences"])
+
+
+def test_evaluate_ocid_errors(scenes, tmp_path, capsys):
+    root = tmp_path / "ocid"
+    tsv = synthetic_ocid(scenes, root, extra=[(0, 3, "036_wood_blok")])
+    code, _, err = run(capsys, "evaluate-ocid", root, "--annotations", tsv, *GRID)
+    assert_one_line_error(code, err, "036_wood_blok")
+    code, _, err = run(capsys, "evaluate-ocid", tmp_path / "nowhere", *GRID)
+    assert_one_line_error(code, err, "nowhere")
+    code, _, err = run(capsys, "evaluate-ocid", root, "--annotations", tmp_path / "no.tsv")
+    assert_one_line_error(code, err, "no.tsv")
+    bad = tmp_path / "bad.tsv"
+    bad.write_text("frame\tobject\nx\ty\n")
+    code, _, err = run(capsys, "evaluate-ocid", root, "--annotations", bad)
+    assert_one_line_error(code, err, "label_id")
+    # a depth image that is not 16-bit
+    root = tmp_path / "ocid8"
+    synthetic_ocid(scenes, root)
+    depth = next(root.rglob("depth/*.png"))
+    Image.fromarray(np.zeros((480, 640), dtype=np.uint8)).save(depth)
+    code, _, err = run(capsys, "evaluate-ocid", root, *GRID)
+    assert_one_line_error(code, err, "8-bit", depth.name)
+
+
+@pytest.mark.slow
+def test_evaluate_ocid_on_the_real_frames(tmp_path, capsys):
+    if not (OCID / "YCB10").is_dir():
+        pytest.skip(f"the OCID frames are not available ({OCID} is absent)")
+    code, text, _ = run(capsys, "evaluate-ocid", OCID, "--annotations", OCID / "annotations.tsv",
+                        "--json", "-q", "--azimuth-step", "30", "--elevation-step", "30",
+                        "--n-jobs", "2")
+    assert code == 0
+    report = json.loads(text)
+    check_schema(report)
+    (seq,) = report["sequences"]
+    assert seq["path"] == "YCB10/table/top/cuboid/seqC"
+    # 24 annotated instances, the two of 076_timer have no mesh
+    assert seq["n"] == 22 and seq["skipped"] == 2
+    assert sorted(seq["objects"]) == ["004_sugar_box", "008_pudding_box", "009_gelatin_box",
+                                      "036_wood_block", "071_nine_hole_peg_test",
+                                      "077_rubiks_cube"]
+    print("real OCID frames, 30 degree grid:", seq["correct"], "/", seq["n"])
+    assert seq["accuracy"] >= 0.5
+
+
+# ---------------------------------------------------------------------------
+# demo
+# ---------------------------------------------------------------------------
+def test_demo_small(tmp_path, capsys, monkeypatch):
+    cwd = tmp_path / "cwd"
+    cwd.mkdir()
+    monkeypatch.chdir(cwd)
+    out = tmp_path / "out"
+    code, text, _ = run(capsys, "demo", "--out", out, "--objects", *OBJECTS, "--scenes", "2",
+                        "--step", "90", "-q")
+    assert code == 0
+    assert list(cwd.iterdir()) == []  # nothing written outside --out
+    assert sorted(p.name for p in out.iterdir()) == ["skslice_demo.png", "skslice_demo.tsv"]
+    with Image.open(out / "skslice_demo.png") as im:
+        assert im.size[0] > 300
+    rows = list(csv.DictReader(open(out / "skslice_demo.tsv"), delimiter="\t"))
+    rec = [r for r in rows if r["extracted"] == "True"]
+    correct = sum(r["predicted"] == r["object"] for r in rec)
+    for name in OBJECTS:
+        assert name in text
+    assert f"{'overall':<24} {correct:3d}/{len(rec):<3d}" in text
+    assert "occluded (>10% hidden)" in text and "not occluded" in text
+
+
+def test_parser_lists_the_four_commands():
+    text = build_parser().format_help()
+    for cmd in ("demo", "train", "recognize", "evaluate-ocid"):
+        assert cmd in text
