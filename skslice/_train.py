@@ -119,7 +119,7 @@ def train_library(
     >>> from skslice._train import train_library
     >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
     >>> pipe = train_library(meshes, azimuth_step=120, elevation_step=80, mirror=False,
-    ...                      progress=False)
+    ...                      view_sets="none", progress=False)
     >>> [str(c) for c in pipe.classes_]
     ['058_golf_ball', '077_rubiks_cube']
     """
@@ -164,7 +164,17 @@ def train_library(
     for name, step in steps:
         steps.set_postfix_str(name)
         if name == pipe.steps[-1][0]:
-            step.fit(Xt, y)
+            try:
+                step.fit(Xt, y)
+            except ValueError as exc:
+                if "cross-validation" not in str(exc):
+                    raise
+                raise ValueError(
+                    f"too few training views of some object in some view set to fit the "
+                    f"library ({exc}); use a finer viewpoint grid than "
+                    f"{cfg['azimuth_step']:g} x {cfg['elevation_step']:g} degrees, "
+                    "mirroring, or no view sets"
+                ) from None
         else:
             Xt = step.fit_transform(Xt, y)
     pipe.training_config_ = cfg

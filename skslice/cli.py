@@ -759,8 +759,8 @@ def _scene_figure(scene, rows, path, title) -> None:
 # argument parsing
 # ---------------------------------------------------------------------------
 def _add_common(p) -> None:
-    p.add_argument("--n-jobs", type=int, default=None, metavar="N",
-                   help="processes for rendering and fitting (-1: all cores; default 1)")
+    p.add_argument("--n-jobs", type=int, default=-1, metavar="N",
+                   help="processes for rendering and fitting (default -1: all cores)")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bars or notes")
 
 
@@ -919,6 +919,8 @@ def main(argv: list[str] | None = None) -> int:
     """
     parser = build_parser()
     args = parser.parse_args(argv)
+    # joblib's note when it recycles an idle worker is no news to the user
+    warnings.filterwarnings("ignore", message="A worker stopped", category=UserWarning)
     try:
         return int(args.func(args) or 0)
     except KeyboardInterrupt:
