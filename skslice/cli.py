@@ -31,9 +31,10 @@ LIBRARY_FORMAT = "skslice-library"
 #: instances ``evaluate-ocid`` counts as skipped (DESIGN.md §4).
 UNMESHED_OBJECTS = ("001_chips_can", "076_timer")
 
-#: The objects of ``skslice demo``: five bundled meshes of distinct shapes.
+#: The objects of ``skslice demo``: six bundled meshes of distinct shapes.
 DEMO_OBJECTS = (
     "003_cracker_box",
+    "005_tomato_soup_can",
     "006_mustard_bottle",
     "025_mug",
     "035_power_drill",
@@ -657,7 +658,7 @@ def cmd_demo(args) -> int:
     t_train = time.perf_counter() - t0
     _say(args, f"2/3 generating {args.scenes} cluttered scenes (seed {args.seed})")
     scenes = make_cluttered_scenes(
-        meshes, args.scenes, n_objects=(3, len(meshes)), random_state=args.seed,
+        meshes, args.scenes, n_objects=(min(4, len(meshes)), len(meshes)), random_state=args.seed,
         noise=DepthNoise(),
     )
     _say(args, "3/3 extracting and recognising the objects")
@@ -723,7 +724,7 @@ def _scene_figure(scene, rows, path, title) -> None:
 
     depth = scene.depth.astype(float)
     depth[depth == 0] = np.nan
-    fig, ax = plt.subplots(figsize=(8, 6))
+    fig, ax = plt.subplots(figsize=(11, 6))
     ax.imshow(depth, cmap="gray_r")
     labels = scene.labels
     cmap = plt.get_cmap("tab10")
@@ -732,17 +733,27 @@ def _scene_figure(scene, rows, path, title) -> None:
         mask = labels == r["label_id"]
         overlay[mask] = (*cmap(j % 10)[:3], 0.35)
     ax.imshow(overlay)
+    # labels in two columns beside the objects, each with an arrow to its object
+    anchors = []
     for r in rows:
         ys, xs = np.nonzero(labels == r["label_id"])
-        if xs.size == 0:
-            continue
-        ok = r["predicted"] == r["object"]
-        text = f"{r['predicted'] or '(not extracted)'}\ntrue: {r['object']}"
-        ax.text(
-            xs.mean(), ys.mean(), text, ha="center", va="center", fontsize=7,
-            color="white",
-            bbox={"facecolor": "green" if ok else "red", "alpha": 0.75, "pad": 2},
-        )
+        if xs.size:
+            j = int(np.argmin((xs - xs.mean()) ** 2 + (ys - ys.mean()) ** 2))
+            anchors.append((r, float(xs[j]), float(ys[j])))
+    mid = np.median([a[1] for a in anchors]) if anchors else 0.0
+    for side, x_text, ha in (("left", -0.02, "right"), ("right", 1.02, "left")):
+        group = [a for a in anchors if (a[1] <= mid) == (side == "left")]
+        group.sort(key=lambda a: a[2])
+        for k, (r, x, y) in enumerate(group):
+            ok = r["predicted"] == r["object"]
+            text = f"{r['predicted'] or '(not extracted)'}\ntrue: {r['object']}"
+            ax.annotate(
+                text, xy=(x, y), xycoords="data",
+                xytext=(x_text, 1 - (k + 0.5) / max(len(group), 1)), textcoords="axes fraction",
+                ha=ha, va="center", fontsize=8, color="white",
+                bbox={"facecolor": "green" if ok else "red", "alpha": 0.85, "pad": 2},
+                arrowprops={"arrowstyle": "->", "color": "black", "lw": 0.8},
+            )
     ys, xs = np.nonzero(np.isin(labels, [r["label_id"] for r in rows]))
     if xs.size:
         m = 60
