@@ -18,10 +18,13 @@ from ._render import DepthNoise
 __all__ = ["TRAINING_DEFAULTS", "train_library", "training_config"]
 
 #: Options of the training views (:func:`skslice.datasets.make_training_views`)
-#: used by :func:`train_library` when not given. 20 degree steps (162
-#: viewpoints per mesh) with the four mirrorings: a library of six objects
-#: trains in about two minutes on two cores (the calibrated SVMs dominate).
+#: used by :func:`train_library` when not given: 20 degree steps (162
+#: viewpoints per mesh) with the four mirrorings, and ``occluded_copies``
+#: copies of every view with part of it hidden by
+#: :func:`skslice.datasets.occlude_views` (what makes occluded objects
+#: recognisable: see the Notes of :class:`skslice.ObjectUnityLibrary`).
 TRAINING_DEFAULTS: dict[str, Any] = {
+    "occluded_copies": 1,
     "azimuth_step": 20.0,
     "elevation_step": 20.0,
     "mirror": True,
@@ -59,6 +62,9 @@ def training_config(**options) -> dict:
         if not cfg[key] > 0:
             raise ValueError(f"{key} must be positive, got {cfg[key]}")
     cfg["mirror"] = bool(cfg["mirror"])
+    cfg["occluded_copies"] = int(cfg["occluded_copies"])
+    if cfg["occluded_copies"] < 0:
+        raise ValueError(f"occluded_copies must be >= 0, got {cfg['occluded_copies']}")
     if cfg["view_sets"] == "none":
         cfg["view_sets"] = None
     if cfg["noise"] is True:
@@ -86,6 +92,7 @@ def train_library(
     view_sets: str | None = None,
     distance: float | None = None,
     random_state: Any = None,
+    occluded_copies: int | None = None,
     n_jobs: int | None = None,
     progress: bool = True,
     **pipeline_params,
@@ -101,6 +108,9 @@ def train_library(
         Options of :func:`~skslice.datasets.make_training_views`; None (for
         ``noise``: not given) takes :data:`TRAINING_DEFAULTS`. ``noise=True``
         means ``DepthNoise()``; ``view_sets="none"`` no view sets.
+    occluded_copies : int, default=None
+        Occluded copies of every training view added
+        (:func:`~skslice.datasets.occlude_views`); None takes the default, 1.
     n_jobs : int, default=None
         Processes for rendering and for every pipeline step.
     progress : bool, default=True
@@ -123,9 +133,10 @@ def train_library(
     >>> [str(c) for c in pipe.classes_]
     ['058_golf_ball', '077_rubiks_cube']
     """
+    import numpy as np
     from tqdm.auto import tqdm
 
-    from .datasets import make_training_views
+    from .datasets import make_training_views, occlude_views
 
     if len(meshes) < 2:
         raise ValueError(
@@ -138,6 +149,7 @@ def train_library(
         "view_sets": view_sets,
         "distance": distance,
         "random_state": random_state,
+        "occluded_copies": occluded_copies,
     }
     if noise is not None:
         given["noise"] = noise
@@ -155,6 +167,11 @@ def train_library(
         n_jobs=n_jobs,
         progress=progress,
     )
+    base_seed = 0 if cfg["random_state"] is None else int(cfg["random_state"])
+    originals, labels = list(X), list(y)
+    for copy in range(cfg["occluded_copies"]):
+        X = X + occlude_views(originals, random_state=base_seed + 1 + copy)
+        y = np.concatenate([np.asarray(y), np.asarray(labels)])
     # the steps one by one (what Pipeline.fit does without memory), to show progress
     steps = tqdm(
         pipe.steps, desc=f"fitting ({len(X)} views)", unit="step", disable=not progress,

@@ -68,13 +68,17 @@ def test_slice_count_rule_follows_occlusion():
     X, y = make_batch()
     lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
     occ = [True, False, True, None]
-    Xt, _ = make_batch(n_per_class=2, seed=1, occluded=occ + [False, False], observed=[1, 1, 5, 2, 3, 3])
+    Xt, _ = make_batch(
+        n_per_class=2, seed=1, occluded=occ + [False, False], observed=[1, 1, 5, 2, 3, 3]
+    )
     used = [[(e["view_set"], e["n_slices"]) for e in ex] for ex in lib.explain(Xt)]
     # occluded with 1 observed slice -> model 1; unoccluded -> K; more than K -> K; unknown -> K
     assert used[:4] == [[("all", 1)], [("all", K)], [("all", K)], [("all", K)]]
     full = ObjectUnityLibrary(LogisticRegression(), slice_components=None, slice_rule="full")
     assert {e[0]["n_slices"] for e in full.fit(X, y).explain(Xt)} == {K}
-    observed = ObjectUnityLibrary(LogisticRegression(), slice_components=None, slice_rule="observed")
+    observed = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, slice_rule="observed"
+    )
     assert [e[0]["n_slices"] for e in observed.fit(X, y).explain(Xt)] == [1, 1, 3, 2, 3, 3]
 
 

@@ -57,7 +57,8 @@ def test_pickle_and_joblib_round_trip(small_views, tmp_path):
     again = pickle.loads(pickle.dumps(pipe))
     np.testing.assert_array_equal(again.predict_proba(X), pipe.predict_proba(X))
     joblib.dump(pipe, tmp_path / "pipe.joblib")
-    np.testing.assert_array_equal(joblib.load(tmp_path / "pipe.joblib").predict(X), pipe.predict(X))
+    loaded = joblib.load(tmp_path / "pipe.joblib")
+    np.testing.assert_array_equal(loaded.predict(X), pipe.predict(X))
 
 
 def test_cross_val_score_and_grid_search(small_views):
