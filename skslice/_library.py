@@ -226,15 +226,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     each view hidden behind a straight edge (``benchmarks/bench_library.py``
     reproduces the comparison):
 
-    ========================================  =====  ========  =========
-    configuration                             clean  occluded  fit (2 cores, loaded)
-    ========================================  =====  ========  =========
-    published SVM, no occluded training views 0.947  0.556     398 s
-    published SVM + occluded training views   0.954  0.708     139 s
-    16 slice components + boosted trees       0.993  0.921     75 s
-    same, published view sets ("auto")        0.956  0.880     141 s
-    same, K-slice model only (``"full"``)     0.993  0.912     63 s
-    ========================================  =====  ========  =========
+    ==========================================  =====  ========  =========
+    configuration                               clean  occluded  fit (2 cores, loaded)
+    ==========================================  =====  ========  =========
+    published SVM, no occluded training views   0.947  0.556     398 s
+    published SVM + occluded training views     0.954  0.708     139 s
+    16 slice components + boosted trees         0.993  0.921     75 s
+    same, published view sets ("auto")          0.956  0.880     141 s
+    same, K-slice model only (``"full"``)       0.993  0.912     63 s
+    ==========================================  =====  ========  =========
 
     So the defaults are: :func:`default_estimator` on ``slice_components=16``,
     a single view set, and the published slice-count rule. The published
