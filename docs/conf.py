@@ -5,6 +5,11 @@ import sys
 
 sys.path.insert(0, os.path.abspath(".."))
 os.environ.setdefault("MPLBACKEND", "Agg")
+# One OpenMP thread for the boosted trees of the library (set before sklearn loads). Its models
+# are small; with two threads on a 2-core machine that is busy with anything else, their fits
+# were measured 10-25x slower (OpenMP threads waiting on each other), one gallery example
+# taking 10 minutes instead of 30 s.
+os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import skslice  # noqa: E402
 

@@ -24,11 +24,7 @@ import time
 
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.calibration import CalibratedClassifierCV
 from sklearn.model_selection import GridSearchCV, StratifiedKFold
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 
 from skslice import render_view, slicing_pipeline, viewpoint_grid
 from skslice.datasets import load_meshes, make_training_views
@@ -47,13 +43,10 @@ print(len(X), "training views of", len(meshes), "objects")
 # azimuths of every object in each fold: the score is that of unseen
 # viewpoints.
 #
-# The library fits one classifier per view set and slice count, in every fold.
-# The authors' classifier (:func:`skslice.default_estimator`) calibrates its
-# SVM with a sigmoid, whose fitting dominates the time at this tiny size; the
-# search below calibrates isotonically instead, which is several times faster.
-svm = make_pipeline(StandardScaler(),
-                    CalibratedClassifierCV(SVC(gamma="auto"), method="isotonic", cv=3))
-pipe = slicing_pipeline(library__estimator=svm)
+# The library, with its defaults (gradient-boosted trees,
+# :func:`skslice.default_estimator`, on 16 principal components of every
+# slice image), fits one classifier per slice count in every fold.
+pipe = slicing_pipeline()
 grid = {
     "slice__thickness": [0.03, 0.05],
     "persistence__column_width": [0.01, 0.02],

@@ -5,80 +5,80 @@ Object unity: recognising occluded objects
 An object hidden in part by another shows only some of its slices. A single
 classifier trained on whole views compares those few slices, padded, with the
 full stack of every training view, and is easily misled. The
-:class:`~skslice.ObjectUnityLibrary` holds one classifier per view set and
-slice count ``k``, each trained on the first ``k`` slices of every training
-view; an occluded object, turned so that its occluded end comes last, is
-matched by the classifier for the number of slices it shows.
+:class:`~skslice.ObjectUnityLibrary` holds one classifier per slice count
+``k``, each trained on the first ``k`` slices of every training view; an
+occluded object, turned so that its occluded end comes last, is matched by the
+classifier for the number of slices it shows.
 
-This example cuts held-out views by random planes, hides a growing fraction of
-each object, marks the points along the cut as occlusion boundary (as
-:func:`skslice.scene.extract_objects` marks the points next to a closer object)
-and compares the library (``slice_rule="occlusion"``) with a single model per
-view set that always uses all ``K`` slices (``slice_rule="full"``). Both rules
-share the same fitted classifiers: only the choice of classifier at
-prediction time differs.
+What helps most, though, is to show the classifiers occluded objects while
+training: :func:`skslice.datasets.occlude_views` hides part of each training
+view behind a straight occluding edge and marks the cut as occlusion boundary,
+as :func:`skslice.scene.extract_objects` marks the points next to a closer
+object. This example hides a growing fraction of held-out views and compares
+three recognisers, all with the library's defaults:
+
+- trained on the views and their occluded copies, choosing the slice count
+  from the occlusion (``slice_rule="occlusion"``, the default);
+- the same fitted library, always consulting its ``K``-slice model
+  (``slice_rule="full"``): only the choice at prediction time differs;
+- trained on the whole views only.
 """
 
 # %%
-# Train on whole views
-# --------------------
+# Training views and their occluded copies
+# ----------------------------------------
+# Four bundled objects rendered from a 30° grid of viewpoints, four mirror
+# augmentations each. ``occlude_views`` makes one occluded copy of every view,
+# with 20–60 % of its points hidden; the labels are doubled to match.
+import time
+
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.calibration import CalibratedClassifierCV
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 
 from skslice import render_view, slicing_pipeline, viewpoint_grid
-from skslice.datasets import load_meshes, make_training_views
+from skslice.datasets import load_meshes, make_training_views, occlude_views
 
 names = ["003_cracker_box", "006_mustard_bottle", "025_mug", "035_power_drill"]
 meshes = load_meshes(names)
 X, y = make_training_views(meshes, azimuth_step=30, elevation_step=30, progress=False)
-# Isotonic calibration keeps the example fast; default_estimator() is the authors'.
-svm = make_pipeline(StandardScaler(),
-                    CalibratedClassifierCV(SVC(gamma="auto"), method="isotonic", cv=3))
-pipe = slicing_pipeline(library__estimator=svm).fit(X, y)
-print(len(X), "training views; K =", pipe["library"].n_slices_, "slices")
+X_aug = X + occlude_views(X, random_state=0)
+y_aug = np.concatenate([y, y])
+
+t0 = time.perf_counter()
+augmented = slicing_pipeline().fit(X_aug, y_aug)
+print(f"{len(X_aug)} training views ({len(X)} whole, {len(X)} occluded), "
+      f"fitted in {time.perf_counter() - t0:.1f} s; K = {augmented['library'].n_slices_}")
+t0 = time.perf_counter()
+whole_only = slicing_pipeline().fit(X, y)
+print(f"{len(X)} whole training views, fitted in {time.perf_counter() - t0:.1f} s")
 
 # %%
-# Held-out views, cut by planes
-# -----------------------------
-# The test views lie halfway between the training viewpoints. Each is cut by a
-# plane through the view, perpendicular to the image, in a random direction:
-# the points beyond it are hidden, the points within 5 mm of it form the
-# occlusion boundary.
-rng = np.random.default_rng(0)
+# Held-out views, hidden in part
+# ------------------------------
+# The test views lie halfway between the training viewpoints. For each hidden
+# fraction, ``occlude_views`` cuts every view with a fresh random edge (a seed
+# other than the training one).
 held_out = viewpoint_grid(30, 30, offset=(15, 15))[::2]
-views = [(n, render_view(meshes[n], az, el, name=n)) for n in names for az, el in held_out]
-
-
-def hide(cloud, fraction, rng):
-    """Hide ``fraction`` of the points beyond a random plane; mark the cut edge."""
-    if fraction == 0:
-        return cloud
-    angle = rng.uniform(0, 2 * np.pi)
-    s = cloud.points[:, :2] @ [np.cos(angle), np.sin(angle)]
-    cut = np.quantile(s, 1 - fraction)
-    keep = s <= cut
-    boundary = s[keep] > cut - 0.005
-    return cloud.replace(points=cloud.points[keep], boundary=boundary, occluded=True)
-
+views = [render_view(meshes[n], az, el, name=n) for n in names for az, el in held_out]
+labels = np.repeat(names, len(held_out))
 
 fractions = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
-accuracy = {"occlusion": [], "full": []}
-examples = []
-for f in fractions:
-    clouds = [hide(c, f, rng) for _, c in views]
-    labels = np.array([n for n, _ in views])
-    for rule in accuracy:
-        pipe.set_params(library__slice_rule=rule)
-        accuracy[rule].append(pipe.score(clouds, labels))
+curves = {
+    'occluded copies, slice_rule="occlusion"': (augmented, "occlusion"),
+    'occluded copies, slice_rule="full"': (augmented, "full"),
+    "whole views only": (whole_only, "occlusion"),
+}
+accuracy = {label: [] for label in curves}
+for i, f in enumerate(fractions):
+    clouds = views if f == 0 else occlude_views(views, hidden=(f, f), random_state=1 + i)
     if f == 0.4:
         examples = clouds[:: len(held_out)]
-    print(f"hidden {f:.0%}: library {accuracy['occlusion'][-1]:.3f}, "
-          f"single model {accuracy['full'][-1]:.3f}")
-pipe.set_params(library__slice_rule="occlusion")
+    for label, (pipe, rule) in curves.items():
+        pipe.set_params(library__slice_rule=rule)
+        accuracy[label].append(pipe.score(clouds, labels))
+    print(f"hidden {f:.0%}: " + ", ".join(
+        f"{label} {acc[-1]:.3f}" for label, acc in accuracy.items()))
+augmented.set_params(library__slice_rule="occlusion")
 
 # %%
 # What the cut views look like
@@ -99,26 +99,13 @@ fig.tight_layout()
 # Accuracy against the hidden fraction
 # ------------------------------------
 fig, ax = plt.subplots(figsize=(6, 4))
-ax.plot(np.multiply(fractions, 100), accuracy["occlusion"], "o-",
-        label='library (slice_rule="occlusion")')
-ax.plot(np.multiply(fractions, 100), accuracy["full"], "s--",
-        label='single K-slice model (slice_rule="full")')
+for (label, acc), style in zip(accuracy.items(), ["o-", "s--", "^:"]):
+    ax.plot(np.multiply(fractions, 100), acc, style, label=label)
 ax.axhline(1 / len(names), c="gray", lw=0.8, ls=":", label="chance")
 ax.set_xlabel("hidden fraction of the view (%)")
 ax.set_ylabel("accuracy")
 ax.set_ylim(0, 1.02)
-ax.legend()
+ax.legend(fontsize=8, loc="lower left")
 ax.set_title(f"{len(views)} held-out views of {len(names)} objects")
 fig.tight_layout()
 plt.show()
-
-# %%
-# Reading the curve
-# -----------------
-# Both rules answer the same on whole views. Under occlusion the library gains
-# little or nothing on this small run: cutting a view changes its bounding box,
-# so the principal axes — and with them the direction of slicing — of a cut
-# view often differ from those of the whole object, and its first slices no
-# longer line up with the first slices of the training views. The slice count
-# is only right once the frame is. Recognition under heavy occlusion is where
-# the method leaves the most to gain.

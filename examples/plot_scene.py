@@ -17,31 +17,33 @@ repository, in ``../shared/data/ocid`` — a real OCID frame.
 # Train on rendered views
 # -----------------------
 # The objects of OCID's ``YCB10/table/top/cuboid`` sequence that have a mesh,
-# rendered from a 30° grid of viewpoints, four mirror augmentations each.
+# rendered from a 30° grid of viewpoints, four mirror augmentations each. In a
+# cluttered scene most objects are hidden in part, so every training view also
+# gets an occluded copy (:func:`skslice.datasets.occlude_views`: part of the
+# view cut off behind a straight edge, the cut marked as occlusion boundary);
+# of everything tried, this lifts the accuracy on occluded objects most. The
+# pipeline keeps the library's defaults.
 import time
 from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.calibration import CalibratedClassifierCV
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import StandardScaler
-from sklearn.svm import SVC
 
 from skslice import slicing_pipeline
-from skslice.datasets import load_meshes, make_cluttered_scenes, make_training_views, read_ocid
+from skslice.datasets import (load_meshes, make_cluttered_scenes, make_training_views,
+                              occlude_views, read_ocid)
 from skslice.scene import extract_objects
 
 names = ["004_sugar_box", "008_pudding_box", "009_gelatin_box", "036_wood_block",
          "071_nine_hole_peg_test", "077_rubiks_cube"]
 meshes = load_meshes(names)
 X, y = make_training_views(meshes, azimuth_step=30, elevation_step=30, progress=False)
-# Isotonic calibration keeps the example fast; default_estimator() is the authors'.
-svm = make_pipeline(StandardScaler(),
-                    CalibratedClassifierCV(SVC(gamma="auto"), method="isotonic", cv=3))
+X = X + occlude_views(X, random_state=0)
+y = np.concatenate([y, y])
 t0 = time.perf_counter()
-pipe = slicing_pipeline(library__estimator=svm).fit(X, y)
-print(f"{len(X)} training views, fitted in {time.perf_counter() - t0:.1f} s")
+pipe = slicing_pipeline().fit(X, y)
+print(f"{len(X)} training views (half of them occluded copies), "
+      f"fitted in {time.perf_counter() - t0:.1f} s")
 
 
 def recognise(depth, labels, intrinsics=None, ignore=(0, 1, 2)):
