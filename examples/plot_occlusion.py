@@ -109,3 +109,22 @@ ax.legend(fontsize=8, loc="lower left")
 ax.set_title(f"{len(views)} held-out views of {len(names)} objects")
 fig.tight_layout()
 plt.show()
+
+# %%
+# Reading the curves
+# ------------------
+# On whole views the three recognisers agree (0.98 on these held-out
+# viewpoints). Trained on whole views only, the library loses accuracy fast as
+# more of each view is hidden: about half the views are named right with 40 %
+# hidden. Trained with an occluded copy of every view, the same defaults keep
+# above 0.9 up to 40 % hidden. Cutting a view changes its bounding box, and
+# with it the principal axes and the direction of slicing, so a cut view's
+# first slices need not line up with the first slices of a whole view; the
+# occluded copies show the classifiers what cut views look like.
+#
+# The choice of slice count adds nothing on this small run: the ``K``-slice
+# model, trained on occluded copies too, does as well or a little better than
+# the models for the observed slice count. On a larger measurement (six
+# objects, a 15° training grid; see the Notes of
+# :class:`~skslice.ObjectUnityLibrary`) the observed-slice models helped a
+# little (0.921 against 0.912 with 30–50 % hidden); the default keeps them.

@@ -30,8 +30,13 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from skslice import slicing_pipeline
-from skslice.datasets import (load_meshes, make_cluttered_scenes, make_training_views,
-                              occlude_views, read_ocid)
+from skslice.datasets import (
+    load_meshes,
+    make_cluttered_scenes,
+    make_training_views,
+    occlude_views,
+    read_ocid,
+)
 from skslice.scene import extract_objects
 
 names = ["004_sugar_box", "008_pudding_box", "009_gelatin_box", "036_wood_block",
