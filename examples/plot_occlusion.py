@@ -113,10 +113,10 @@ plt.show()
 # %%
 # Reading the curves
 # ------------------
-# On whole views the three recognisers agree (0.98 on these held-out
-# viewpoints). Trained on whole views only, the library loses accuracy fast as
-# more of each view is hidden: about half the views are named right with 40 %
-# hidden. Trained with an occluded copy of every view, the same defaults keep
+# On whole views the three recognisers score about the same (0.983 and 0.975
+# on these held-out viewpoints). Trained on whole views only, the library loses
+# accuracy fast as more of each view is hidden: about half the views are named
+# right with 40 % hidden. Trained with an occluded copy of every view, the same defaults keep
 # above 0.9 up to 40 % hidden. Cutting a view changes its bounding box, and
 # with it the principal axes and the direction of slicing, so a cut view's
 # first slices need not line up with the first slices of a whole view; the
