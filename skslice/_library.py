@@ -444,7 +444,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         batch, _ = self._as_batch(X, reset=False)
         plans = self._plan(batch)
         features, width = self._reduce(batch)
-        n, c = len(batch), self.classes_.size
+        c = self.classes_.size
         index = {label: j for j, label in enumerate(self.classes_)}
         results = {}
         keys = sorted({key for plan in plans for key in plan}, key=str)
@@ -456,7 +456,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             full[:, [index[label] for label in est.classes_]] = p
             for r, i in enumerate(rows):
                 results[(i, key)] = full[r]
-        return plans, results, n, c
+        probs = [[results[(i, key)] for key in plan] for i, plan in enumerate(plans)]
+        # the most confident model wins (first in plan order on a tie)
+        best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
+        return plans, probs, best
 
     def predict_proba(self, X) -> np.ndarray:
         """Class probabilities from the most confident model consulted.
@@ -470,12 +473,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         proba : ndarray of shape (n_samples, n_classes)
         """
-        plans, results, n, c = self._consult(X)
-        out = np.zeros((n, c))
-        for i, plan in enumerate(plans):
-            probs = [results[(i, key)] for key in plan]
-            out[i] = max(probs, key=lambda p: p.max())
-        return out
+        _, probs, best = self._consult(X)
+        return np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
 
     def predict(self, X) -> np.ndarray:
         """The class of each sample.
@@ -508,13 +507,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             ``probabilities`` (dict class -> probability) and ``chosen`` (True
             for the model whose answer was taken).
         """
-        plans, results, n, c = self._consult(X)
+        plans, probs, best = self._consult(X)
         out = []
-        for i, plan in enumerate(plans):
-            probs = [results[(i, key)] for key in plan]
-            best = int(np.argmax([p.max() for p in probs]))
+        for plan, ps, b in zip(plans, probs, best):
             entries = []
-            for j, (key, p) in enumerate(zip(plan, probs)):
+            for j, (key, p) in enumerate(zip(plan, ps)):
                 top = int(np.argmax(p))
                 entries.append(
                     {
@@ -523,7 +520,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                         "prediction": self.classes_[top],
                         "probability": float(p[top]),
                         "probabilities": dict(zip(self.classes_.tolist(), p.tolist())),
-                        "chosen": j == best,
+                        "chosen": j == b,
                     }
                 )
             out.append(entries)
