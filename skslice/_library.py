@@ -224,7 +224,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     with one copy occluded by :func:`skslice.datasets.occlude_views`; test
     views on a 30° grid offset by 7.5° (432 views), clean and with 30–50 % of
     each view hidden behind a straight edge (``benchmarks/bench_library.py``
-    reproduces the comparison):
+    runs the default against the published classifier on 10 objects; the
+    slow test in ``tests/test_pipeline.py`` repeats the ablation on a 20°
+    grid):
 
     ==========================================  =====  ========  =========
     configuration                               clean  occluded  fit (2 cores, loaded)
