@@ -1,0 +1,2 @@
+"""Benchmarks of skslice (a package so that ``python -m benchmarks.baselines.run`` finds
+this folder before any installed distribution shipping a top-level ``benchmarks``)."""

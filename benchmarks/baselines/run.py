@@ -1,0 +1,378 @@
+"""PointNet, DGCNN and SimpleView against skslice's library, on the same data, side by side.
+
+Run from the repository root::
+
+    python -m benchmarks.baselines.run [--quick | --medium] [--out benchmarks/results/baselines.md]
+
+Every method is trained on the same training views (those of
+:func:`skslice._train.train_library`, see :mod:`benchmarks.baselines.data`)
+and tested on
+
+- held-out viewpoints: ``viewpoint_grid(step, step, offset=(10, 10))``
+  rendered with :func:`skslice.render_view`;
+- the same views with 30-50 % of each hidden
+  (``occlude_views(..., hidden=(0.3, 0.5), random_state=2)``);
+- real OCID frames, as ``skslice evaluate-ocid`` (per-sequence protocol): one
+  model per sequence trained on the sequence's annotated objects that have a
+  bundled mesh; object clouds by :func:`skslice.scene.extract_objects` (through
+  the command's own helpers).
+
+The table (accuracy, training time, inference time per object) is printed and
+written, with the configuration, to the ``--out`` Markdown file.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import platform
+import sys
+import time
+import warnings
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+
+OBJECTS = [  # the ten objects of benchmarks/bench_library.py
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "025_mug",
+    "036_wood_block",
+    "071_nine_hole_peg_test",
+    "077_rubiks_cube",
+]
+
+PRESETS = {
+    # few objects, coarse grids, 2 epochs: under 10 minutes
+    "quick": dict(objects=4, step=60.0, test_step=60.0, epochs=2, ocid_step=60.0, points=256),
+    "medium": dict(objects=6, step=30.0, test_step=30.0, epochs=6, ocid_step=30.0, points=512),
+    # the library's own defaults (20 degree grid) and bench_library's tests
+    "full": dict(objects=10, step=20.0, test_step=30.0, epochs=15, ocid_step=20.0, points=512),
+}
+METHODS = ["PointNet", "DGCNN", "SimpleView", "skslice library"]
+
+
+def _log(*parts) -> None:
+    print(*parts, file=sys.stderr, flush=True)
+
+
+# ---------------------------------------------------------------------------
+# torch training and prediction
+# ---------------------------------------------------------------------------
+def fit_network(name, X, y, classes, cfg):
+    """Train baseline ``name`` on clouds X with labels y; returns (model, seconds)."""
+    import torch
+
+    from .data import to_arrays
+    from .models import MODELS
+
+    torch.manual_seed(cfg["seed"])
+    rng = np.random.default_rng(cfg["seed"])
+    index = {c: i for i, c in enumerate(classes)}
+    target = torch.as_tensor(np.array([index[v] for v in y]), dtype=torch.long)
+    model = MODELS[name](len(classes))
+    opt = torch.optim.Adam(model.parameters(), lr=cfg["lr"], weight_decay=1e-4)
+    epochs, bs = cfg["epochs"], cfg["batch_size"]
+    steps = epochs * int(np.ceil(len(X) / bs))
+    sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg["lr"], total_steps=steps)
+    t0 = time.perf_counter()
+    model.train()
+    for epoch in range(epochs):
+        # a fresh draw of points every epoch (the augmentation), plus a little jitter
+        pts = torch.from_numpy(to_arrays(X, cfg["n_points"], rng))
+        pts = pts + 0.01 * torch.randn_like(pts)
+        order = torch.randperm(len(X))
+        total = 0.0
+        for s in range(0, len(X), bs):
+            b = order[s: s + bs]
+            if len(b) < 2:  # batch norm needs two samples
+                continue
+            opt.zero_grad()
+            loss = torch.nn.functional.cross_entropy(model(pts[b]), target[b])
+            loss.backward()
+            opt.step()
+            sched.step()
+            total += float(loss.detach()) * len(b)
+        _log(f"  {name} epoch {epoch + 1}/{epochs}: loss {total / len(X):.3f} "
+             f"({time.perf_counter() - t0:.0f} s)")
+    return model, time.perf_counter() - t0
+
+
+def predict_network(model, X, classes, cfg) -> tuple[np.ndarray, float]:
+    """Predicted names of clouds X and seconds per object (sampling included)."""
+    import torch
+
+    from .data import to_arrays
+
+    if not X:
+        return np.array([], dtype=object), float("nan")
+    model.eval()
+    t0 = time.perf_counter()
+    pts = torch.from_numpy(to_arrays(X, cfg["n_points"], np.random.default_rng(cfg["seed"] + 7)))
+    out = []
+    with torch.no_grad():
+        for s in range(0, len(X), 64):
+            out.append(model(pts[s: s + 64]).argmax(dim=1).numpy())
+    pred = np.asarray(classes, dtype=object)[np.concatenate(out)]
+    return pred, (time.perf_counter() - t0) / len(X)
+
+
+# ---------------------------------------------------------------------------
+# the library
+# ---------------------------------------------------------------------------
+def fit_library(meshes, cfg):
+    from skslice._train import train_library
+
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        pipe = train_library(
+            meshes, azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"],
+            random_state=cfg["seed"], progress=False,
+        )
+    return pipe, time.perf_counter() - t0
+
+
+def predict_library(pipe, X) -> tuple[np.ndarray, float]:
+    from skslice.cli import recognise
+
+    if not X:
+        return np.array([], dtype=object), float("nan")
+    t0 = time.perf_counter()
+    rows = recognise(pipe, list(X))
+    dt = (time.perf_counter() - t0) / len(X)
+    return np.array([r["object"] for r in rows], dtype=object), dt
+
+
+# ---------------------------------------------------------------------------
+# the tests
+# ---------------------------------------------------------------------------
+def train_all(meshes, cfg, step):
+    """Every method trained on the views of ``meshes`` at ``step``: {method: (predict, s)}."""
+    from .data import training_views
+
+    t0 = time.perf_counter()
+    X, y, tcfg = training_views(meshes, azimuth_step=step, elevation_step=step,
+                                random_state=cfg["seed"])
+    render_s = time.perf_counter() - t0
+    classes = sorted(meshes)
+    _log(f"  {len(X)} training views of {len(classes)} objects ({render_s:.0f} s to render)")
+    fitted = {}
+    for name in METHODS[:-1]:
+        model, secs = fit_network(name, X, y, classes, cfg)
+        fitted[name] = (lambda Z, m=model: predict_network(m, Z, classes, cfg), secs)
+    _log("  skslice library")
+    pipe, secs = fit_library(meshes, dict(cfg, step_used=step))
+    # train_library renders the same views itself: count only its fitting
+    fitted["skslice library"] = (lambda Z: predict_library(pipe, Z), max(secs - render_s, 0.0))
+    return fitted, len(X), render_s, tcfg
+
+
+def synthetic_tests(cfg, results):
+    from skslice.datasets import load_meshes, occlude_views
+
+    from .data import held_out_views
+
+    names = OBJECTS[: cfg["objects"]]
+    meshes = load_meshes(names)
+    _log(f"synthetic: {len(names)} objects, training grid {cfg['step']:g} deg")
+    fitted, n_train, render_s, tcfg = train_all(meshes, cfg, cfg["step"])
+    Xt, yt = held_out_views(meshes, cfg["test_step"], cfg["test_step"], offset=(10.0, 10.0))
+    Xo = occlude_views(Xt, hidden=(0.3, 0.5), random_state=2)
+    for method, (predict, secs) in fitted.items():
+        p_clean, dt = predict(Xt)
+        p_occ, _ = predict(Xo)
+        r = results.setdefault(method, {})
+        r["clean"] = (float(np.mean(p_clean == yt)), len(yt))
+        r["occluded"] = (float(np.mean(p_occ == yt)), len(yt))
+        r["train_s"] = secs
+        r["infer_ms"] = dt * 1e3
+    return {"objects": names, "n_train_views": n_train, "render_s": round(render_s, 1),
+            "n_test_views": len(yt), "training_config": _jsonable(tcfg)}
+
+
+def ocid_tests(cfg, results, root: Path):
+    from skslice.cli import UNMESHED_OBJECTS, _available_meshes, _extract, _intrinsics
+    from skslice.datasets import load_meshes, read_ocid
+
+    available = set(_available_meshes(None))
+    sequences: dict = {}
+    for frame in read_ocid(root, root / "annotations.tsv"):
+        sequences.setdefault(frame.sequence, []).append(frame)
+    info = []
+    totals = {m: [0, 0] for m in METHODS}
+    train_s = {m: 0.0 for m in METHODS}
+    for seq, frames in sequences.items():
+        rel = seq.relative_to(root).as_posix()
+        names = sorted({n for f in frames for n in f.objects.values()})
+        meshed = [n for n in names if n in available]
+        if len(meshed) < 2:
+            info.append({"sequence": rel, "skipped": f"{len(meshed)} object(s) with a mesh"})
+            continue
+        _log(f"OCID {rel}: {len(meshed)} objects, training grid {cfg['ocid_step']:g} deg")
+        fitted, n_train, _, _ = train_all(load_meshes(meshed), cfg, cfg["ocid_step"])
+        clouds, truth = [], []
+        for frame in frames:
+            present = set(frame.instance_ids)
+            wanted = {i: o for i, o in frame.objects.items() if i in present and o in available}
+            if not wanted:
+                continue
+            K = _intrinsics(SimpleNamespace(intrinsics=None), frame.depth.shape)
+            found, _ = _extract(frame.depth, frame.labels, K, frame.ignore)
+            by_id = {c.instance_id: c for c in found}
+            for i, o in sorted(wanted.items()):
+                if i in by_id:
+                    clouds.append(by_id[i])
+                    truth.append(o)
+                else:  # not extracted: counted as wrong for every method
+                    clouds.append(None)
+                    truth.append(o)
+        keep = [c for c in clouds if c is not None]
+        truth = np.asarray(truth, dtype=object)
+        mask = np.array([c is not None for c in clouds])
+        for method, (predict, secs) in fitted.items():
+            pred = np.full(len(truth), None, dtype=object)
+            p, _ = predict(keep)
+            pred[mask] = p
+            totals[method][0] += int(np.sum(pred == truth))
+            totals[method][1] += len(truth)
+            train_s[method] += secs
+        info.append({"sequence": rel, "objects": meshed, "n_train_views": n_train,
+                     "instances": len(truth), "not_extracted": int((~mask).sum()),
+                     "skipped_unmeshed": sorted(set(names) - set(meshed)
+                                                & set(UNMESHED_OBJECTS))})
+    for m in METHODS:
+        k, n = totals[m]
+        results.setdefault(m, {})["ocid"] = (k / n if n else float("nan"), n)
+        results[m]["ocid_train_s"] = train_s[m]
+    return info
+
+
+def _jsonable(cfg):
+    from skslice._train import describe_config
+
+    return describe_config(cfg)
+
+
+# ---------------------------------------------------------------------------
+# the report
+# ---------------------------------------------------------------------------
+TESTS = [("clean", "held-out views"), ("occluded", "held-out, 30-50 % hidden"),
+         ("ocid", "OCID frames")]
+
+
+def table(results) -> str:
+    head = ("| method | " + " | ".join(t for _, t in TESTS)
+            + " | training s (synthetic) | training s (OCID) | inference ms/object |")
+    lines = [head, "|" + "---|" * (len(TESTS) + 4)]
+    for m in METHODS:
+        r = results.get(m, {})
+        cells = []
+        for key, _ in TESTS:
+            if key in r:
+                acc, n = r[key]
+                cells.append(f"{100 * acc:.1f} % (n={n})")
+            else:
+                cells.append("-")
+        cells += [f"{r['train_s']:.0f}" if "train_s" in r else "-",
+                  f"{r['ocid_train_s']:.0f}" if "ocid_train_s" in r else "-",
+                  f"{r['infer_ms']:.1f}" if "infer_ms" in r else "-"]
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def findings(results) -> list[str]:
+    ours = results.get("skslice library", {})
+    out = []
+    for key, title in TESTS:
+        if key not in ours:
+            continue
+        mine = ours[key][0]
+        for m in METHODS[:-1]:
+            if key in results.get(m, {}) and results[m][key][0] > mine:
+                out.append(f"**{m} beats the skslice library on {title}: "
+                           f"{100 * results[m][key][0]:.1f} % against {100 * mine:.1f} %.**")
+    if not out:
+        out.append("No baseline beats the skslice library on any test of this run.")
+    return out
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    g = ap.add_mutually_exclusive_group()
+    g.add_argument("--quick", action="store_const", const="quick", dest="preset")
+    g.add_argument("--medium", action="store_const", const="medium", dest="preset")
+    ap.add_argument("--objects", type=int, help="how many of the ten objects (synthetic tests)")
+    ap.add_argument("--step", type=float, help="training viewpoint grid step, degrees")
+    ap.add_argument("--test-step", type=float, help="held-out grid step, degrees")
+    ap.add_argument("--ocid-step", type=float, help="training grid step for OCID sequences")
+    ap.add_argument("--epochs", type=int)
+    ap.add_argument("--points", type=int, help="points per cloud (baselines)")
+    ap.add_argument("--threads", type=int, default=2, help="torch threads")
+    ap.add_argument("--ocid-root", default=None,
+                    help="OCID-layout folder with annotations.tsv (default ../shared/data/ocid)")
+    ap.add_argument("--no-ocid", action="store_true")
+    ap.add_argument("--out", default="benchmarks/results/baselines.md")
+    args = ap.parse_args(argv)
+    try:
+        import torch
+    except ImportError:
+        print("the baselines need torch: pip install -e .[baselines]", file=sys.stderr)
+        return 1
+    torch.set_num_threads(args.threads)
+    preset = args.preset or "full"
+    cfg = dict(PRESETS[preset])
+    for key in ("objects", "step", "test_step", "ocid_step", "epochs", "points"):
+        if getattr(args, key) is not None:
+            cfg[key] = getattr(args, key)
+    cfg.update(n_points=cfg.pop("points"), seed=0, lr=1e-3, batch_size=32, threads=args.threads)
+    repo = Path(__file__).resolve().parents[2]
+    root = Path(args.ocid_root) if args.ocid_root else repo.parent / "shared" / "data" / "ocid"
+
+    t_start = time.perf_counter()
+    results: dict = {}
+    synth = synthetic_tests(cfg, results)
+    ocid = None
+    if not args.no_ocid and (root / "annotations.tsv").is_file():
+        ocid = ocid_tests(cfg, results, root)
+    elif not args.no_ocid:
+        _log(f"no OCID data at {root}: OCID test skipped")
+    total = time.perf_counter() - t_start
+
+    tab = table(results)
+    print(tab)
+    notes = findings(results)
+    for n in notes:
+        print(n)
+    config = {"preset": preset, **cfg, "synthetic": synth, "ocid": ocid,
+              "ocid_root": str(root), "seconds": round(total, 1),
+              "torch": torch.__version__, "python": platform.python_version(),
+              "machine": f"{platform.machine()}, {args.threads} torch threads"}
+    if args.out:
+        out = Path(args.out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        flag = "" if preset == "full" else " --" + preset
+        text = [
+            f"# Baselines against the skslice library ({preset} configuration)", "",
+            f"Produced by `python -m benchmarks.baselines.run{flag}` "
+            f"in {total / 60:.1f} min. Accuracy with the number of test objects; training time "
+            "excludes rendering the training views (shared by all methods); inference time "
+            "per object on the held-out views, from the object cloud (sampling and "
+            "normalisation, or the descriptor, included).", "",
+            tab, "", "## Findings", "", *notes, "",
+            "## Configuration", "", "```json", json.dumps(config, indent=2, default=str),
+            "```", "",
+        ]
+        out.write_text("\n".join(text))
+        _log(f"written {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
