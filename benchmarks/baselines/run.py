@@ -48,11 +48,14 @@ OBJECTS = [  # the ten objects of benchmarks/bench_library.py
 ]
 
 PRESETS = {
-    # few objects, coarse grids, 2 epochs: under 10 minutes
-    "quick": dict(objects=4, step=60.0, test_step=60.0, epochs=2, ocid_step=60.0, points=256),
-    "medium": dict(objects=6, step=30.0, test_step=30.0, epochs=6, ocid_step=30.0, points=512),
-    # the library's own defaults (20 degree grid) and bench_library's tests
-    "full": dict(objects=10, step=20.0, test_step=30.0, epochs=15, ocid_step=20.0, points=512),
+    # few objects, coarse grids, one epoch: about 5 minutes on 2 busy cores
+    "quick": dict(objects=4, step=60.0, test_step=60.0, epochs=1, ocid_step=60.0, points=256),
+    # what fitted in the 25 minutes left of the session that wrote this
+    "medium": dict(objects=4, step=45.0, test_step=30.0, epochs=4, ocid_step=45.0, points=256),
+    # the library's own defaults (20 degree grid, 12,960 views of the ten objects) and
+    # bench_library's tests; two epochs (810 steps of 32) estimated at 1.5-2 h on two cores
+    # from the per-batch times of the quick and medium runs (not run yet)
+    "full": dict(objects=10, step=20.0, test_step=30.0, epochs=2, ocid_step=20.0, points=256),
 }
 METHODS = ["PointNet", "DGCNN", "SimpleView", "skslice library"]
 
