@@ -50,8 +50,9 @@ OBJECTS = [  # the ten objects of benchmarks/bench_library.py
 PRESETS = {
     # few objects, coarse grids, one epoch: about 5 minutes on 2 busy cores
     "quick": dict(objects=4, step=60.0, test_step=60.0, epochs=1, ocid_step=60.0, points=256),
-    # what fitted in the 25 minutes left of the session that wrote this
-    "medium": dict(objects=4, step=45.0, test_step=30.0, epochs=4, ocid_step=45.0, points=256),
+    # the quick training views, four epochs, bench_library's held-out grid: what fitted in
+    # the time left to the session that wrote this (about 15 minutes on two busy cores)
+    "medium": dict(objects=4, step=60.0, test_step=30.0, epochs=4, ocid_step=60.0, points=256),
     # the library's own defaults (20 degree grid, 12,960 views of the ten objects) and
     # bench_library's tests; two epochs (810 steps of 32) estimated at 1.5-2 h on two cores
     # from the per-batch times of the quick and medium runs (not run yet)
@@ -305,6 +306,23 @@ def findings(results) -> list[str]:
     return out
 
 
+CAVEATS = [
+    "- The networks are small versions of the papers' (widths in "
+    "`benchmarks/baselines/models.py`), trained from scratch for the stated epochs with Adam "
+    "(one-cycle learning rate, peak 1e-3, batch 32), a fresh draw of points every epoch and "
+    "1 cm-scale jitter as the only augmentation; the papers train for 200-250 epochs. At "
+    "the quick and medium budgets they are undertrained (a PointNet trained 12 epochs on the "
+    "quick views reaches 85 % on the quick held-out views, against 25 % after one), so these "
+    "runs compare methods at a budget of minutes, not the methods at their best.",
+    "- The library's training time is `train_library`'s total minus the time to render the "
+    "views (it renders them itself, the same views); the baselines' is their training loop.",
+    "- OCID: the frames bundled in `../shared/data/ocid` (one sequence); the paper's Table I "
+    "averages nine sequences (slicing + SVM 66.0 %, DGCNN 43.0 %, SimpleView 51.6 %).",
+    "- Cluttered synthetic scenes (`make_cluttered_scenes`, accuracy by hidden fraction) are "
+    "not among the tests yet.",
+]
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -368,7 +386,7 @@ def main(argv=None) -> int:
             "excludes rendering the training views (shared by all methods); inference time "
             "per object on the held-out views, from the object cloud (sampling and "
             "normalisation, or the descriptor, included).", "",
-            tab, "", "## Findings", "", *notes, "",
+            tab, "", "## Findings", "", *notes, "", "## Caveats", "", *CAVEATS, "",
             "## Configuration", "", "```json", json.dumps(config, indent=2, default=str),
             "```", "",
         ]
