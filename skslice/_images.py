@@ -69,20 +69,11 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     w = weight(birth, pers)
     # births repeat (they lie on the column grid): one row per distinct birth
     ub, inv = np.unique(birth, return_inverse=True)
-    owner = np.repeat(np.arange(n), sizes)
-    if ub.size <= 64:
-        # few distinct births (the column grid): image_d = MB^T @ Q_d, where row u
-        # of Q_d sums the weighted persistence masses of d's points born at ub[u];
-        # all diagrams in one matrix product
-        mp = _axis_mass(p_edges, pers, bandwidth) * w[:, None]
-        q = np.zeros((ub.size, n, npers))
-        np.add.at(q, (inv, owner), mp)
-        mb = _axis_mass(b_edges, ub, bandwidth)
-        return (mb.T @ q.reshape(ub.size, n * npers)).reshape(nb, n, npers).transpose(1, 0, 2)
     mb = _axis_mass(b_edges, ub, bandwidth)[inv] * w[:, None]
     mp = _axis_mass(p_edges, pers, bandwidth)
     # pad to (n_diagrams, max_points, n_pixels) and contract the point axis
     m = int(sizes.max())
+    owner = np.repeat(np.arange(n), sizes)
     slot = np.arange(owner.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
     step = max(1, int(2**24 // max(1, m * (nb + npers))))
     for a in range(0, n, step):
