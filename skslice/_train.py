@@ -12,10 +12,12 @@ import sys
 from collections.abc import Mapping
 from typing import Any
 
+import numpy as np
+
 from ._pipeline import slicing_pipeline
 from ._render import DepthNoise
 
-__all__ = ["TRAINING_DEFAULTS", "train_library", "training_config"]
+__all__ = ["TRAINING_DEFAULTS", "train_library", "training_config", "training_set"]
 
 #: Options of the training views (:func:`skslice.datasets.make_training_views`)
 #: used by :func:`train_library` when not given: 20 degree steps (162
@@ -82,6 +84,48 @@ def describe_config(cfg: Mapping) -> dict:
     return out
 
 
+def training_set(
+    meshes: Mapping, cfg: Mapping, *, n_jobs: int | None = None, progress: bool = False
+) -> tuple[list, np.ndarray]:
+    """The training views of a configuration (:func:`training_config`): ``(X, y)``.
+
+    The rendered views (:func:`~skslice.datasets.make_training_views`) followed
+    by ``cfg["occluded_copies"]`` occluded copies of each
+    (:func:`~skslice.datasets.occlude_views`, seeds ``random_state + 1, + 2, ...``).
+
+    Examples
+    --------
+    >>> from skslice.datasets import load_meshes
+    >>> from skslice._train import training_config, training_set
+    >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
+    >>> cfg = training_config(azimuth_step=180, elevation_step=160, mirror=False)
+    >>> X, y = training_set(meshes, cfg)
+    >>> len(X), sum(c.occluded is True for c in X)
+    (16, 8)
+    """
+    from .datasets import make_training_views, occlude_views
+
+    X, y = make_training_views(
+        meshes,
+        azimuth_step=cfg["azimuth_step"],
+        elevation_step=cfg["elevation_step"],
+        distance=cfg["distance"],
+        view_sets=cfg["view_sets"],
+        mirror=cfg["mirror"],
+        noise=cfg["noise"],
+        random_state=cfg["random_state"],
+        n_jobs=n_jobs,
+        progress=progress,
+    )
+    labels = np.asarray(y)
+    base_seed = 0 if cfg["random_state"] is None else int(cfg["random_state"])
+    copies = [
+        occlude_views(X, random_state=base_seed + 1 + copy)
+        for copy in range(cfg["occluded_copies"])
+    ]
+    return list(X) + [c for part in copies for c in part], np.tile(labels, 1 + len(copies))
+
+
 def train_library(
     meshes: Mapping,
     *,
@@ -133,10 +177,7 @@ def train_library(
     >>> [str(c) for c in pipe.classes_]
     ['058_golf_ball', '077_rubiks_cube']
     """
-    import numpy as np
     from tqdm.auto import tqdm
-
-    from .datasets import make_training_views, occlude_views
 
     if len(meshes) < 2:
         raise ValueError(
@@ -155,23 +196,7 @@ def train_library(
         given["noise"] = noise
     cfg = training_config(**given)
     pipe = slicing_pipeline(n_jobs=n_jobs, **pipeline_params)
-    X, y = make_training_views(
-        meshes,
-        azimuth_step=cfg["azimuth_step"],
-        elevation_step=cfg["elevation_step"],
-        distance=cfg["distance"],
-        view_sets=cfg["view_sets"],
-        mirror=cfg["mirror"],
-        noise=cfg["noise"],
-        random_state=cfg["random_state"],
-        n_jobs=n_jobs,
-        progress=progress,
-    )
-    base_seed = 0 if cfg["random_state"] is None else int(cfg["random_state"])
-    originals, labels = list(X), list(y)
-    for copy in range(cfg["occluded_copies"]):
-        X = X + occlude_views(originals, random_state=base_seed + 1 + copy)
-        y = np.concatenate([np.asarray(y), np.asarray(labels)])
+    X, y = training_set(meshes, cfg, n_jobs=n_jobs, progress=progress)
     # the steps one by one (what Pipeline.fit does without memory), to show progress
     steps = tqdm(
         pipe.steps, desc=f"fitting ({len(X)} views)", unit="step", disable=not progress,

@@ -19,8 +19,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from skslice import render_view, viewpoint_grid
-from skslice._train import training_config
-from skslice.datasets import make_training_views, occlude_views
+from skslice._train import training_config, training_set
 
 __all__ = ["held_out_views", "mirrored_points", "to_arrays", "training_views"]
 
@@ -28,23 +27,7 @@ __all__ = ["held_out_views", "mirrored_points", "to_arrays", "training_views"]
 def training_views(meshes: Mapping, **options) -> tuple[list, np.ndarray, dict]:
     """The training views of ``train_library(meshes, **options)``: (X, y, config)."""
     cfg = training_config(**options)
-    X, y = make_training_views(
-        meshes,
-        azimuth_step=cfg["azimuth_step"],
-        elevation_step=cfg["elevation_step"],
-        distance=cfg["distance"],
-        view_sets=cfg["view_sets"],
-        mirror=cfg["mirror"],
-        noise=cfg["noise"],
-        random_state=cfg["random_state"],
-        progress=False,
-    )
-    base_seed = 0 if cfg["random_state"] is None else int(cfg["random_state"])
-    originals, labels = list(X), np.asarray(y)
-    X, y = list(X), labels
-    for copy in range(cfg["occluded_copies"]):
-        X = X + occlude_views(originals, random_state=base_seed + 1 + copy)
-        y = np.concatenate([y, labels])
+    X, y = training_set(meshes, cfg)
     return X, y, cfg
 
 
