@@ -3,7 +3,9 @@
 # that has Python >= 3.10 and pip (creates .venv/ at the repository root, installs skslice into it in
 # editable mode, installs the Debian package libusb-1.0-0 that open3d needs when running as root).
 #
-#   bash run.sh test [pytest args...]   ruff check + the test suite (tests/ and doctests of skslice/)
+#   bash run.sh test [pytest args...]   ruff check + the test suite (tests/ and doctests of skslice/);
+#                                       SKSLICE_EXTRAS=baselines also installs torch, so that the
+#                                       deep baselines' --quick comparison runs too (CI does this)
 #   bash run.sh demo [args...]          skslice demo [args...]: the main job on bundled data
 #   bash run.sh docs                    build the documentation site (warnings are errors)
 #
@@ -159,7 +161,10 @@ cmd="${1:-}"
 [ $# -gt 0 ] && shift
 case "$cmd" in
 test)
-    setup test
+    # SKSLICE_EXTRAS: more extras of pyproject.toml to install beside "test" (comma-separated)
+    extras="test${SKSLICE_EXTRAS:+,$SKSLICE_EXTRAS}"
+    case "$extras" in *[!a-z0-9,_-]*) die "SKSLICE_EXTRAS must be comma-separated extra names, got '${SKSLICE_EXTRAS}'" ;; esac
+    setup "$extras"
     say "ruff check ."
     "$VPY" -m ruff check .
     ruff_rc=$?

@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python -m benchmarks.baselines.run [--quick | --medium] [--out benchmarks/results/baselines.md]
+    python -m benchmarks.baselines.run [--quick | --medium | --full] [--out benchmarks/results/baselines.md]
 
 Every method is trained on the same training views (those of
 :func:`skslice._train.train_library`, see :mod:`benchmarks.baselines.data`)
@@ -12,6 +12,10 @@ and tested on
   rendered with :func:`skslice.render_view`;
 - the same views with 30-50 % of each hidden
   (``occlude_views(..., hidden=(0.3, 0.5), random_state=2)``);
+- synthetic cluttered scenes of the same objects
+  (:func:`skslice.datasets.make_cluttered_scenes`, OCID-like camera, sensor
+  noise), object clouds by :func:`skslice.scene.extract_objects`, accuracy by
+  hidden fraction (the scenes' ground truth);
 - real OCID frames, as ``skslice evaluate-ocid`` (per-sequence protocol): one
   model per sequence trained on the sequence's annotated objects that have a
   bundled mesh; object clouds by :func:`skslice.scene.extract_objects` (through
@@ -34,30 +38,25 @@ from types import SimpleNamespace
 
 import numpy as np
 
-OBJECTS = [  # the ten objects of benchmarks/bench_library.py
-    "003_cracker_box",
-    "004_sugar_box",
-    "005_tomato_soup_can",
-    "006_mustard_bottle",
-    "008_pudding_box",
-    "009_gelatin_box",
-    "025_mug",
-    "036_wood_block",
-    "071_nine_hole_peg_test",
-    "077_rubiks_cube",
-]
+from ..bench_library import OBJECTS  # the ten objects of bench_library
 
+# Epochs per network: at the full preset each network gets about the same wall-clock
+# training budget on two idle cores (~15 min on the synthetic training views: per batch of
+# 32 clouds of 256 points, PointNet ~0.07-0.09 s, DGCNN ~0.6 s, SimpleView ~0.19 s).
 PRESETS = {
-    # few objects, coarse grids, one epoch: about 5 minutes on 2 busy cores
-    "quick": dict(objects=4, step=60.0, test_step=60.0, epochs=1, ocid_step=60.0, points=256),
-    # the quick training views, four epochs, bench_library's held-out grid: what fitted in
-    # the time left to the session that wrote this (about 15 minutes on two busy cores)
-    "medium": dict(objects=4, step=60.0, test_step=30.0, epochs=4, ocid_step=60.0, points=256),
+    # few objects, coarse grids: about 2.5 minutes on two idle cores (tested)
+    "quick": dict(objects=4, step=60.0, test_step=60.0, ocid_step=60.0, points=256,
+                  epochs={"PointNet": 8, "DGCNN": 2, "SimpleView": 4}, scenes=20),
+    # the quick training views, more epochs, bench_library's held-out grid
+    "medium": dict(objects=4, step=60.0, test_step=30.0, ocid_step=60.0, points=256,
+                   epochs={"PointNet": 30, "DGCNN": 6, "SimpleView": 15}, scenes=60),
     # the library's own defaults (20 degree grid, 12,960 views of the ten objects) and
-    # bench_library's tests; two epochs (810 steps of 32) estimated at 1.5-2 h on two cores
-    # from the per-batch times of the quick and medium runs (not run yet)
-    "full": dict(objects=10, step=20.0, test_step=30.0, epochs=2, ocid_step=20.0, points=256),
+    # bench_library's held-out grid; about 75 minutes on two idle cores
+    "full": dict(objects=10, step=20.0, test_step=30.0, ocid_step=20.0, points=256,
+                 epochs={"PointNet": 25, "DGCNN": 4, "SimpleView": 12}, scenes=400),
 }
+#: Hidden-fraction bins of the cluttered-scene test (left-closed, the last one closed).
+HIDDEN_BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.0)]
 METHODS = ["PointNet", "DGCNN", "SimpleView", "skslice library"]
 
 
@@ -81,7 +80,7 @@ def fit_network(name, X, y, classes, cfg):
     target = torch.as_tensor(np.array([index[v] for v in y]), dtype=torch.long)
     model = MODELS[name](len(classes))
     opt = torch.optim.Adam(model.parameters(), lr=cfg["lr"], weight_decay=1e-4)
-    epochs, bs = cfg["epochs"], cfg["batch_size"]
+    epochs, bs = cfg["epochs"][name], cfg["batch_size"]
     steps = epochs * int(np.ceil(len(X) / bs))
     sched = torch.optim.lr_scheduler.OneCycleLR(opt, max_lr=cfg["lr"], total_steps=steps)
     t0 = time.perf_counter()
@@ -196,8 +195,73 @@ def synthetic_tests(cfg, results):
         r["occluded"] = (float(np.mean(p_occ == yt)), len(yt))
         r["train_s"] = secs
         r["infer_ms"] = dt * 1e3
+    scenes = scene_tests(cfg, results, meshes, fitted) if cfg["scenes"] else None
     return {"objects": names, "n_train_views": n_train, "render_s": round(render_s, 1),
-            "n_test_views": len(yt), "training_config": _jsonable(tcfg)}
+            "n_test_views": len(yt), "training_config": _jsonable(tcfg), "scenes": scenes}
+
+
+def _bin_of(hidden: float) -> int:
+    for i, (lo, hi) in enumerate(HIDDEN_BINS):
+        if lo <= hidden < hi or (i == len(HIDDEN_BINS) - 1 and hidden <= hi):
+            return i
+    raise ValueError(f"hidden fraction {hidden} outside [0, 1]")
+
+
+def scene_clouds(meshes, n_scenes: int, seed: int):
+    """Object clouds of ``n_scenes`` cluttered scenes: (clouds, names, hidden, info).
+
+    Scenes as ``skslice demo`` makes them (4 to all objects each, sensor noise);
+    objects with no visible pixel are left out, and so are objects that
+    :func:`skslice.scene.extract_objects` does not return (too few pixels),
+    which are counted in ``info``.
+    """
+    from skslice import DepthNoise
+    from skslice.cli import _extract
+    from skslice.datasets import make_cluttered_scenes
+
+    t0 = time.perf_counter()
+    scenes = make_cluttered_scenes(
+        meshes, n_scenes, n_objects=(min(4, len(meshes)), len(meshes)),
+        random_state=seed, noise=DepthNoise(),
+    )
+    clouds, names, hidden = [], [], []
+    visible = missed = 0
+    for scene in scenes:
+        found, _ = _extract(scene.depth, scene.labels, scene.intrinsics, scene.ignore)
+        by_id = {c.instance_id: c for c in found}
+        for obj in scene.objects:
+            if obj.visible_pixels == 0:
+                continue
+            visible += 1
+            if obj.label_id not in by_id:
+                missed += 1
+                continue
+            clouds.append(by_id[obj.label_id])
+            names.append(obj.name)
+            hidden.append(obj.hidden_fraction)
+    info = {"scenes": n_scenes, "seed": seed, "visible_objects": visible,
+            "not_extracted": missed, "seconds": round(time.perf_counter() - t0, 1)}
+    return clouds, np.asarray(names, dtype=object), np.asarray(hidden, dtype=float), info
+
+
+def scene_tests(cfg, results, meshes, fitted):
+    """Every fitted method on the objects of synthetic cluttered scenes, by hidden fraction."""
+    clouds, truth, hidden, info = scene_clouds(meshes, cfg["scenes"], seed=cfg["seed"] + 11)
+    bins = np.array([_bin_of(h) for h in hidden], dtype=int)
+    info["per_bin"] = [int(np.sum(bins == i)) for i in range(len(HIDDEN_BINS))]
+    _log(f"  scenes: {len(clouds)} objects extracted from {cfg['scenes']} scenes "
+         f"(by hidden fraction: {info['per_bin']}, {info['not_extracted']} not extracted)")
+    for method, (predict, _) in fitted.items():
+        pred, _ = predict(clouds)
+        ok = pred == truth
+        r = results.setdefault(method, {})
+        r["scenes"] = (float(np.mean(ok)), len(ok))
+        r["scenes_by_hidden"] = [
+            (float(np.mean(ok[bins == i])) if np.any(bins == i) else float("nan"),
+             int(np.sum(bins == i)))
+            for i in range(len(HIDDEN_BINS))
+        ]
+    return info
 
 
 def ocid_tests(cfg, results, root: Path):
@@ -267,7 +331,12 @@ def _jsonable(cfg):
 # the report
 # ---------------------------------------------------------------------------
 TESTS = [("clean", "held-out views"), ("occluded", "held-out, 30-50 % hidden"),
-         ("ocid", "OCID frames")]
+         ("scenes", "cluttered scenes"), ("ocid", "OCID frames")]
+
+
+def _cell(acc_n) -> str:
+    acc, n = acc_n
+    return "-" if not n else f"{100 * acc:.1f} % (n={n})"
 
 
 def table(results) -> str:
@@ -276,13 +345,7 @@ def table(results) -> str:
     lines = [head, "|" + "---|" * (len(TESTS) + 4)]
     for m in METHODS:
         r = results.get(m, {})
-        cells = []
-        for key, _ in TESTS:
-            if key in r:
-                acc, n = r[key]
-                cells.append(f"{100 * acc:.1f} % (n={n})")
-            else:
-                cells.append("-")
+        cells = [_cell(r[key]) if key in r else "-" for key, _ in TESTS]
         cells += [f"{r['train_s']:.0f}" if "train_s" in r else "-",
                   f"{r['ocid_train_s']:.0f}" if "ocid_train_s" in r else "-",
                   f"{r['infer_ms']:.1f}" if "infer_ms" in r else "-"]
@@ -290,17 +353,43 @@ def table(results) -> str:
     return "\n".join(lines)
 
 
+def _bin_title(i: int) -> str:
+    lo, hi = HIDDEN_BINS[i]
+    return f"{100 * lo:.0f}-{100 * hi:.0f} % hidden"
+
+
+def hidden_table(results) -> str:
+    """Accuracy on the cluttered scenes by hidden fraction (empty when not run)."""
+    if not any("scenes_by_hidden" in results.get(m, {}) for m in METHODS):
+        return ""
+    head = "| method | " + " | ".join(_bin_title(i) for i in range(len(HIDDEN_BINS))) + " |"
+    lines = [head, "|" + "---|" * (len(HIDDEN_BINS) + 1)]
+    for m in METHODS:
+        by = results.get(m, {}).get("scenes_by_hidden")
+        cells = [_cell(c) for c in by] if by else ["-"] * len(HIDDEN_BINS)
+        lines.append(f"| {m} | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def findings(results) -> list[str]:
     ours = results.get("skslice library", {})
+    compared = [(key, title, (lambda r, k=key: r.get(k))) for key, title in TESTS]
+    compared += [
+        (f"bin{i}", f"cluttered scenes, {_bin_title(i)}",
+         (lambda r, i=i: r["scenes_by_hidden"][i] if "scenes_by_hidden" in r else None))
+        for i in range(len(HIDDEN_BINS))
+    ]
     out = []
-    for key, title in TESTS:
-        if key not in ours:
+    for _, title, get in compared:
+        mine = get(ours)
+        if not mine or not mine[1]:
             continue
-        mine = ours[key][0]
         for m in METHODS[:-1]:
-            if key in results.get(m, {}) and results[m][key][0] > mine:
+            theirs = get(results.get(m, {}))
+            if theirs and theirs[1] and theirs[0] > mine[0]:
                 out.append(f"**{m} beats the skslice library on {title}: "
-                           f"{100 * results[m][key][0]:.1f} % against {100 * mine:.1f} %.**")
+                           f"{100 * theirs[0]:.1f} % against {100 * mine[0]:.1f} % "
+                           f"(n={theirs[1]}).**")
     if not out:
         out.append("No baseline beats the skslice library on any test of this run.")
     return out
@@ -308,18 +397,20 @@ def findings(results) -> list[str]:
 
 CAVEATS = [
     "- The networks are small versions of the papers' (widths in "
-    "`benchmarks/baselines/models.py`), trained from scratch for the stated epochs with Adam "
-    "(one-cycle learning rate, peak 1e-3, batch 32), a fresh draw of points every epoch and "
-    "1 cm-scale jitter as the only augmentation; the papers train for 200-250 epochs. At "
-    "the quick and medium budgets they are undertrained (a PointNet trained 12 epochs on the "
-    "quick views reaches 85 % on the quick held-out views, against 25 % after one), so these "
-    "runs compare methods at a budget of minutes, not the methods at their best.",
+    "`benchmarks/baselines/models.py`), trained from scratch with Adam (one-cycle learning "
+    "rate, peak 1e-3, weight decay 1e-4, batch 32) for the epochs in the configuration below, "
+    "a fresh draw of points every epoch and 1 cm-scale jitter as the only augmentation; the "
+    "papers train for 200-250 epochs on ModelNet40. The epochs give each network about the "
+    "same wall-clock budget on this machine (DGCNN's step costs ~7 PointNet steps), so this "
+    "compares the methods at a training budget of minutes on two CPU cores, not at their best.",
     "- The library's training time is `train_library`'s total minus the time to render the "
     "views (it renders them itself, the same views); the baselines' is their training loop.",
+    "- Cluttered scenes: `make_cluttered_scenes` of the synthetic test's objects (OCID-like "
+    "camera, `DepthNoise()`), clouds from `extract_objects` (objects it does not return are "
+    "left out, for every method alike); the hidden fraction is the scenes' ground truth "
+    "(`1 - visible / alone` pixels, the image border counting as hidden).",
     "- OCID: the frames bundled in `../shared/data/ocid` (one sequence); the paper's Table I "
     "averages nine sequences (slicing + SVM 66.0 %, DGCNN 43.0 %, SimpleView 51.6 %).",
-    "- Cluttered synthetic scenes (`make_cluttered_scenes`, accuracy by hidden fraction) are "
-    "not among the tests yet.",
 ]
 
 
@@ -329,11 +420,14 @@ def main(argv=None) -> int:
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_const", const="quick", dest="preset")
     g.add_argument("--medium", action="store_const", const="medium", dest="preset")
+    g.add_argument("--full", action="store_const", const="full", dest="preset",
+                   help="the default")
     ap.add_argument("--objects", type=int, help="how many of the ten objects (synthetic tests)")
     ap.add_argument("--step", type=float, help="training viewpoint grid step, degrees")
     ap.add_argument("--test-step", type=float, help="held-out grid step, degrees")
     ap.add_argument("--ocid-step", type=float, help="training grid step for OCID sequences")
-    ap.add_argument("--epochs", type=int)
+    ap.add_argument("--epochs", type=int, help="training epochs of every network")
+    ap.add_argument("--scenes", type=int, help="cluttered scenes (0: no scene test)")
     ap.add_argument("--points", type=int, help="points per cloud (baselines)")
     ap.add_argument("--threads", type=int, default=2, help="torch threads")
     ap.add_argument("--ocid-root", default=None,
@@ -349,9 +443,13 @@ def main(argv=None) -> int:
     torch.set_num_threads(args.threads)
     preset = args.preset or "full"
     cfg = dict(PRESETS[preset])
-    for key in ("objects", "step", "test_step", "ocid_step", "epochs", "points"):
+    for key in ("objects", "step", "test_step", "ocid_step", "points", "scenes"):
         if getattr(args, key) is not None:
             cfg[key] = getattr(args, key)
+    if args.epochs is not None:
+        cfg["epochs"] = {m: args.epochs for m in cfg["epochs"]}
+    if not 2 <= cfg["objects"] <= len(OBJECTS):
+        ap.error(f"--objects must be between 2 and {len(OBJECTS)}")
     cfg.update(n_points=cfg.pop("points"), seed=0, lr=1e-3, batch_size=32, threads=args.threads)
     repo = Path(__file__).resolve().parents[2]
     root = Path(args.ocid_root) if args.ocid_root else repo.parent / "shared" / "data" / "ocid"
@@ -359,6 +457,7 @@ def main(argv=None) -> int:
     t_start = time.perf_counter()
     results: dict = {}
     synth = synthetic_tests(cfg, results)
+    _log(table(results))  # the synthetic results, before the longer OCID part
     ocid = None
     if not args.no_ocid and (root / "annotations.tsv").is_file():
         ocid = ocid_tests(cfg, results, root)
@@ -368,6 +467,9 @@ def main(argv=None) -> int:
 
     tab = table(results)
     print(tab)
+    by_hidden = hidden_table(results)
+    if by_hidden:
+        print(by_hidden)
     notes = findings(results)
     for n in notes:
         print(n)
@@ -386,7 +488,10 @@ def main(argv=None) -> int:
             "excludes rendering the training views (shared by all methods); inference time "
             "per object on the held-out views, from the object cloud (sampling and "
             "normalisation, or the descriptor, included).", "",
-            tab, "", "## Findings", "", *notes, "", "## Caveats", "", *CAVEATS, "",
+            tab, "",
+            *(["## Cluttered scenes by hidden fraction", "", by_hidden, ""] if by_hidden
+              else []),
+            "## Findings", "", *notes, "", "## Caveats", "", *CAVEATS, "",
             "## Configuration", "", "```json", json.dumps(config, indent=2, default=str),
             "```", "",
         ]
