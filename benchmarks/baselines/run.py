@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    python -m benchmarks.baselines.run [--quick | --medium | --full] [--out benchmarks/results/baselines.md]
+    python -m benchmarks.baselines.run [--quick | --medium | --full] [--out FILE.md]
 
 Every method is trained on the same training views (those of
 :func:`skslice._train.train_library`, see :mod:`benchmarks.baselines.data`)
