@@ -8,6 +8,8 @@
 #                                       deep baselines' --quick comparison runs too (CI does this)
 #   bash run.sh demo [args...]          skslice demo [args...]: the main job on bundled data
 #   bash run.sh docs                    build the documentation site (warnings are errors)
+#   bash run.sh baselines [args...]     PointNet, DGCNN and SimpleView against the library
+#                                       (python -m benchmarks.baselines.run [args]; installs torch)
 #
 # A second run with nothing changed skips the installation: .venv/.installed-<extra> records a hash
 # of pyproject.toml. Set PYTHON=/path/to/python3 to choose the interpreter that creates .venv.
@@ -27,10 +29,11 @@ die() {
 }
 
 usage() {
-    echo "usage: bash run.sh {test|demo|docs} [args...]" >&2
+    echo "usage: bash run.sh {test|demo|docs|baselines} [args...]" >&2
     echo "  test [pytest args]  ruff check and the test suite" >&2
     echo "  demo [args]         skslice demo [args]" >&2
     echo "  docs                build the documentation into docs/_build/html" >&2
+    echo "  baselines [args]    the deep baselines' comparison (--quick: ~3 min, default: ~75 min)" >&2
 }
 
 is_root() { [ "$(id -u)" -eq 0 ]; }
@@ -186,6 +189,11 @@ docs)
     setup docs
     say "sphinx-build -W docs docs/_build/html"
     exec "$VPY" -m sphinx -W --keep-going -b html "$ROOT/docs" "$ROOT/docs/_build/html" "$@"
+    ;;
+baselines)
+    setup baselines "test,baselines"
+    say "python -m benchmarks.baselines.run $*"
+    exec "$VPY" -m benchmarks.baselines.run "$@"
     ;;
 -h | --help | help)
     usage

@@ -37,8 +37,7 @@ os.environ.setdefault("MKL_NUM_THREADS", "1")
 import joblib  # noqa: E402
 import numpy as np  # noqa: E402
 
-from skslice import slicing_pipeline  # noqa: E402
-from skslice._parallel import transform_in_chunks  # noqa: E402
+from skslice import slicing_pipeline, transform_in_chunks  # noqa: E402
 from skslice.datasets import make_training_views  # noqa: E402
 
 N_SLICES = 7  # the authors' K

@@ -18,6 +18,7 @@ from ._library import (
     published_estimator,
 )
 from ._normalize import ViewNormalizer, geometric_view_set
+from ._parallel import transform_in_chunks
 from ._persistence import SliceDiagrams, SlicePersistence
 from ._pipeline import slicing_pipeline
 from ._render import DepthNoise, render_view, viewpoint_grid, viewpoint_view_sets
@@ -43,6 +44,7 @@ __all__ = [
     "published_estimator",
     "render_view",
     "slicing_pipeline",
+    "transform_in_chunks",
     "viewpoint_grid",
     "viewpoint_view_sets",
 ]

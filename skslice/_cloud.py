@@ -136,6 +136,8 @@ class ObjectCloud:
         Areas of the view box's faces perpendicular to x, y and z.
     n_slices : int or None
         Number of slices (or diagrams), when known.
+    view_sets : tuple of str
+        The view sets of the view as a tuple (empty when unknown).
 
     Examples
     --------
@@ -217,10 +219,12 @@ class ObjectCloud:
     # -- derived quantities -------------------------------------------------
     @property
     def n_points(self) -> int:
+        """Number of points of the cloud."""
         return int(self.points.shape[0])
 
     @property
     def face_areas(self) -> np.ndarray | None:
+        """Areas of the view box's faces perpendicular to x, y and z (None before normalising)."""
         if self.box_extent is None:
             return None
         ex, ey, ez = self.box_extent
@@ -235,6 +239,7 @@ class ObjectCloud:
 
     @property
     def n_slices(self) -> int | None:
+        """Number of diagrams, else of slices, when the record has them; else None."""
         if self.diagrams is not None:
             return len(self.diagrams)
         if self.slices is not None:

@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import copy
+import numbers
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
+from sklearn.utils.validation import check_is_fitted
 
 __all__ = ["chunked_map", "parallel_workers", "transform_in_chunks"]
 
@@ -163,7 +165,7 @@ def transform_in_chunks(
     >>> import joblib
     >>> import numpy as np
     >>> import open3d as o3d
-    >>> from skslice import slicing_pipeline
+    >>> from skslice import slicing_pipeline, transform_in_chunks
     >>> from skslice.datasets import make_training_views
     >>> box = o3d.geometry.TriangleMesh.create_box(0.1, 0.1, 0.2)
     >>> X, _ = make_training_views({"box": box}, azimuth_step=180, elevation_step=80,
@@ -174,6 +176,16 @@ def transform_in_chunks(
     >>> len(D), bool(np.array_equal(np.asarray(D), np.asarray(featurizer.transform(X))))
     (24, True)
     """
+    if not hasattr(estimator, "get_params") or not hasattr(estimator, "set_params"):
+        raise TypeError(
+            "estimator must be a scikit-learn estimator or Pipeline, "
+            f"got {type(estimator).__name__}"
+        )
+    if not isinstance(method, str) or not callable(getattr(estimator, method, None)):
+        raise ValueError(f"{type(estimator).__name__} has no method {method!r}")
+    if isinstance(min_chunk, bool) or not isinstance(min_chunk, numbers.Integral) or min_chunk < 1:
+        raise ValueError(f"min_chunk must be a positive integer, got {min_chunk!r}")
+    check_is_fitted(estimator)
     single = copy.deepcopy(estimator)
     keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
     single.set_params(**dict.fromkeys(keys, 1))

@@ -227,3 +227,25 @@ def test_points_far_from_the_origin():
     _, _, X, _ = _descriptor([pts, pts - [1e4, -1e4, 1e4]])
     assert np.isfinite(X).all()
     np.testing.assert_allclose(X[0], X[1], rtol=0, atol=1e-6 * X.max())
+
+
+def test_transform_in_chunks_bad_arguments():
+    from sklearn.exceptions import NotFittedError
+
+    from skslice import slicing_pipeline, transform_in_chunks
+
+    X = [np.random.default_rng(i).normal(size=(50, 3)) for i in range(4)]
+    with pytest.raises(TypeError, match="scikit-learn estimator or Pipeline"):
+        transform_in_chunks(len, X)
+    featurizer = slicing_pipeline()[:-1]
+    with pytest.raises(NotFittedError):
+        transform_in_chunks(featurizer, X)
+    featurizer.fit(X)
+    with pytest.raises(ValueError, match="has no method 'predict'"):
+        transform_in_chunks(featurizer, X, method="predict")
+    for bad in (0, -3, 2.5, True):
+        with pytest.raises(ValueError, match="min_chunk must be a positive integer"):
+            transform_in_chunks(featurizer, X, min_chunk=bad)
+    # fine arguments: exactly the transform
+    D = transform_in_chunks(featurizer, X, n_jobs=1, min_chunk=1)
+    np.testing.assert_array_equal(np.asarray(D), np.asarray(featurizer.transform(X)))

@@ -14,8 +14,12 @@ distributed = pytest.importorskip(
     "dask.distributed", reason="dask[distributed] is not installed (extra 'distributed')"
 )
 
-from skslice import DescriptorBatch, ObjectUnityLibrary, slicing_pipeline  # noqa: E402
-from skslice._parallel import transform_in_chunks  # noqa: E402
+from skslice import (  # noqa: E402
+    DescriptorBatch,
+    ObjectUnityLibrary,
+    slicing_pipeline,
+    transform_in_chunks,
+)
 from skslice.datasets import load_meshes, make_training_views  # noqa: E402
 
 # the chunks of clouds travel inside the task graph; dask warns about graphs over 10 MB
