@@ -43,8 +43,11 @@ def held_out_views(meshes: Mapping, azimuth_step: float = 30.0, elevation_step: 
 
 
 def mirrored_points(cloud) -> np.ndarray:
-    """The cloud's points (n, 3) with its ``mirror`` augmentation applied (camera frame)."""
-    p = np.asarray(cloud.points, dtype=np.float64)
+    """The cloud's points (n, 3) with its ``mirror`` augmentation applied (camera frame).
+
+    ``cloud`` is an :class:`~skslice.ObjectCloud` or an (n, 3) array (no mirror).
+    """
+    p = np.asarray(getattr(cloud, "points", cloud), dtype=np.float64)
     m = int(getattr(cloud, "mirror", 0) or 0)
     if m:
         p = p.copy()
