@@ -113,15 +113,16 @@ class Slicer(RecordTransformer):
         """
         self._validate_params()
         clouds = [as_object_cloud(c, i) for i, c in enumerate(check_batch(X))]
-        return chunked_map(_Slice(float(self.thickness), self.empty), clouds, self.n_jobs)
+        # the workers get the points and send back only the slices, not whole records
+        slices = chunked_map(
+            _Slice(float(self.thickness), self.empty), [c.points for c in clouds], self.n_jobs
+        )
+        return [c._evolve(slices=s, diagrams=None) for c, s in zip(clouds, slices)]
 
 
 class _Slice:
     def __init__(self, thickness: float, empty: str):
         self.thickness, self.empty = thickness, empty
 
-    def __call__(self, clouds: list) -> list:
-        return [
-            c._evolve(slices=slice_cloud(c.points, self.thickness, self.empty), diagrams=None)
-            for c in clouds
-        ]
+    def __call__(self, points: list) -> list:
+        return [slice_cloud(p, self.thickness, self.empty) for p in points]
