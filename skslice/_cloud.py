@@ -28,6 +28,8 @@ def _readonly(a: np.ndarray) -> np.ndarray:
 
 def _numeric_array(value: Any, name: str, dtype=np.float64) -> np.ndarray:
     """``value`` as a fresh numeric array, or a TypeError naming ``name``."""
+    if isinstance(value, np.ndarray) and value.dtype.kind in "biuf":  # the common case, fast
+        return value.astype(dtype, copy=True)
     if value is None:
         raise TypeError(f"{name} is None; expected an array of numbers")
     if isinstance(value, (str, bytes)):

@@ -87,6 +87,18 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     return out
 
 
+def _check_diagram_values(diagrams: tuple, i: int) -> None:
+    """ValueError naming the first diagram of cloud ``i`` with a bad point."""
+    for k, a in enumerate(diagrams):
+        if not np.isfinite(a).all():
+            raise ValueError(
+                f"X[{i}][{k}] holds NaN or infinity (the essential class?); "
+                "diagrams must be finite (birth, death) pairs"
+            )
+        if a.shape[0] and (a[:, 1] < a[:, 0]).any():
+            raise ValueError(f"X[{i}][{k}] has a point with death < birth")
+
+
 def _linear(birth, pers):
     return pers
 
@@ -219,7 +231,7 @@ class PersistenceImager(RecordTransformer):
         return edges[0], edges[1]
 
     def _diagrams(self, X) -> list:
-        out = []
+        out, plain = [], []
         for i, item in enumerate(check_batch(X, "diagram records")):
             d = getattr(item, "diagrams", None)
             if d is None:
@@ -230,15 +242,14 @@ class PersistenceImager(RecordTransformer):
                 d = _as_2col_tuple(item, f"X[{i}]")
                 if not d:
                     raise ValueError(f"X[{i}] has no diagrams; a cloud needs at least one slice")
-                for k, a in enumerate(d):
-                    if not np.isfinite(a).all():
-                        raise ValueError(
-                            f"X[{i}][{k}] holds NaN or infinity (the essential class?); "
-                            "diagrams must be finite (birth, death) pairs"
-                        )
-                    if a.shape[0] and (a[:, 1] < a[:, 0]).any():
-                        raise ValueError(f"X[{i}][{k}] has a point with death < birth")
+                plain.append(i)
             out.append((item, tuple(d)))
+        if plain:  # plain diagrams: one vectorised check of all their points
+            flat = [a for i in plain for a in out[i][1]]
+            pts = np.concatenate(flat) if flat else np.empty((0, 2))
+            if not np.isfinite(pts).all() or (pts[:, 1] < pts[:, 0]).any():
+                for i in plain:
+                    _check_diagram_values(out[i][1], i)
         return out
 
     @_fit_context(prefer_skip_nested_validation=True)

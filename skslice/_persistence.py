@@ -79,9 +79,11 @@ class SliceDiagrams:
         return len(self.diagrams)
 
 
-def _column_births(x: np.ndarray, column_width: float) -> tuple[np.ndarray, np.ndarray]:
-    j = np.floor(x / column_width).astype(np.int64)
-    return j, (j + 1) * column_width
+def _column_index(x: np.ndarray, column_width: float) -> np.ndarray:
+    """Column of each x: ``floor(x / column_width)`` as int64 (column j is born at (j+1) w)."""
+    t = x / column_width
+    np.floor(t, out=t)
+    return t.astype(np.int64)
 
 
 def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
@@ -117,10 +119,10 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
         diagrams = [np.empty((0, 2)) for _ in range(n_slices)]
     else:
         xy = np.concatenate(flat, axis=0)
-        slice_id = np.repeat(np.arange(n_slices, dtype=np.int64), sizes)
-        col, _ = _column_births(xy[:, 0], column_width)
+        col = _column_index(xy[:, 0], column_width)
         n_cols = int(col.max()) + 1
-        key = slice_id * n_cols + col
+        key = np.repeat(np.arange(0, n_slices * n_cols, n_cols, dtype=np.int64), sizes)
+        key += col  # slice * n_cols + column
         y = xy[:, 1]
         n_keys = n_slices * n_cols
         if n_keys <= 4 * key.size + 65536:
@@ -177,7 +179,8 @@ def gudhi_diagram(slice_xy: np.ndarray, column_width: float, all_pairs: bool = F
     xy = np.asarray(slice_xy, dtype=np.float64).reshape(-1, 2)
     if xy.shape[0] == 0:
         return np.empty((0, 2))
-    col, xj = _column_births(xy[:, 0], column_width)
+    col = _column_index(xy[:, 0], column_width)
+    xj = (col + 1) * column_width  # each point's column birth
     st = gudhi.SimplexTree()
     n = xy.shape[0]
     ucols, inverse = np.unique(col, return_inverse=True)
