@@ -59,7 +59,7 @@ def _canonical_order(P: np.ndarray) -> np.ndarray:
     Equal points are interchangeable, so sums taken in this order do not
     depend on the order of the input.
     """
-    order = np.argsort(P[0], kind="stable")
+    order = np.argsort(P[0])  # unique when the x are distinct; ties are handled below
     xs = P[0][order]
     if np.any(xs[1:] == xs[:-1]):
         order = np.lexsort((P[2], P[1], P[0]))
@@ -191,27 +191,23 @@ def normalize_cloud(
     else:  # a single (repeated) point: no box, the camera's direction decides
         viewed_face = int(np.argmax(np.abs(cam_box)))
 
-    # Linear part and offset of the whole map, tracked as p -> A p + t.
-    A = axes * scale
-    t = -axes @ mean - lo
-    q = proj - lo[:, None]
-    if cloud.mirror:
-        flip = np.ones(3)
-        if cloud.mirror in (1, 3):
-            flip[0] = -1.0
-        if cloud.mirror in (2, 3):
-            flip[1] = -1.0
-        q = q * flip[:, None]
-        A, t = A * flip[:, None], t * flip
-        shift = q.min(axis=1)
-        q, t = q - shift[:, None], t - shift
-    R = _rot_y(alpha)
-    q = _rows_dot(R, q)
-    A, t = R @ A, R @ t
+    # The rest of the map in one step: mirror (x and/or y negated), the turn by
+    # alpha about y, then the shift that puts the minimum at 0. In the box frame
+    # q = R proj - shift, so the whole map is p -> A p + t with A = R axes scale.
+    flip = np.ones(3)
+    if cloud.mirror in (1, 3):
+        flip[0] = -1.0
+    if cloud.mirror in (2, 3):
+        flip[1] = -1.0
+    R = _rot_y(alpha) * flip[None, :]  # R_y(alpha) @ diag(flip): rows 0, 2 mix x, z only
+    q = np.stack([R[0, 0] * proj[0] + R[0, 2] * proj[2], R[1, 1] * proj[1],
+                  R[2, 0] * proj[0] + R[2, 2] * proj[2]])
     shift = q.min(axis=1)
-    q, t = q - shift[:, None], t - shift
+    q -= shift[:, None]
     np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
     q = q.T  # (n, 3), a view of the (3, n) rows
+    A = (R @ axes) * scale
+    t = -(R @ (axes @ mean)) - shift
 
     transform = np.eye(4)
     transform[:3, :3], transform[:3, 3] = A, t
