@@ -132,6 +132,19 @@ def candidate_view_sets(face_areas, viewed_face: int, tolerance: float = 0.2) ->
     return tuple(s for s in ("front", "side", "top") if s in chosen)
 
 
+def _project(pca: PCA, X: np.ndarray) -> np.ndarray:
+    """``pca.transform(X)``, each row computed on its own (independent of the batch).
+
+    A BLAS product rounds a row differently depending on the shape of the
+    batch it sits in. Here identical images (padded or empty slices, which are
+    many) would then get features a few ulps apart, the trees would put split
+    thresholds between them, and a sample's prediction would depend on which
+    other samples it was predicted with. ``einsum`` without BLAS sums each
+    output in a fixed order.
+    """
+    return np.einsum("ij,kj->ik", X - pca.mean_, pca.components_, optimize=False)
+
+
 def _fit_one(estimator, X, y):
     classes = np.unique(y)
     if classes.size == 1:
@@ -411,7 +424,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         and the number of features per slice."""
         if self.slice_pca_ is None:
             return batch.features, batch.slice_size
-        reduced = self.slice_pca_.transform(batch.features.reshape(-1, batch.slice_size))
+        reduced = _project(self.slice_pca_, batch.features.reshape(-1, batch.slice_size))
         return reduced.reshape(len(batch), -1), reduced.shape[1]
 
     # -- predict ------------------------------------------------------------------

@@ -51,6 +51,34 @@ def test_fit_predict_on_clouds(small_views):
     np.testing.assert_allclose(proba.sum(axis=1), 1.0)
 
 
+def test_an_answer_does_not_depend_on_the_rest_of_the_batch(small_views):
+    """Each cloud gets the same probabilities alone, in a batch, or in another order.
+
+    Regression: the per-slice PCA projected by BLAS, whose rounding of a row
+    depends on the batch; identical padded images then got features a few
+    ulps apart, the trees split between them, and 3 of 22 OCID instances
+    changed answer with the batch.
+    """
+    meshes, X, y = small_views
+    occluded = occlude_views(X, hidden=(0.2, 0.6), random_state=1)
+    pipe = slicing_pipeline(n_jobs=1).fit(X + occluded, np.concatenate([y, y]))
+    T, _ = held_out(meshes, 60, 17)
+    T = T + occlude_views(T, hidden=(0.3, 0.5), random_state=3)
+    batch = pipe.predict_proba(T)
+    alone = np.vstack([pipe.predict_proba([c]) for c in T])
+    np.testing.assert_array_equal(alone, batch)
+    np.testing.assert_array_equal(pipe.predict_proba(T[::-1])[::-1], batch)
+    np.testing.assert_array_equal(pipe.predict_proba(T[:7] + X[:40])[:7], batch[:7])
+    # the cause, directly: the library's reduced features of a sample are the same
+    # alone and in a batch, to the bit
+    lib = pipe.named_steps["library"]
+    D = pipe[:-1].transform(T + X)
+    together, _ = lib._reduce(D)
+    for i in range(0, len(D), 7):
+        alone, _ = lib._reduce(D[i : i + 1])
+        np.testing.assert_array_equal(alone[0], together[i])
+
+
 def test_pickle_and_joblib_round_trip(small_views, tmp_path):
     meshes, X, y = small_views
     pipe = slicing_pipeline().fit(X, y)
