@@ -167,12 +167,16 @@ def train_all(meshes, cfg, step):
     _log(f"  {len(X)} training views of {len(classes)} objects ({render_s:.0f} s to render)")
     fitted = {}
     for name in METHODS[:-1]:
+        if name not in cfg["methods"]:
+            continue
         model, secs = fit_network(name, X, y, classes, cfg)
         fitted[name] = (lambda Z, m=model: predict_network(m, Z, classes, cfg), secs)
-    _log("  skslice library")
-    pipe, secs = fit_library(meshes, dict(cfg, step_used=step))
-    # train_library renders the same views itself: count only its fitting
-    fitted["skslice library"] = (lambda Z: predict_library(pipe, Z), max(secs - render_s, 0.0))
+    if "skslice library" in cfg["methods"]:
+        _log("  skslice library")
+        pipe, secs = fit_library(meshes, dict(cfg, step_used=step))
+        # train_library renders the same views itself: count only its fitting
+        fitted["skslice library"] = (lambda Z: predict_library(pipe, Z),
+                                     max(secs - render_s, 0.0))
     return fitted, len(X), render_s, tcfg
 
 
@@ -314,7 +318,7 @@ def ocid_tests(cfg, results, root: Path):
                      "instances": len(truth), "not_extracted": int((~mask).sum()),
                      "skipped_unmeshed": sorted(set(names) - set(meshed)
                                                 & set(UNMESHED_OBJECTS))})
-    for m in METHODS:
+    for m in cfg["methods"]:
         k, n = totals[m]
         results.setdefault(m, {})["ocid"] = (k / n if n else float("nan"), n)
         results[m]["ocid_train_s"] = train_s[m]
@@ -429,6 +433,8 @@ def main(argv=None) -> int:
     ap.add_argument("--epochs", type=int, help="training epochs of every network")
     ap.add_argument("--scenes", type=int, help="cluttered scenes (0: no scene test)")
     ap.add_argument("--points", type=int, help="points per cloud (baselines)")
+    ap.add_argument("--methods", nargs="+", choices=["PointNet", "DGCNN", "SimpleView", "library"],
+                    help="run only these methods (default: all four)")
     ap.add_argument("--threads", type=int, default=2, help="torch threads")
     ap.add_argument("--ocid-root", default=None,
                     help="OCID-layout folder with annotations.tsv (default ../shared/data/ocid)")
@@ -446,6 +452,8 @@ def main(argv=None) -> int:
     for key in ("objects", "step", "test_step", "ocid_step", "points", "scenes"):
         if getattr(args, key) is not None:
             cfg[key] = getattr(args, key)
+    cfg["methods"] = [("skslice library" if m == "library" else m)
+                      for m in (args.methods or METHODS)]
     if args.epochs is not None:
         cfg["epochs"] = {m: args.epochs for m in cfg["epochs"]}
     if not 2 <= cfg["objects"] <= len(OBJECTS):
