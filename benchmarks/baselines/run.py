@@ -88,6 +88,12 @@ def fit_network(name, X, y, classes, cfg):
     for epoch in range(epochs):
         # a fresh draw of points every epoch (the augmentation), plus a little jitter
         pts = torch.from_numpy(to_arrays(X, cfg["n_points"], rng))
+        if cfg.get("rotate"):  # a random turn of each view about the optical axis (z)
+            a = torch.from_numpy(rng.uniform(0.0, 2 * np.pi, len(X))).float()
+            c, s_ = torch.cos(a), torch.sin(a)
+            x, y_ = pts[:, :, 0], pts[:, :, 1]
+            pts = torch.stack([c[:, None] * x - s_[:, None] * y_,
+                               s_[:, None] * x + c[:, None] * y_, pts[:, :, 2]], dim=2)
         pts = pts + 0.01 * torch.randn_like(pts)
         order = torch.randperm(len(X))
         total = 0.0
@@ -435,6 +441,9 @@ def main(argv=None) -> int:
     ap.add_argument("--points", type=int, help="points per cloud (baselines)")
     ap.add_argument("--methods", nargs="+", choices=["PointNet", "DGCNN", "SimpleView", "library"],
                     help="run only these methods (default: all four)")
+    ap.add_argument("--rotate", action="store_true",
+                    help="augment the networks' training views with random turns about the "
+                         "optical axis")
     ap.add_argument("--threads", type=int, default=2, help="torch threads")
     ap.add_argument("--ocid-root", default=None,
                     help="OCID-layout folder with annotations.tsv (default ../shared/data/ocid)")
@@ -452,6 +461,7 @@ def main(argv=None) -> int:
     for key in ("objects", "step", "test_step", "ocid_step", "points", "scenes"):
         if getattr(args, key) is not None:
             cfg[key] = getattr(args, key)
+    cfg["rotate"] = bool(args.rotate)
     cfg["methods"] = [("skslice library" if m == "library" else m)
                       for m in (args.methods or METHODS)]
     if args.epochs is not None:
