@@ -401,7 +401,18 @@ def findings(results) -> list[str]:
                            f"{100 * theirs[0]:.1f} % against {100 * mine[0]:.1f} % "
                            f"(n={theirs[1]}).**")
     if not out:
-        out.append("No baseline beats the skslice library on any test of this run.")
+        out.append("No baseline beats the skslice library on the accuracy of any test "
+                   "of this run.")
+    for key, what in (("infer_ms", "inference time per object"),
+                      ("train_s", "training time (synthetic)")):
+        if key not in ours:
+            continue
+        for m in METHODS[:-1]:
+            theirs = results.get(m, {}).get(key)
+            if theirs is not None and theirs < ours[key]:
+                unit = "ms" if key == "infer_ms" else "s"
+                out.append(f"**{m} beats the skslice library on {what}: {theirs:.1f} {unit} "
+                           f"against {ours[key]:.1f} {unit}.**")
     return out
 
 
