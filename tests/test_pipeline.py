@@ -74,9 +74,13 @@ def test_an_answer_does_not_depend_on_the_rest_of_the_batch(small_views):
     lib = pipe.named_steps["library"]
     D = pipe[:-1].transform(T + X)
     together, _ = lib._reduce(D)
+    every = T + X
     for i in range(0, len(D), 7):
         alone, _ = lib._reduce(D[i : i + 1])
         np.testing.assert_array_equal(alone[0], together[i])
+        # and so are its descriptor's images
+        one = np.asarray(pipe[:-1].transform([every[i]]))[0]
+        np.testing.assert_array_equal(one, np.asarray(D)[i])
 
 
 def test_pickle_and_joblib_round_trip(small_views, tmp_path):
