@@ -9,6 +9,8 @@ the answer of highest calibrated probability wins.
 
 from __future__ import annotations
 
+import contextlib
+import functools
 from numbers import Integral, Real
 
 import numpy as np
@@ -130,6 +132,31 @@ def candidate_view_sets(face_areas, viewed_face: int, tolerance: float = 0.2) ->
     names = {0: ("front", "side"), 1: ("side",), 2: ("side", "top")}
     chosen = {s for r in ranks for s in names[r]}
     return tuple(s for s in ("front", "side", "top") if s in chosen)
+
+
+#: Batches up to this many samples are predicted with one OpenMP thread.
+SMALL_BATCH = 1000
+
+
+@functools.lru_cache(maxsize=1)
+def _threadpools():
+    from threadpoolctl import ThreadpoolController
+
+    return ThreadpoolController()
+
+
+def _few_threads(n_rows: int):
+    """One OpenMP thread while predicting a small batch.
+
+    HistGradientBoosting predicts with OpenMP threads on every core; when
+    another process keeps a core busy, its threads wait for each other at
+    every barrier. Recognising 10 objects from their clouds beside a BLAS job
+    on two cores (15 calls): median 53 ms, worst 3.3 s with all threads;
+    median 45 ms, worst 93 ms with this. Idle: 17.7 and 19.5 ms (noise level).
+    """
+    if n_rows > SMALL_BATCH:
+        return contextlib.nullcontext()
+    return _threadpools().limit(limits=1, user_api="openmp")
 
 
 def _project(pca: PCA, X: np.ndarray) -> np.ndarray:
@@ -466,7 +493,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         for key in keys:
             rows = np.array([i for i, plan in enumerate(plans) if key in plan])
             est = self.estimators_[key]
-            p = est.predict_proba(features[rows, : key[1] * width])
+            with _few_threads(rows.size):
+                p = est.predict_proba(features[rows, : key[1] * width])
             full = np.zeros((rows.size, c))
             full[:, [index[label] for label in est.classes_]] = p
             for r, i in enumerate(rows):
