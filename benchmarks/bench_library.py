@@ -24,7 +24,8 @@ from skslice import (
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice.datasets import load_meshes, make_training_views, occlude_views
+from skslice._train import training_config, training_set
+from skslice.datasets import load_meshes, occlude_views
 
 OBJECTS = [
     "003_cracker_box",
@@ -49,13 +50,9 @@ def main() -> None:
     warnings.filterwarnings("ignore")
     meshes = load_meshes(OBJECTS)
     t0 = time.perf_counter()
-    X, y = make_training_views(
-        meshes, azimuth_step=args.step, elevation_step=args.step, mirror=True,
-        random_state=0, progress=False, n_jobs=args.n_jobs,
-    )
-    y = np.asarray(y)
-    Xa = X + occlude_views(X, random_state=1)
-    ya = np.concatenate([y, y])
+    # skslice train's views: the grid x 4 mirrors, plus one occluded copy of each
+    cfg = training_config(azimuth_step=args.step, elevation_step=args.step)
+    Xa, ya = training_set(meshes, cfg, n_jobs=args.n_jobs)
     t_render = time.perf_counter() - t0
     Xt, yt = [], []
     for name, mesh in meshes.items():

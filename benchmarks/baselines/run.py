@@ -187,6 +187,7 @@ def train_all(meshes, cfg, step):
 
 
 def synthetic_tests(cfg, results):
+    from skslice._train import describe_config
     from skslice.datasets import load_meshes, occlude_views
 
     from .data import held_out_views
@@ -207,14 +208,16 @@ def synthetic_tests(cfg, results):
         r["infer_ms"] = dt * 1e3
     scenes = scene_tests(cfg, results, meshes, fitted) if cfg["scenes"] else None
     return {"objects": names, "n_train_views": n_train, "render_s": round(render_s, 1),
-            "n_test_views": len(yt), "training_config": _jsonable(tcfg), "scenes": scenes}
+            "n_test_views": len(yt), "training_config": describe_config(tcfg), "scenes": scenes}
 
 
-def _bin_of(hidden: float) -> int:
-    for i, (lo, hi) in enumerate(HIDDEN_BINS):
-        if lo <= hidden < hi or (i == len(HIDDEN_BINS) - 1 and hidden <= hi):
-            return i
-    raise ValueError(f"hidden fraction {hidden} outside [0, 1]")
+def hidden_bins(hidden: np.ndarray) -> np.ndarray:
+    """Index into HIDDEN_BINS of each hidden fraction (bins left-closed, the last one closed)."""
+    hidden = np.asarray(hidden, dtype=float)
+    if ((hidden < 0) | (hidden > 1)).any():
+        raise ValueError("hidden fractions must lie in [0, 1]")
+    inner = [hi for _, hi in HIDDEN_BINS[:-1]]
+    return np.minimum(np.searchsorted(inner, hidden, side="right"), len(HIDDEN_BINS) - 1)
 
 
 def scene_clouds(meshes, n_scenes: int, seed: int):
@@ -257,7 +260,7 @@ def scene_clouds(meshes, n_scenes: int, seed: int):
 def scene_tests(cfg, results, meshes, fitted):
     """Every fitted method on the objects of synthetic cluttered scenes, by hidden fraction."""
     clouds, truth, hidden, info = scene_clouds(meshes, cfg["scenes"], seed=cfg["seed"] + 11)
-    bins = np.array([_bin_of(h) for h in hidden], dtype=int)
+    bins = hidden_bins(hidden)
     info["per_bin"] = [int(np.sum(bins == i)) for i in range(len(HIDDEN_BINS))]
     _log(f"  scenes: {len(clouds)} objects extracted from {cfg['scenes']} scenes "
          f"(by hidden fraction: {info['per_bin']}, {info['not_extracted']} not extracted)")
@@ -329,12 +332,6 @@ def ocid_tests(cfg, results, root: Path):
         results.setdefault(m, {})["ocid"] = (k / n if n else float("nan"), n)
         results[m]["ocid_train_s"] = train_s[m]
     return info
-
-
-def _jsonable(cfg):
-    from skslice._train import describe_config
-
-    return describe_config(cfg)
 
 
 # ---------------------------------------------------------------------------
