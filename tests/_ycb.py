@@ -1,20 +1,15 @@
 """Partial views of the YCB meshes in ``../shared/data/ycb`` for tests and benchmarks.
 
-The data directory is ``../shared/data`` beside the repository root; the
-environment variable ``SKSLICE_SHARED_DATA`` overrides it (for worktrees that
-do not sit beside ``shared/``).
+The data directory is found by ``_shared.shared_data_dir`` (``../shared/data`` beside
+the repository root, or ``SKSLICE_SHARED_DATA``).
 """
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("SKSLICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
-YCB = DATA / "ycb"
+from _shared import YCB
 
 
 def ycb_meshes() -> list[Path]:

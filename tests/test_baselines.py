@@ -10,9 +10,9 @@ import re
 from pathlib import Path
 
 import pytest
+from _shared import OCID
 
 REPO = Path(__file__).resolve().parents[1]
-OCID = REPO.parent / "shared" / "data" / "ocid"
 
 pytestmark = [
     pytest.mark.slow,

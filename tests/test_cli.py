@@ -10,17 +10,13 @@ from pathlib import Path
 import joblib
 import numpy as np
 import pytest
+from _shared import OCID
 from PIL import Image
 
 import skslice
 from skslice.cli import build_parser, load_library, main, recognise
 from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid, write_ocid
 from skslice.scene import extract_objects
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
-OCID = DATA / "ocid"
 
 #: Three bundled meshes of clearly different shapes, and a tiny viewpoint grid.
 OBJECTS = ["003_cracker_box", "058_golf_ball", "077_rubiks_cube"]
@@ -359,15 +355,25 @@ def test_evaluate_ocid_on_the_real_frames(tmp_path, capsys):
     assert code == 0
     report = json.loads(text)
     check_schema(report)
-    (seq,) = report["sequences"]
-    assert seq["path"] == "YCB10/table/top/cuboid/seqC"
-    # 24 annotated instances, the two of 076_timer have no mesh
-    assert seq["n"] == 22 and seq["skipped"] == 2
-    assert sorted(seq["objects"]) == ["004_sugar_box", "008_pudding_box", "009_gelatin_box",
-                                      "036_wood_block", "071_nine_hole_peg_test",
-                                      "077_rubiks_cube"]
-    print("real OCID frames, 30 degree grid:", seq["correct"], "/", seq["n"])
-    assert seq["accuracy"] >= 0.5
+    seq_c, seq_a = report["sequences"]
+    assert seq_c["path"] == "YCB10/table/top/cuboid/seqC"
+    assert seq_a["path"] == "YCB10/table/top/mixed/seqA"
+    # seqC: 24 annotated instances, the two of 076_timer have no mesh; seqA: 10, all with a mesh
+    assert (seq_c["n"], seq_c["skipped"]) == (22, 2)
+    assert (seq_a["n"], seq_a["skipped"]) == (10, 0)
+    assert sorted(seq_c["objects"]) == ["004_sugar_box", "008_pudding_box", "009_gelatin_box",
+                                        "036_wood_block", "071_nine_hole_peg_test",
+                                        "077_rubiks_cube"]
+    assert sorted(seq_a["objects"]) == ["002_master_chef_can", "008_pudding_box",
+                                        "051_large_clamp", "052_extra_large_clamp",
+                                        "053_mini_soccer_ball", "056_tennis_ball",
+                                        "057_racquetball", "071_nine_hole_peg_test"]
+    overall = report["overall"]
+    assert overall["n"] == 32
+    print("real OCID frames, 30 degree grid:",
+          [(s["correct"], s["n"]) for s in report["sequences"]])
+    # a coarse 30 degree grid: well above chance (1/6 and 1/8) on both sequences
+    assert seq_c["accuracy"] >= 0.5 and seq_a["accuracy"] >= 0.4
 
 
 # ---------------------------------------------------------------------------

@@ -1,18 +1,14 @@
 """Object clouds from a depth frame and its labels; the table plane."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _shared import OCID
 
 from skslice import Intrinsics
 from skslice.scene import extract_objects, fit_table_plane
 
-ROOT = Path(__file__).resolve().parents[1]
-# ../shared/data beside the repository; a git worktree one level deeper finds it one level up
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
-OCID_SEQ = DATA / "ocid" / "YCB10" / "table" / "top" / "cuboid" / "seqC"
+OCID_SEQ = OCID / "YCB10" / "table" / "top" / "cuboid" / "seqC"
 
 K = Intrinsics(fx=200.0, fy=200.0, cx=59.5, cy=39.5, width=120, height=80)
 
@@ -211,7 +207,7 @@ def test_real_frames_objects_and_occlusion():
 
     frames = list(_ocid_frames())
     ann = {}
-    with open(DATA / "ocid" / "annotations.tsv", newline="") as fh:
+    with open(OCID / "annotations.tsv", newline="") as fh:
         for row in csv.DictReader(fh, delimiter="\t"):
             ann[(row["frame"], int(row["label_id"]))] = row["occlusion"]
     agree = total = 0

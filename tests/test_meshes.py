@@ -1,26 +1,23 @@
 """load_meshes and the bundled meshes (size, credit, fidelity to the full YCB meshes)."""
 
-import os
 from importlib import resources
 from pathlib import Path
 
 import numpy as np
 import open3d as o3d
 import pytest
+from _shared import DATA, YCB
 from scipy.spatial import cKDTree
 
 from skslice import render_view, viewpoint_grid
 from skslice.datasets import BUNDLED_MESHES, load_meshes
 
-ROOT = Path(__file__).resolve().parents[1]
-
 
 def shared_data() -> Path:
-    """``../shared/data`` beside the repository (or $SKSLICE_SHARED_DATA)."""
-    path = Path(os.environ.get("SKSLICE_SHARED_DATA", ROOT.parent / "shared" / "data"))
-    if not (path / "ycb").is_dir():
-        pytest.skip(f"shared data not found at {path}")
-    return path
+    """The shared data folder with its YCB meshes; skipped when absent."""
+    if not YCB.is_dir():
+        pytest.skip(f"shared data not found at {DATA}")
+    return DATA
 
 
 def bundled_folder() -> Path:

@@ -1,18 +1,13 @@
 """The OCID reader and writer."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _shared import OCID
 from PIL import Image
 
 from skslice import Intrinsics
 from skslice.datasets import OCIDFrame, make_cluttered_scenes, read_ocid, write_ocid
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
-OCID = DATA / "ocid"
 
 K = Intrinsics(fx=120.0, fy=120.0, cx=79.5, cy=59.5, width=160, height=120)
 
@@ -35,27 +30,35 @@ def real_frames():
 
 def test_real_frames_in_time_order():
     frames = real_frames()
-    assert len(frames) == 7
-    stems = [f.stem for f in frames]
-    assert stems == sorted(stems) and stems[0] == "result_2018-08-24-13-32-44"
-    assert all(f.sequence.name == "seqC" for f in frames)
-    for k, f in enumerate(frames):
-        assert isinstance(f, OCIDFrame)
-        assert f.depth.dtype == np.uint16 and f.labels.dtype == np.uint16
-        assert f.depth.shape == (480, 640) and f.rgb.shape == (480, 640, 3)
-        assert f.ignore == (0, 1, 2) and f.scene_type == "table"
-        # one object added per frame; the annotation names each of them
-        assert f.instance_ids == list(range(3, 3 + len(f.instance_ids)))
-        assert sorted(f.objects) == f.instance_ids
-        if k:
-            assert len(f.instance_ids) > len(frames[k - 1].instance_ids)
-    last = frames[-1]
-    assert last.objects[3] == "036_wood_block" and last.objects[9] == "008_pudding_box"
-    occ = {r["label_id"]: r["occlusion"] for r in last.annotations}
+    # two sequences, in sorted path order: cuboid seqC (7 frames), then mixed seqA (2 frames)
+    seqs = [f.sequence.relative_to(OCID).as_posix() for f in frames]
+    assert seqs == ["YCB10/table/top/cuboid/seqC"] * 7 + ["YCB10/table/top/mixed/seqA"] * 2
+    for name in ("seqC", "seqA"):
+        seq = [f for f in frames if f.sequence.name == name]
+        stems = [f.stem for f in seq]
+        assert stems == sorted(stems)
+        for k, f in enumerate(seq):
+            assert isinstance(f, OCIDFrame)
+            assert f.depth.dtype == np.uint16 and f.labels.dtype == np.uint16
+            assert f.depth.shape == (480, 640) and f.rgb.shape == (480, 640, 3)
+            assert f.ignore == (0, 1, 2) and f.scene_type == "table"
+            # objects are added frame by frame; the annotation names each of them
+            assert f.instance_ids == list(range(3, 3 + len(f.instance_ids)))
+            assert sorted(f.objects) == f.instance_ids
+            if k:
+                assert len(f.instance_ids) > len(seq[k - 1].instance_ids)
+            # the depth is millimetres: the table is about a metre away
+            assert 900 < np.median(f.depth[f.labels == 2]) < 1300
+    assert frames[0].stem == "result_2018-08-24-13-32-44" and frames[0].instance_ids == []
+    last_c, last_a = frames[6], frames[8]
+    assert last_c.objects[3] == "036_wood_block" and last_c.objects[9] == "008_pudding_box"
+    occ = {r["label_id"]: r["occlusion"] for r in last_c.annotations}
     assert occ[3] == "partial" and occ[5] == "none"
-    assert {"confidence", "occlusion"} <= set(last.annotations[0])
-    # the depth is millimetres: the table is about a metre away
-    assert 900 < np.median(last.depth[last.labels == 2]) < 1300
+    assert {"confidence", "occlusion"} <= set(last_c.annotations[0])
+    assert last_a.instance_ids == list(range(3, 11))
+    assert last_a.objects[3] == "053_mini_soccer_ball" and last_a.objects[10] == "056_tennis_ball"
+    # equal label ids name different objects in the two sequences
+    assert last_c.objects[4] != last_a.objects[4]
 
 
 def test_real_frames_without_annotations():

@@ -1,18 +1,14 @@
 """Synthetic cluttered scenes: conventions, ground truth, determinism, extraction targets."""
 
-from pathlib import Path
 
 import numpy as np
 import pytest
+from _shared import YCB
 
 from skslice import Intrinsics
 from skslice.datasets import Scene, make_cluttered_scenes
 from skslice.datasets._scenes import _extraction_scores, resting_poses
 from skslice.scene import extract_objects, fit_table_plane
-
-ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
 
 K = Intrinsics(fx=285.15, fy=285.15, cx=159.5, cy=119.5, width=320, height=240)  # OCID / 2
 
@@ -176,9 +172,9 @@ def test_extraction_targets_on_synthetic_scenes():
 
     names = ["003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
              "025_mug", "036_wood_block", "077_rubiks_cube", "061_foam_brick"]
-    paths = [DATA / "ycb" / f"{n}.ply" for n in names]
+    paths = [YCB / f"{n}.ply" for n in names]
     if not all(p.is_file() for p in paths):
-        pytest.skip(f"the YCB meshes are not available under {DATA / 'ycb'}")
+        pytest.skip(f"the YCB meshes are not available under {YCB}")
     meshes = {n: o3d.io.read_triangle_mesh(str(p)) for n, p in zip(names, paths)}
     scenes = make_cluttered_scenes(meshes, 20, random_state=3)
     s = _extraction_scores(scenes)
