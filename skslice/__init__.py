@@ -11,18 +11,15 @@ from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 from ._descriptor import DescriptorBatch
 from ._images import PersistenceImager
-from ._library import (
-    ObjectUnityLibrary,
-    candidate_view_sets,
-    default_estimator,
-    published_estimator,
-)
-from ._normalize import ViewNormalizer, geometric_view_set
+from ._library import ObjectUnityLibrary, default_estimator, published_estimator
+from ._noise import DepthNoise
+from ._normalize import ViewNormalizer
 from ._parallel import transform_in_chunks
 from ._persistence import SliceDiagrams, SlicePersistence
 from ._pipeline import slicing_pipeline
-from ._render import DepthNoise, render_view, viewpoint_grid, viewpoint_view_sets
+from ._render import render_view, viewpoint_grid
 from ._slicing import Slicer
+from ._view_sets import candidate_view_sets, geometric_view_set, viewpoint_view_sets
 
 __version__ = "0.1.0"
 

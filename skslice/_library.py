@@ -27,10 +27,10 @@ from sklearn.utils.multiclass import check_classification_targets
 from sklearn.utils.validation import check_is_fitted, validate_data
 
 from ._descriptor import DescriptorBatch
+from ._view_sets import candidate_view_sets
 
 __all__ = [
     "ObjectUnityLibrary",
-    "candidate_view_sets",
     "default_estimator",
     "published_estimator",
 ]
@@ -79,59 +79,6 @@ def published_estimator():
         StandardScaler(),
         CalibratedClassifierCV(SVC(gamma="auto"), method="sigmoid", cv=3),
     )
-
-
-def candidate_view_sets(face_areas, viewed_face: int, tolerance: float = 0.2) -> tuple:
-    """View sets to consult for a view, from the area of the face the camera sees.
-
-    Two faces count as equal when their areas differ by at most ``tolerance``
-    of the larger. The viewed face can then take a range of ranks among the
-    three faces; each possible rank contributes the published view sets:
-    largest → front and side, middle → side, smallest → side and top; when
-    all three faces are equal, front alone. No per-object rule.
-
-    Parameters
-    ----------
-    face_areas : array-like of shape (3,)
-        Areas of the view box's faces perpendicular to x, y, z.
-    viewed_face : {0, 1, 2}
-        The face the camera sees.
-    tolerance : float, default=0.2
-        Relative tolerance for equal areas.
-
-    Returns
-    -------
-    view_sets : tuple of str
-        In the order front, side, top.
-
-    Examples
-    --------
-    >>> from skslice import candidate_view_sets
-    >>> candidate_view_sets([0.01, 0.02, 0.04], 2)
-    ('front', 'side')
-    >>> candidate_view_sets([0.01, 0.02, 0.04], 0)
-    ('side', 'top')
-    >>> candidate_view_sets([0.04, 0.039, 0.041], 1)
-    ('front',)
-    """
-    a = np.asarray(face_areas, dtype=np.float64)
-    if a.shape != (3,) or not np.isfinite(a).all():
-        raise ValueError(f"face_areas must be 3 finite numbers, got {face_areas!r}")
-    v = a[viewed_face]
-    others = np.delete(a, viewed_face)
-
-    def equal(p, q):
-        return abs(p - q) <= tolerance * max(p, q)
-
-    eq = [equal(v, o) for o in others]
-    if all(eq) and equal(others[0], others[1]):
-        return ("front",)
-    larger = sum(o > v and not e for o, e in zip(others, eq))
-    ties = sum(eq)
-    ranks = range(larger, larger + ties + 1)
-    names = {0: ("front", "side"), 1: ("side",), 2: ("side", "top")}
-    chosen = {s for r in ranks for s in names[r]}
-    return tuple(s for s in ("front", "side", "top") if s in chosen)
 
 
 #: Batches up to this many samples are predicted with one OpenMP thread.

@@ -11,46 +11,7 @@ from ._base import RecordTransformer
 from ._cloud import ObjectCloud, as_object_cloud, check_batch
 from ._parallel import chunked_map
 
-__all__ = ["ViewNormalizer", "geometric_view_set", "normalize_cloud"]
-
-VIEW_SET_BY_RANK = ("front", "side", "top")
-
-
-def geometric_view_set(face_areas, viewed_face: int) -> str:
-    """The view set named by the rank of the viewed face's area among the three.
-
-    The largest face of the view box seen → ``"front"``, the middle one →
-    ``"side"``, the smallest → ``"top"``. Ties are broken by axis order (x
-    before y before z), so the answer is deterministic.
-
-    Parameters
-    ----------
-    face_areas : array-like of shape (3,)
-        Areas of the box faces perpendicular to x, y and z.
-    viewed_face : {0, 1, 2}
-        The face the camera sees.
-
-    Returns
-    -------
-    view_set : {"front", "side", "top"}
-
-    Examples
-    --------
-    >>> from skslice import geometric_view_set
-    >>> geometric_view_set([0.02, 0.01, 0.005], 0)
-    'front'
-    >>> geometric_view_set([0.02, 0.01, 0.005], 2)
-    'top'
-    """
-    areas = np.asarray(face_areas, dtype=np.float64)
-    if areas.shape != (3,) or not np.isfinite(areas).all():
-        raise ValueError(f"face_areas must be 3 finite numbers, got {face_areas!r}")
-    if viewed_face not in (0, 1, 2):
-        raise ValueError(f"viewed_face must be 0, 1 or 2, got {viewed_face!r}")
-    order = np.argsort(-areas, kind="stable")  # largest first, ties by axis order
-    rank = int(np.flatnonzero(order == viewed_face)[0])
-    return VIEW_SET_BY_RANK[rank]
-
+__all__ = ["ViewNormalizer", "normalize_cloud"]
 
 def _canonical_order(P: np.ndarray) -> np.ndarray:
     """An order of the columns of ``P`` (3, n) that depends only on the set of points.

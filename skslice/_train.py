@@ -14,8 +14,8 @@ from typing import Any
 
 import numpy as np
 
+from ._noise import DepthNoise
 from ._pipeline import slicing_pipeline
-from ._render import DepthNoise
 
 __all__ = ["TRAINING_DEFAULTS", "train_library", "training_config", "training_set"]
 

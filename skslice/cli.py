@@ -22,6 +22,8 @@ from typing import Any
 
 import numpy as np
 
+from ._labels import TABLE_IGNORE
+
 __all__ = ["main"]
 
 #: Marks a file written by ``skslice train``.
@@ -639,7 +641,7 @@ def _print_report(report) -> None:
 # demo
 # ---------------------------------------------------------------------------
 def cmd_demo(args) -> int:
-    from ._render import DepthNoise
+    from ._noise import DepthNoise
     from ._train import train_library
     from .datasets import load_meshes, make_cluttered_scenes
 
@@ -861,8 +863,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--depth", required=True, metavar="D.png", help="16-bit depth, millimetres")
     p.add_argument("--labels", required=True, metavar="L.png", help="16-bit instance labels")
     _intrinsics_arg(p)
-    p.add_argument("--ignore", type=int, nargs="+", default=[0, 1, 2], metavar="ID",
-                   help="label ids that are not objects (default: 0 1 2, OCID's table scenes)")
+    p.add_argument("--ignore", type=int, nargs="+", default=list(TABLE_IGNORE), metavar="ID",
+                   help="label ids that are not objects (default: "
+                   f"{' '.join(map(str, TABLE_IGNORE))}, OCID's table scenes)")
     p.add_argument("--json", action="store_true", help="one JSON object per instance")
     _add_common(p)
     p.set_defaults(func=cmd_recognize)

@@ -7,7 +7,7 @@ from collections.abc import Iterable
 from importlib import resources
 from pathlib import Path
 
-from .._render import mesh_arrays
+from .._mesh import mesh_arrays
 
 __all__ = ["BUNDLED_MESHES", "load_meshes"]
 

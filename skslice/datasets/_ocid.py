@@ -19,10 +19,10 @@ from typing import Any
 
 import numpy as np
 
+from .._labels import FLOOR_IGNORE, TABLE_IGNORE
+
 __all__ = ["OCIDFrame", "read_ocid", "write_ocid", "read_png", "occlusion_level"]
 
-TABLE_IGNORE = (0, 1, 2)
-FLOOR_IGNORE = (0, 1)
 _TS = re.compile(r"(\d{4})-(\d{2})-(\d{2})-(\d{2})-(\d{2})-(\d{2})")
 
 
@@ -55,6 +55,8 @@ class OCIDFrame:
     Examples
     --------
     >>> import numpy as np
+
+from .._labels import FLOOR_IGNORE, TABLE_IGNORE
     >>> from pathlib import Path
     >>> from skslice.datasets import OCIDFrame
     >>> labels = np.array([[0, 2, 3], [2, 3, 4]], dtype=np.uint16)

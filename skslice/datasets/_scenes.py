@@ -11,12 +11,11 @@ from scipy.spatial.transform import Rotation
 from sklearn.utils import check_random_state
 
 from .._camera import Intrinsics
+from .._labels import BACKGROUND_LABEL, FIRST_OBJECT_LABEL, TABLE_IGNORE, TABLE_LABEL
+from .._mesh import mesh_arrays
 
 __all__ = ["Scene", "SceneObject", "make_cluttered_scenes", "resting_poses"]
 
-TABLE_LABEL = 2
-BACKGROUND_LABEL = 1
-FIRST_OBJECT_LABEL = 3
 
 
 @dataclass(frozen=True)
@@ -105,7 +104,7 @@ class Scene:
     intrinsics: Intrinsics
     objects: tuple
     camera_pose: np.ndarray = field(repr=False)
-    ignore: tuple = (0, 1, 2)
+    ignore: tuple = TABLE_IGNORE
 
     @property
     def camera_height(self) -> float:
@@ -120,28 +119,14 @@ class Scene:
 
 # -- meshes and their resting poses ------------------------------------------------------------
 def _mesh_arrays(mesh: Any, name: str) -> tuple[np.ndarray, np.ndarray]:
-    try:
-        import open3d as o3d
-    except ImportError:  # pragma: no cover
-        o3d = None
-    if o3d is not None and isinstance(mesh, o3d.t.geometry.TriangleMesh):
-        mesh = mesh.to_legacy()
-    if not (hasattr(mesh, "vertices") and hasattr(mesh, "triangles")):
-        raise TypeError(
-            f"mesh {name!r} must be an open3d TriangleMesh, got {type(mesh).__name__}"
-        )
-    v = np.asarray(mesh.vertices, dtype=np.float64)
-    t = np.asarray(mesh.triangles, dtype=np.int64)
+    """:func:`~skslice._mesh.mesh_arrays`, and at least 4 vertices and triangles (a solid)."""
+    v, t = mesh_arrays(mesh, name)
     if v.shape[0] < 4 or t.shape[0] < 4:
         raise ValueError(
             f"mesh {name!r} has {v.shape[0]} vertices and {t.shape[0]} triangles; "
             "a solid needs at least 4 of each"
         )
-    if not np.isfinite(v).all():
-        raise ValueError(f"mesh {name!r} has non-finite vertex coordinates")
-    if t.min() < 0 or t.max() >= v.shape[0]:
-        raise ValueError(f"mesh {name!r} has triangle indices outside its vertex list")
-    return v, t
+    return v, t.astype(np.int64)
 
 
 def _hull_centroid(hull: ConvexHull) -> np.ndarray:
@@ -371,7 +356,7 @@ def make_cluttered_scenes(
     """
     import open3d as o3d
 
-    from .._render import DepthNoise
+    from .._noise import DepthNoise
 
     if noise is not None and not isinstance(noise, DepthNoise):
         raise TypeError(f"noise must be a skslice.DepthNoise or None, got {noise!r}")

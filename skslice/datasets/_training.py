@@ -9,17 +9,12 @@ from typing import Any
 import numpy as np
 
 from .._camera import Intrinsics
+from .._mesh import MeshScene, mesh_arrays
+from .._noise import DepthNoise
 from .._parallel import parallel_workers
-from .._render import (
-    VIEW_SET_NAMES,
-    DepthNoise,
-    _cloud,
-    _MeshScene,
-    _render_views,
-    _view_set_masks,
-    mesh_arrays,
-    viewpoint_grid,
-)
+from .._random import seed_entropy
+from .._render import render_views, view_cloud, viewpoint_grid
+from .._view_sets import VIEW_SET_NAMES, view_set_masks
 
 __all__ = ["make_training_views"]
 
@@ -29,24 +24,6 @@ CHUNK_SIZE = 64
 #: Embree threads per ``cast_rays`` call when rendering in one process (0: all).
 #: Worker processes (``n_jobs`` > 1) always use one thread each.
 _NTHREADS = 0
-
-
-def _entropy(random_state: Any) -> int:
-    """A non-negative integer seed from an sklearn-style ``random_state``."""
-    if random_state is None:
-        return int(np.random.SeedSequence().entropy)
-    if isinstance(random_state, numbers.Integral) and not isinstance(random_state, bool):
-        if random_state < 0:
-            raise ValueError(f"random_state must be >= 0, got {random_state}")
-        return int(random_state)
-    if isinstance(random_state, np.random.Generator):
-        return int(random_state.integers(0, 2**63 - 1))
-    if isinstance(random_state, np.random.RandomState):
-        return int(random_state.randint(0, 2**31 - 1))
-    raise TypeError(
-        f"random_state must be None, an int, a numpy Generator or RandomState, "
-        f"got {random_state!r}"
-    )
 
 
 def _render_chunk(
@@ -62,17 +39,18 @@ def _render_chunk(
     nthreads: int,
     geometric: bool = False,
 ) -> list:
-    ms = _MeshScene(vertices, triangles, name)
+    ms = MeshScene(vertices, triangles, name)
     rngs = None
     if noise is not None:
         rngs = [
             np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, int(i)]))
             for i in view_index
         ]
-    results = _render_views(ms, [tuple(v) for v in views], intrinsics, noise, rngs, nthreads)
-    clouds = [_cloud(points, boundary) for points, boundary, *_ in results]
+    results = render_views(ms, [tuple(v) for v in views], intrinsics, noise, rngs, nthreads)
+    clouds = [view_cloud(points, boundary) for points, boundary, *_ in results]
     if geometric:
-        from .._normalize import geometric_view_set, normalize_cloud
+        from .._normalize import normalize_cloud
+        from .._view_sets import geometric_view_set
 
         out = []
         for cloud, view in zip(clouds, views):
@@ -191,7 +169,7 @@ def make_training_views(
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
-    entropy = _entropy(random_state)
+    entropy = seed_entropy(random_state)
     grid = viewpoint_grid(azimuth_step, elevation_step)
     views = np.column_stack([grid, np.full(len(grid), float(distance))])
     arrays = {}
@@ -227,7 +205,7 @@ def make_training_views(
         bar.close()
 
     if view_sets == "viewpoint":
-        masks = _view_set_masks(grid[:, 0], grid[:, 1])
+        masks = view_set_masks(grid[:, 0], grid[:, 1])
         labels = []
         for row in masks:
             sets = tuple(n for n, keep in zip(VIEW_SET_NAMES, row) if keep)

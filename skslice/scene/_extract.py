@@ -11,6 +11,7 @@ from scipy import ndimage
 
 from .._camera import Intrinsics, backproject
 from .._cloud import ObjectCloud
+from .._labels import TABLE_IGNORE
 
 __all__ = ["extract_objects", "check_frame"]
 
@@ -132,7 +133,7 @@ def extract_objects(
     intrinsics: Intrinsics | None = None,
     *,
     depth_scale: float | None = None,
-    ignore: Iterable[int] = (0, 1, 2),
+    ignore: Iterable[int] = TABLE_IGNORE,
     min_points: int = 50,
     depth_jump: float = 0.02,
     depth_gap: float = 0.03,
