@@ -24,8 +24,8 @@ from skslice import (
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice._train import training_config, training_set
 from skslice.datasets import load_meshes, occlude_views
+from skslice.training import TrainingConfig, training_set
 
 OBJECTS = [
     "003_cracker_box",
@@ -51,7 +51,7 @@ def main() -> None:
     meshes = load_meshes(OBJECTS)
     t0 = time.perf_counter()
     # skslice train's views: the grid x 4 mirrors, plus one occluded copy of each
-    cfg = training_config(azimuth_step=args.step, elevation_step=args.step)
+    cfg = TrainingConfig(azimuth_step=args.step, elevation_step=args.step)
     Xa, ya = training_set(meshes, cfg, n_jobs=args.n_jobs)
     t_render = time.perf_counter() - t0
     Xt, yt = [], []

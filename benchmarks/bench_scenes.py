@@ -61,7 +61,7 @@ def real_agreement():
 
 def main(n_scenes=200, seed=2):
     from skslice.datasets import make_cluttered_scenes
-    from skslice.datasets._scenes import _extraction_scores
+    from skslice.evaluation import extraction_scores
 
     meshes = load_meshes()
     if not meshes:
@@ -70,7 +70,7 @@ def main(n_scenes=200, seed=2):
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(meshes, n_scenes, random_state=seed)
     t1 = time.perf_counter()
-    s = _extraction_scores(scenes)
+    s = extraction_scores(scenes)
     t2 = time.perf_counter()
     hidden = np.array([o.hidden_fraction for sc in scenes for o in sc.objects])
     print(f"{n_scenes} synthetic scenes (seed {seed}, {len(meshes)} YCB meshes, "

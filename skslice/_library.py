@@ -286,6 +286,21 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.max_pca_samples = max_pca_samples
         self.n_jobs = n_jobs
 
+    def __getstate__(self):
+        # the fitted models as [view_set, k, model] rows: a file format such as
+        # skops keeps dictionaries with string keys only
+        state = super().__getstate__()
+        if isinstance(state.get("estimators_"), dict):
+            state = dict(state)
+            state["estimators_"] = [[s, k, est] for (s, k), est in state["estimators_"].items()]
+        return state
+
+    def __setstate__(self, state):
+        if isinstance(state.get("estimators_"), list):
+            state = dict(state)
+            state["estimators_"] = {(s, int(k)): est for s, k, est in state["estimators_"]}
+        super().__setstate__(state)
+
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.input_tags.two_d_array = True

@@ -10,13 +10,15 @@ from pathlib import Path
 import joblib
 import numpy as np
 import pytest
-from _shared import OCID
+from _trees import check_schema, synthetic_ocid
 from PIL import Image
 
 import skslice
-from skslice.cli import build_parser, load_library, main, recognise
+from skslice.cli import build_parser, main
 from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid, write_ocid
+from skslice.evaluation import recognise_clouds
 from skslice.scene import extract_objects
+from skslice.training import load_library
 
 #: Three bundled meshes of clearly different shapes, and a tiny viewpoint grid.
 OBJECTS = ["003_cracker_box", "058_golf_ball", "077_rubiks_cube"]
@@ -41,7 +43,7 @@ def assert_one_line_error(code, err, *words):
 
 @pytest.fixture(scope="module")
 def library(tmp_path_factory):
-    path = tmp_path_factory.mktemp("lib") / "lib.joblib"
+    path = tmp_path_factory.mktemp("lib") / "lib.skops"
     assert main(["train", "--objects", *OBJECTS, "--out", str(path), "-q", *GRID]) == 0
     return path
 
@@ -77,14 +79,18 @@ def test_no_command_is_a_usage_error(capsys):
 # train
 # ---------------------------------------------------------------------------
 def test_train_writes_a_versioned_library(library):
-    data = joblib.load(library)
-    assert data["format"] == "skslice-library"
-    assert data["skslice_version"] == skslice.__version__
-    assert data["objects"] == OBJECTS
-    assert data["training"]["azimuth_step"] == 90.0
-    assert data["training"]["elevation_step"] == 80.0
-    assert data["training"]["mirror"] is True
-    pipe = data["pipeline"]
+    import skops.io as sio
+
+    data = load_library(library)
+    assert data.skslice_version == skslice.__version__
+    assert data.objects == OBJECTS
+    assert data.training["azimuth_step"] == 90.0
+    assert data.training["elevation_step"] == 80.0
+    assert data.training["mirror"] is True
+    pipe = data.pipeline
+    # the file is a skops file: skops itself reads it (given the types it lists)
+    again = sio.load(library, trusted=sio.get_untrusted_types(file=library))
+    assert [n for n, _ in again.steps] == [n for n, _ in pipe.steps]
     assert [n for n, _ in pipe.steps] == ["normalize", "slice", "persistence", "image", "library"]
     assert [str(c) for c in pipe.classes_] == OBJECTS
     # 3 viewpoint sets x K slice counts, every one fitted
@@ -93,18 +99,20 @@ def test_train_writes_a_versioned_library(library):
 
 
 def test_train_descriptor_options_reach_the_pipeline(tmp_path, capsys):
-    path = tmp_path / "lib.joblib"
+    path = tmp_path / "lib.skops"
     code, _, _ = run(capsys, "train", "--objects", "058_golf_ball,077_rubiks_cube", "--out", path,
                      "-q", "--no-mirror", "--view-sets", "none", "--thickness", "0.05",
                      "--param", "library__area_tolerance=0.3", *GRID)
     assert code == 0
     data = load_library(path)
-    params = data["pipeline"].get_params()
+    params = data.pipeline.get_params()
     assert params["slice__thickness"] == 0.05
     assert params["library__area_tolerance"] == 0.3
-    assert data["training"]["mirror"] is False
-    assert data["training"]["view_sets"] is None
-    assert data["pipeline"][-1].view_sets_ == ("all",)
+    assert data.training["mirror"] is False
+    assert data.training["view_sets"] is None
+    assert data.training["pipeline_params"] == {"slice__thickness": "0.05",
+                                                "library__area_tolerance": "0.3"}
+    assert data.pipeline[-1].view_sets_ == ("all",)
 
 
 def test_train_from_a_mesh_folder(tmp_path, capsys):
@@ -113,14 +121,14 @@ def test_train_from_a_mesh_folder(tmp_path, capsys):
     src = Path(skslice.__file__).parent / "datasets" / "data" / "meshes"
     for name in ("058_golf_ball", "077_rubiks_cube"):
         shutil.copy(src / f"{name}.ply", folder / f"{name}.ply")
-    code, _, _ = run(capsys, "train", "--meshes", folder, "--out", tmp_path / "l.joblib", "-q",
+    code, _, _ = run(capsys, "train", "--meshes", folder, "--out", tmp_path / "l.skops", "-q",
                      *GRID)
     assert code == 0
-    assert load_library(tmp_path / "l.joblib")["objects"] == ["058_golf_ball", "077_rubiks_cube"]
+    assert load_library(tmp_path / "l.skops").objects == ["058_golf_ball", "077_rubiks_cube"]
 
 
 def test_train_errors(tmp_path, capsys):
-    out = tmp_path / "l.joblib"
+    out = tmp_path / "l.skops"
     code, _, err = run(capsys, "train", "--objects", "058_golf_ball", "999_nothing", "--out", out)
     assert_one_line_error(code, err, "999_nothing")
     code, _, err = run(capsys, "train", "--objects", "058_golf_ball", "--out", out)
@@ -151,7 +159,7 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     results = [json.loads(line) for line in out.splitlines()]
     # the same answers as the library itself gives on the same clouds
     clouds = extract_objects(frame.depth, frame.labels)
-    pipe = load_library(library)["pipeline"]
+    pipe = load_library(library).pipeline
     assert [r["id"] for r in results] == [c.instance_id for c in clouds]
     assert [r["object"] for r in results] == [str(p) for p in pipe.predict(clouds)]
     assert {r["id"] for r in results} <= set(frame.objects)
@@ -163,7 +171,7 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
         assert 1 <= r["n_slices"] <= pipe[-1].n_slices_
         assert r["view_set"] in r["view_sets"]
         assert set(r["view_sets"]) <= set(pipe[-1].view_sets_)
-    assert recognise(pipe, clouds) == results
+    assert recognise_clouds(pipe, clouds) == results
 
     code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
                         "--labels", labels, "-q")
@@ -178,8 +186,8 @@ def test_recognize_errors(library, scenes, tmp_path, capsys):
     _, depth, labels = frame_files(scenes, tmp_path)
     base = ["recognize", "--library", library, "--depth", depth, "--labels", labels]
 
-    code, _, err = run(capsys, *base[:2], tmp_path / "missing.joblib", *base[3:])
-    assert_one_line_error(code, err, "missing.joblib", "does not exist")
+    code, _, err = run(capsys, *base[:2], tmp_path / "missing.skops", *base[3:])
+    assert_one_line_error(code, err, "missing.skops", "does not exist")
 
     code, _, err = run(capsys, *base[:4], tmp_path / "missing.png", *base[5:])
     assert_one_line_error(code, err, "missing.png")
@@ -189,21 +197,17 @@ def test_recognize_errors(library, scenes, tmp_path, capsys):
     code, _, err = run(capsys, *base[:4], eight, *base[5:])
     assert_one_line_error(code, err, "depth8.png", "8-bit")
 
-    old = tmp_path / "old.joblib"
-    data = joblib.load(library)
-    data["skslice_version"] = "0.0.1"
-    joblib.dump(data, old)
-    code, _, err = run(capsys, *base[:2], old, *base[3:])
-    assert_one_line_error(code, err, "0.0.1", skslice.__version__)
-
     junk = tmp_path / "junk.joblib"
     junk.write_bytes(b"not a library at all")
-    code, _, err = run(capsys, *base[:2], junk, *base[3:])
-    assert_one_line_error(code, err, "junk.joblib", "not")
+    code, _, err = run(capsys, *base[:2], junk, *base[3:], "--trusted")
+    assert_one_line_error(code, err, "'" + str(junk) + "'", "not readable")
 
+    # a joblib (pickle) file loads only when the user says it is trusted
     other = tmp_path / "other.joblib"
     joblib.dump({"something": 1}, other)
     code, _, err = run(capsys, *base[:2], other, *base[3:])
+    assert_one_line_error(code, err, "not a skops file", "--trusted")
+    code, _, err = run(capsys, *base[:2], other, *base[3:], "--trusted")
     assert_one_line_error(code, err, "not an skslice library")
 
     small = tmp_path / "small.png"
@@ -229,46 +233,6 @@ def test_main_returns_one_on_error_as_a_subprocess_would(tmp_path):
 # ---------------------------------------------------------------------------
 # evaluate-ocid
 # ---------------------------------------------------------------------------
-def synthetic_ocid(scenes, root, extra=(), rename=None):
-    """OCID tree of the scenes; ``extra`` rows (frame index, label id, object) appended,
-    ``rename`` = (frame index, label id, object) changes the object of one row."""
-    write_ocid(scenes, root)
-    tsv = root / "annotations.tsv"
-    with open(tsv, newline="") as fh:
-        reader = csv.DictReader(fh, delimiter="\t")
-        fields, rows = reader.fieldnames, list(reader)
-    stems = sorted({r["frame"] for r in rows})
-    if rename is not None:
-        i, lid, obj = rename
-        (row,) = [r for r in rows if r["frame"] == stems[i] and int(r["label_id"]) == lid]
-        row["object"] = obj
-    for i, lid, obj in extra:
-        rows.append({"frame": stems[i], "label_id": lid, "object": obj, "occlusion": "none",
-                     "hidden_fraction": "0"})
-    with open(tsv, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fields, delimiter="\t", lineterminator="\n")
-        w.writeheader()
-        w.writerows(rows)
-    return tsv
-
-
-def check_schema(report):
-    assert set(report) >= {"sequences", "overall", "per_object", "config"}
-    for s in report["sequences"]:
-        assert set(s) >= {"path", "n", "correct", "accuracy", "skipped"}
-        assert 0 <= s["correct"] <= s["n"]
-        if s["n"]:
-            assert s["accuracy"] == pytest.approx(s["correct"] / s["n"], abs=1e-4)
-    o = report["overall"]
-    assert set(o) >= {"n", "correct", "accuracy"}
-    assert o["n"] == sum(s["n"] for s in report["sequences"])
-    assert o["correct"] == sum(s["correct"] for s in report["sequences"])
-    assert o["accuracy"] == pytest.approx(o["correct"] / o["n"], abs=1e-4)
-    assert sum(c["n"] for c in report["per_object"].values()) == o["n"]
-    assert sum(c["correct"] for c in report["per_object"].values()) == o["correct"]
-    json.dumps(report)  # plain JSON all through
-
-
 def test_evaluate_ocid_on_a_synthetic_tree(scenes, tmp_path, capsys):
     root = tmp_path / "ocid"
     present = [[o.label_id for o in s.objects if (s.labels == o.label_id).any()] for s in scenes]
@@ -343,37 +307,6 @@ def test_evaluate_ocid_errors(scenes, tmp_path, capsys):
     Image.fromarray(np.zeros((480, 640), dtype=np.uint8)).save(depth)
     code, _, err = run(capsys, "evaluate-ocid", root, *GRID)
     assert_one_line_error(code, err, "8-bit", depth.name)
-
-
-@pytest.mark.slow
-def test_evaluate_ocid_on_the_real_frames(tmp_path, capsys):
-    if not (OCID / "YCB10").is_dir():
-        pytest.skip(f"the OCID frames are not available ({OCID} is absent)")
-    code, text, _ = run(capsys, "evaluate-ocid", OCID, "--annotations", OCID / "annotations.tsv",
-                        "--json", "-q", "--azimuth-step", "30", "--elevation-step", "30",
-                        "--n-jobs", "2")
-    assert code == 0
-    report = json.loads(text)
-    check_schema(report)
-    seq_c, seq_a = report["sequences"]
-    assert seq_c["path"] == "YCB10/table/top/cuboid/seqC"
-    assert seq_a["path"] == "YCB10/table/top/mixed/seqA"
-    # seqC: 24 annotated instances, the two of 076_timer have no mesh; seqA: 10, all with a mesh
-    assert (seq_c["n"], seq_c["skipped"]) == (22, 2)
-    assert (seq_a["n"], seq_a["skipped"]) == (10, 0)
-    assert sorted(seq_c["objects"]) == ["004_sugar_box", "008_pudding_box", "009_gelatin_box",
-                                        "036_wood_block", "071_nine_hole_peg_test",
-                                        "077_rubiks_cube"]
-    assert sorted(seq_a["objects"]) == ["002_master_chef_can", "008_pudding_box",
-                                        "051_large_clamp", "052_extra_large_clamp",
-                                        "053_mini_soccer_ball", "056_tennis_ball",
-                                        "057_racquetball", "071_nine_hole_peg_test"]
-    overall = report["overall"]
-    assert overall["n"] == 32
-    print("real OCID frames, 30 degree grid:",
-          [(s["correct"], s["n"]) for s in report["sequences"]])
-    # a coarse 30 degree grid: well above chance (1/6 and 1/8) on both sequences
-    assert seq_c["accuracy"] >= 0.5 and seq_a["accuracy"] >= 0.4
 
 
 # ---------------------------------------------------------------------------

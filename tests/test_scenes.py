@@ -7,7 +7,8 @@ from _shared import YCB
 
 from skslice import Intrinsics
 from skslice.datasets import Scene, make_cluttered_scenes
-from skslice.datasets._scenes import _extraction_scores, resting_poses
+from skslice.datasets._scenes import resting_poses
+from skslice.evaluation import extraction_scores
 from skslice.scene import extract_objects, fit_table_plane
 
 K = Intrinsics(fx=285.15, fy=285.15, cx=159.5, cy=119.5, width=320, height=240)  # OCID / 2
@@ -177,7 +178,7 @@ def test_extraction_targets_on_synthetic_scenes():
         pytest.skip(f"the YCB meshes are not available under {YCB}")
     meshes = {n: o3d.io.read_triangle_mesh(str(p)) for n, p in zip(names, paths)}
     scenes = make_cluttered_scenes(meshes, 20, random_state=3)
-    s = _extraction_scores(scenes)
+    s = extraction_scores(scenes)
     assert s["n_visible"] > 80
     assert s["found"] == 1.0
     assert s["flag_agreement"] >= 0.9

@@ -1,8 +1,9 @@
 """The data of the comparison: skslice's training views and tests, as fixed-size point arrays.
 
-Training views are made exactly as :func:`skslice._train.train_library` makes
-them (``make_training_views`` with :func:`skslice._train.training_config`'s
-options, plus ``occluded_copies`` copies through ``occlude_views`` seeded
+Training views are made exactly as :func:`skslice.training.train_library` makes
+them (:func:`skslice.training.training_set` of a
+:class:`skslice.training.TrainingConfig`: ``make_training_views`` plus
+``occluded_copies`` copies through ``occlude_views`` seeded
 ``random_state + 1 + copy``). A record's ``mirror`` (which skslice's
 ViewNormalizer applies later) is applied here to the points: x negated for
 mirror 1 and 3, y for 2 and 3, in the camera frame.
@@ -19,14 +20,14 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from skslice import render_view, viewpoint_grid
-from skslice._train import training_config, training_set
+from skslice.training import TrainingConfig, training_set
 
 __all__ = ["held_out_views", "mirrored_points", "to_arrays", "training_views"]
 
 
-def training_views(meshes: Mapping, **options) -> tuple[list, np.ndarray, dict]:
-    """The training views of ``train_library(meshes, **options)``: (X, y, config)."""
-    cfg = training_config(**options)
+def training_views(meshes: Mapping, **options) -> tuple[list, np.ndarray, TrainingConfig]:
+    """The views of ``train_library(meshes, TrainingConfig(**options))``: (X, y, config)."""
+    cfg = TrainingConfig(**options)
     X, y = training_set(meshes, cfg)
     return X, y, cfg
 

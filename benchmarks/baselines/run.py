@@ -5,7 +5,7 @@ Run from the repository root::
     python -m benchmarks.baselines.run [--quick | --medium | --full] [--out FILE.md]
 
 Every method is trained on the same training views (those of
-:func:`skslice._train.train_library`, see :mod:`benchmarks.baselines.data`)
+:func:`skslice.training.train_library`, see :mod:`benchmarks.baselines.data`)
 and tested on
 
 - held-out viewpoints: ``viewpoint_grid(step, step, offset=(10, 10))``
@@ -18,8 +18,8 @@ and tested on
   hidden fraction (the scenes' ground truth);
 - real OCID frames, as ``skslice evaluate-ocid`` (per-sequence protocol): one
   model per sequence trained on the sequence's annotated objects that have a
-  bundled mesh; object clouds by :func:`skslice.scene.extract_objects` (through
-  the command's own helpers).
+  bundled mesh; object clouds by :func:`skslice.evaluation.frame_clouds`, as
+  :func:`skslice.evaluation.evaluate_ocid` extracts them.
 
 The table (accuracy, training time, inference time per object) is printed and
 written, with the configuration, to the ``--out`` Markdown file.
@@ -34,7 +34,6 @@ import sys
 import time
 import warnings
 from pathlib import Path
-from types import SimpleNamespace
 
 import numpy as np
 
@@ -135,25 +134,24 @@ def predict_network(model, X, classes, cfg) -> tuple[np.ndarray, float]:
 # the library
 # ---------------------------------------------------------------------------
 def fit_library(meshes, cfg):
-    from skslice._train import train_library
+    from skslice.training import TrainingConfig, train_library
 
     t0 = time.perf_counter()
+    config = TrainingConfig(azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"],
+                            random_state=cfg["seed"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        pipe = train_library(
-            meshes, azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"],
-            random_state=cfg["seed"], progress=False,
-        )
+        pipe = train_library(meshes, config)
     return pipe, time.perf_counter() - t0
 
 
 def predict_library(pipe, X) -> tuple[np.ndarray, float]:
-    from skslice.cli import recognise
+    from skslice.evaluation import recognise_clouds
 
     if not X:
         return np.array([], dtype=object), float("nan")
     t0 = time.perf_counter()
-    rows = recognise(pipe, list(X))
+    rows = recognise_clouds(pipe, list(X))
     dt = (time.perf_counter() - t0) / len(X)
     return np.array([r["object"] for r in rows], dtype=object), dt
 
@@ -187,7 +185,6 @@ def train_all(meshes, cfg, step):
 
 
 def synthetic_tests(cfg, results):
-    from skslice._train import describe_config
     from skslice.datasets import load_meshes, occlude_views
 
     from .data import held_out_views
@@ -208,7 +205,7 @@ def synthetic_tests(cfg, results):
         r["infer_ms"] = dt * 1e3
     scenes = scene_tests(cfg, results, meshes, fitted) if cfg["scenes"] else None
     return {"objects": names, "n_train_views": n_train, "render_s": round(render_s, 1),
-            "n_test_views": len(yt), "training_config": describe_config(tcfg), "scenes": scenes}
+            "n_test_views": len(yt), "training_config": tcfg.to_dict(), "scenes": scenes}
 
 
 def hidden_bins(hidden: np.ndarray) -> np.ndarray:
@@ -229,29 +226,20 @@ def scene_clouds(meshes, n_scenes: int, seed: int):
     which are counted in ``info``.
     """
     from skslice import DepthNoise
-    from skslice.cli import _extract
     from skslice.datasets import make_cluttered_scenes
+    from skslice.evaluation import scene_instances
 
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(
         meshes, n_scenes, n_objects=(min(4, len(meshes)), len(meshes)),
         random_state=seed, noise=DepthNoise(),
     )
-    clouds, names, hidden = [], [], []
-    visible = missed = 0
-    for scene in scenes:
-        found, _ = _extract(scene.depth, scene.labels, scene.intrinsics, scene.ignore)
-        by_id = {c.instance_id: c for c in found}
-        for obj in scene.objects:
-            if obj.visible_pixels == 0:
-                continue
-            visible += 1
-            if obj.label_id not in by_id:
-                missed += 1
-                continue
-            clouds.append(by_id[obj.label_id])
-            names.append(obj.name)
-            hidden.append(obj.hidden_fraction)
+    found = scene_instances(scenes)
+    extracted = [i for i in found if i.cloud is not None]
+    clouds = [i.cloud for i in extracted]
+    names = [i.object for i in extracted]
+    hidden = [i.hidden_fraction for i in extracted]
+    visible, missed = len(found), len(found) - len(extracted)
     info = {"scenes": n_scenes, "seed": seed, "visible_objects": visible,
             "not_extracted": missed, "seconds": round(time.perf_counter() - t0, 1)}
     return clouds, np.asarray(names, dtype=object), np.asarray(hidden, dtype=float), info
@@ -278,13 +266,11 @@ def scene_tests(cfg, results, meshes, fitted):
 
 
 def ocid_tests(cfg, results, root: Path):
-    from skslice.cli import UNMESHED_OBJECTS, _available_meshes, _extract, _intrinsics
-    from skslice.datasets import load_meshes, read_ocid
+    from skslice.datasets import load_meshes, mesh_names
+    from skslice.evaluation import UNMESHED_OBJECTS, frame_clouds, ocid_sequences
 
-    available = set(_available_meshes(None))
-    sequences: dict = {}
-    for frame in read_ocid(root, root / "annotations.tsv"):
-        sequences.setdefault(frame.sequence, []).append(frame)
+    available = set(mesh_names())
+    sequences = ocid_sequences(root, root / "annotations.tsv")
     info = []
     totals = {m: [0, 0] for m in METHODS}
     train_s = {m: 0.0 for m in METHODS}
@@ -303,9 +289,7 @@ def ocid_tests(cfg, results, root: Path):
             wanted = {i: o for i, o in frame.objects.items() if i in present and o in available}
             if not wanted:
                 continue
-            K = _intrinsics(SimpleNamespace(intrinsics=None), frame.depth.shape)
-            found, _ = _extract(frame.depth, frame.labels, K, frame.ignore)
-            by_id = {c.instance_id: c for c in found}
+            by_id, _ = frame_clouds(frame.depth, frame.labels, ignore=frame.ignore)
             for i, o in sorted(wanted.items()):
                 if i in by_id:
                     clouds.append(by_id[i])

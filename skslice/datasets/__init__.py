@@ -1,8 +1,8 @@
 """Data for skslice: bundled meshes, training views, the OCID reader, synthetic scenes."""
 
-from ._meshes import BUNDLED_MESHES, load_meshes
+from ._meshes import BUNDLED_MESHES, load_meshes, mesh_names
 from ._occlusion import occlude_views
-from ._ocid import OCIDFrame, read_ocid, write_ocid
+from ._ocid import OCIDFrame, read_ocid, read_png, write_ocid
 from ._scenes import Scene, SceneObject, make_cluttered_scenes
 from ._training import make_training_views
 
@@ -14,7 +14,9 @@ __all__: list[str] = [
     "load_meshes",
     "make_cluttered_scenes",
     "make_training_views",
+    "mesh_names",
     "occlude_views",
     "read_ocid",
+    "read_png",
     "write_ocid",
 ]

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .._mesh import mesh_arrays
 
-__all__ = ["BUNDLED_MESHES", "load_meshes"]
+__all__ = ["BUNDLED_MESHES", "load_meshes", "mesh_names"]
 
 #: File formats read (by suffix, case-insensitive).
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
@@ -115,6 +115,43 @@ def load_meshes(
     if not path.exists():
         raise FileNotFoundError(f"no such mesh folder or file: {str(path)!r}")
     return _load_folder(path, names, repr(str(path)))
+
+
+def mesh_names(path: str | os.PathLike | None = None) -> list[str]:
+    """The names of the meshes :func:`load_meshes` would load, without loading them.
+
+    Parameters
+    ----------
+    path : str or path-like, default=None
+        A folder of mesh files or one mesh file; None: the bundled meshes.
+
+    Returns
+    -------
+    names : list of str
+        File stems, sorted (the bundled ones in :data:`BUNDLED_MESHES` order).
+
+    Raises
+    ------
+    FileNotFoundError
+        For a missing folder, or a folder without mesh files.
+
+    Examples
+    --------
+    >>> from skslice.datasets import BUNDLED_MESHES, mesh_names
+    >>> mesh_names() == list(BUNDLED_MESHES)
+    True
+    """
+    if path is None:
+        return list(BUNDLED_MESHES)
+    path = Path(path)
+    if path.is_file():
+        return [path.stem]
+    if not path.is_dir():
+        raise FileNotFoundError(f"no such mesh folder: {str(path)!r}")
+    names = list(_mesh_files(path))
+    if not names:
+        raise FileNotFoundError(f"no mesh files in {str(path)!r}")
+    return names
 
 
 def _load_folder(folder: Path, names: list | None, where: str) -> dict:

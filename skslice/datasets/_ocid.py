@@ -97,7 +97,7 @@ def read_png(path: str | os.PathLike, kind: str = "depth") -> np.ndarray:
     --------
     >>> import numpy as np, tempfile, os
     >>> from PIL import Image
-    >>> from skslice.datasets._ocid import read_png
+    >>> from skslice.datasets import read_png
     >>> path = os.path.join(tempfile.mkdtemp(), "d.png")
     >>> Image.fromarray(np.array([[1000, 0]], dtype=np.uint16)).save(path)
     >>> read_png(path)

@@ -523,39 +523,3 @@ def make_cluttered_scenes(
         scenes.append(Scene(depth=depth, labels=labels, rgb=image, intrinsics=K,
                             objects=tuple(objs), camera_pose=cam_pose))
     return scenes
-
-
-def _extraction_scores(scenes: list, min_visible: float = 0.3, occluded_above: float = 0.1,
-                       **extract_params: Any) -> dict:
-    """Internal: how well :func:`~skslice.scene.extract_objects` recovers synthetic ground truth.
-
-    Returns the share of objects at least ``min_visible`` visible that extraction
-    finds, and the share of found objects whose ``occluded`` flag equals
-    ``hidden_fraction > occluded_above``, with the counts behind them.
-    """
-    from ..scene import extract_objects
-
-    n_visible = n_found = n_flag = n_agree = n_agree_vis = n_flag_vis = 0
-    for scene in scenes:
-        clouds = {c.instance_id: c for c in extract_objects(
-            scene.depth, scene.labels, scene.intrinsics, **extract_params)}
-        for obj in scene.objects:
-            cloud = clouds.get(obj.label_id)
-            visible = 1.0 - obj.hidden_fraction >= min_visible
-            if visible:
-                n_visible += 1
-                n_found += cloud is not None
-            if cloud is not None:
-                ok = cloud.occluded == (obj.hidden_fraction > occluded_above)
-                n_flag += 1
-                n_agree += ok
-                if visible:
-                    n_flag_vis += 1
-                    n_agree_vis += ok
-    return {
-        "found": n_found / max(n_visible, 1),
-        "n_visible": n_visible,
-        "flag_agreement": n_agree / max(n_flag, 1),
-        "n_extracted": n_flag,
-        "flag_agreement_visible": n_agree_vis / max(n_flag_vis, 1),
-    }

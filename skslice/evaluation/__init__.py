@@ -1,0 +1,40 @@
+"""Recognising the objects of frames and scoring the answers.
+
+One frame (:func:`recognise_frame`, :func:`recognise_clouds`), the paper's
+protocol on frames in OCID's layout (:func:`evaluate_ocid` and its
+:class:`OCIDReport`), and synthetic cluttered scenes, whose ground truth is
+known (:func:`score_scenes`, :func:`scene_instances`,
+:func:`extraction_scores`).
+"""
+
+from ._figures import scene_figure
+from ._ocid import UNMESHED_OBJECTS, OCIDReport, evaluate_ocid, ocid_sequences
+from ._recognise import frame_clouds, frame_intrinsics, recognise_clouds, recognise_frame
+from ._report import accuracy, percent, write_tsv
+from ._scenes import (
+    SceneInstance,
+    extraction_scores,
+    scene_instances,
+    scene_scores,
+    score_scenes,
+)
+
+__all__: list[str] = [
+    "UNMESHED_OBJECTS",
+    "OCIDReport",
+    "SceneInstance",
+    "accuracy",
+    "evaluate_ocid",
+    "extraction_scores",
+    "frame_clouds",
+    "frame_intrinsics",
+    "ocid_sequences",
+    "percent",
+    "recognise_clouds",
+    "recognise_frame",
+    "scene_figure",
+    "scene_instances",
+    "scene_scores",
+    "score_scenes",
+    "write_tsv",
+]

@@ -1,0 +1,399 @@
+"""The paper's evaluation on frames in OCID's layout: a library per sequence, or one for all."""
+
+from __future__ import annotations
+
+import json
+import os
+import sys
+import time
+from collections import Counter, defaultdict
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..training import TrainingConfig, train_library
+from ._recognise import _OneObject, frame_clouds, recognise_clouds
+from ._report import accuracy, percent, write_tsv
+
+__all__ = ["UNMESHED_OBJECTS", "OCIDReport", "evaluate_ocid", "ocid_sequences"]
+
+#: YCB objects of OCID's scenes that have no usable mesh: known names whose
+#: instances :func:`evaluate_ocid` counts as skipped.
+UNMESHED_OBJECTS = ("001_chips_can", "076_timer")
+
+PROTOCOLS = ("sequence", "all")
+
+
+def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> dict:
+    """The frames under ``root`` by sequence folder: ``{Path: [OCIDFrame, ...]}``.
+
+    :func:`skslice.datasets.read_ocid` with ``annotations``; ValueError when
+    there is no sequence, or no frame has an annotation.
+    """
+    from ..datasets import read_ocid
+
+    sequences: dict[Path, list] = {}
+    for frame in read_ocid(root, annotations):
+        sequences.setdefault(frame.sequence, []).append(frame)
+    if not sequences:
+        raise ValueError(f"no OCID sequences (folders holding depth/ and label/) under {root}")
+    if not any(f.objects for frames in sequences.values() for f in frames):
+        raise ValueError(
+            f"no frame under {root} has an annotation in {str(annotations)!r} "
+            "(do the 'frame' stems match the file names?)"
+        )
+    return sequences
+
+
+@dataclass(frozen=True, eq=False)
+class OCIDReport:
+    """The result of :func:`evaluate_ocid`.
+
+    Attributes
+    ----------
+    sequences : list of dict
+        Per sequence: ``path``, ``n`` (instances recognised), ``correct``,
+        ``accuracy``, ``skipped`` (no mesh), ``missed`` (not extracted,
+        counted wrong), ``absent`` (annotated but not in the label image),
+        ``objects`` (of its library).
+    overall : dict
+        The same counts over all sequences, and ``mean_sequence_accuracy``.
+    per_object : dict
+        Per annotated object: ``n``, ``correct``, ``accuracy``, ``skipped``.
+    by_occlusion : dict
+        ``flag``: accuracy of the instances extraction flags occluded and
+        not; ``annotation``: by the annotations' occlusion level.
+    config : dict
+        What was run: protocol, paths, training configuration, seconds.
+    instances : list of dict
+        One record per instance recognised.
+    """
+
+    sequences: list
+    overall: dict
+    per_object: dict
+    by_occlusion: dict
+    config: dict
+    instances: list = field(repr=False)
+
+    def to_dict(self) -> dict:
+        """The report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
+        return {
+            "sequences": self.sequences,
+            "overall": self.overall,
+            "per_object": self.per_object,
+            "by_occlusion": self.by_occlusion,
+            "config": self.config,
+        }
+
+    def to_json(self, indent: int | None = 2) -> str:
+        """:meth:`to_dict` as a JSON string."""
+        return json.dumps(self.to_dict(), indent=indent)
+
+    def write(self, folder: str | os.PathLike) -> tuple[Path, Path]:
+        """Write ``ocid_<protocol>.json`` and ``ocid_<protocol>_instances.tsv`` to ``folder``."""
+        out = Path(folder)
+        out.mkdir(parents=True, exist_ok=True)
+        protocol = self.config["protocol"]
+        report = out / f"ocid_{protocol}.json"
+        report.write_text(self.to_json() + "\n")
+        tsv = write_tsv(self.instances, out / f"ocid_{protocol}_instances.tsv", "sequence")
+        return report, tsv
+
+    def format(self) -> str:
+        """The tables the command prints: per sequence, by occlusion, per object."""
+        cfg, o = self.config, self.overall
+        what = {"sequence": "one library per sequence", "all": "one library of all"}
+        what = what[cfg["protocol"]]
+        lines = [f"protocol: {cfg['protocol']} ({what})"]
+        width = max([len("overall")] + [len(s["path"]) for s in self.sequences])
+        lines.append(f"{'sequence':<{width}}  instances  correct  accuracy  skipped")
+        for s in [*self.sequences, {**o, "path": "overall"}]:
+            lines.append(
+                f"{s['path']:<{width}}  {s['n']:9d}  {s['correct']:7d}  "
+                f"{percent(s['accuracy']):>8}  {s['skipped']:7d}"
+            )
+        if len(self.sequences) > 1:
+            lines.append(f"mean over sequences: {percent(o['mean_sequence_accuracy']).strip()}")
+        if o["missed"]:
+            lines.append(f"{o['missed']} annotated instance(s) could not be extracted "
+                         "(counted wrong)")
+        if o["absent"]:
+            lines.append(f"{o['absent']} annotated id(s) absent from their label image "
+                         "(not counted)")
+        flag = self.by_occlusion["flag"]
+        lines.append("by occlusion flag: " + ", ".join(
+            f"{k.replace('_', ' ')} {v['correct']}/{v['n']} ({percent(v['accuracy']).strip()})"
+            for k, v in flag.items()
+        ))
+        lines.append("per object:")
+        for name, c in self.per_object.items():
+            if c["n"]:
+                lines.append(f"  {name:<28} {c['correct']:3d}/{c['n']:<3d} "
+                             f"{percent(c['accuracy'])}")
+            else:
+                lines.append(f"  {name:<28}   skipped {c['skipped']} (no mesh)")
+        lines.append(f"time: {cfg['seconds']:.0f} s")
+        return "\n".join(lines)
+
+
+def _log(verbose: bool, message: str) -> None:
+    if verbose:
+        print(message, file=sys.stderr, flush=True)
+
+
+def _check_objects(annotations: dict, available: set, known: set, ann_path, meshes) -> None:
+    named = sorted({r["object"] for rows in annotations.values() for r in rows})
+    unknown = [n for n in named if n not in known]
+    if unknown:
+        raise ValueError(
+            f"annotations file {str(ann_path)!r} names object(s) with no mesh in "
+            f"{meshes or 'the bundled meshes'} and not known to lack one: "
+            f"{', '.join(unknown)} (a typo? skip_objects, or --skip-objects, counts them as "
+            "skipped)"
+        )
+
+
+class _Libraries:
+    """The library of each sequence: trained once per set of objects, in memory only."""
+
+    def __init__(self, meshes, available, config, protocol, n_jobs, verbose):
+        self.meshes, self.available, self.config = meshes, available, config
+        self.n_jobs, self.verbose = n_jobs, verbose
+        self.trained: dict = {}
+        self.shared = None
+        self.any_trained = False
+        if protocol == "all":
+            _log(verbose, f"training one library of all {len(available)} objects")
+            self.shared = self._train(sorted(available))
+
+    def _train(self, names):
+        from ..datasets import load_meshes
+
+        self.any_trained = True
+        return train_library(load_meshes(names, path=self.meshes), self.config,
+                             n_jobs=self.n_jobs, verbose=self.verbose)
+
+    def objects(self, meshed: list) -> list:
+        return meshed if self.shared is None else sorted(self.available)
+
+    def get(self, rel: str, meshed: list):
+        if self.shared is not None:
+            return self.shared
+        if tuple(meshed) in self.trained:
+            return self.trained[tuple(meshed)]  # the same objects as an earlier sequence
+        if len(meshed) >= 2:
+            _log(self.verbose, f"{rel}: training a library of {len(meshed)} objects")
+            pipe = self._train(meshed)
+            self.trained[tuple(meshed)] = pipe
+            return pipe
+        if len(meshed) == 1:
+            _log(self.verbose,
+                 f"{rel}: a single object with a mesh, {meshed[0]}: nothing to tell apart")
+            return _OneObject(meshed[0])
+        return None
+
+
+def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances):
+    present = set(frame.instance_ids)
+    counts["absent"] += sum(i not in present for i in frame.objects)
+    here = {i: o for i, o in frame.objects.items() if i in present}
+    wanted = {i: o for i, o in here.items() if o in available}
+    counts["skipped"] += len(here) - len(wanted)
+    for o in here.values():
+        if o not in available:
+            per_object[o]["skipped"] += 1
+    if not wanted:
+        return
+    clouds, _ = frame_clouds(frame.depth, frame.labels, intrinsics, frame.ignore)
+    found = {r["id"]: r for r in recognise_clouds(
+        pipe, [c for i, c in clouds.items() if i in wanted])}
+    occl = {int(r["label_id"]): r.get("occlusion") for r in frame.annotations}
+    for i, truth in sorted(wanted.items()):
+        r = found.get(i)
+        pred = None if r is None else r["object"]
+        ok = pred == truth
+        counts["n"] += 1
+        counts["correct"] += ok
+        counts["missed"] += r is None
+        per_object[truth]["n"] += 1
+        per_object[truth]["correct"] += ok
+        instances.append({
+            "sequence": rel,
+            "frame": frame.stem,
+            "label_id": int(i),
+            "object": truth,
+            "predicted": pred,
+            "correct": bool(ok),
+            "probability": None if r is None else r["probability"],
+            "occluded": None if r is None else r["occluded"],
+            "occlusion": occl.get(int(i)),
+            "n_slices": None if r is None else r["n_slices"],
+            "view_sets": [] if r is None else r["view_sets"],
+        })
+
+
+def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, dict, dict]:
+    n = sum(s["n"] for s in seq_rows)
+    correct = sum(s["correct"] for s in seq_rows)
+    accs = [s["accuracy"] for s in seq_rows if s["accuracy"] is not None]
+    overall = {
+        "n": n,
+        "correct": int(correct),
+        "accuracy": accuracy(correct, n),
+        "skipped": sum(s["skipped"] for s in seq_rows),
+        "missed": sum(s["missed"] for s in seq_rows),
+        "absent": sum(s["absent"] for s in seq_rows),
+        "mean_sequence_accuracy": round(float(np.mean(accs)), 4) if accs else None,
+    }
+    split = {}
+    for key, flag in (("occluded", True), ("not_occluded", False)):
+        rows = [r for r in instances if r["occluded"] is flag]
+        k = sum(r["correct"] for r in rows)
+        split[key] = {"n": len(rows), "correct": k, "accuracy": accuracy(k, len(rows))}
+    by_level = defaultdict(list)
+    for r in instances:
+        if r["occlusion"]:
+            by_level[r["occlusion"]].append(r["correct"])
+    objects = {
+        name: {"n": c["n"], "correct": c["correct"], "accuracy": accuracy(c["correct"], c["n"]),
+               "skipped": c["skipped"]}
+        for name, c in sorted(per_object.items())
+    }
+    by_occlusion = {
+        "flag": split,
+        "annotation": {
+            lvl: {"n": len(v), "correct": int(sum(v)), "accuracy": accuracy(sum(v), len(v))}
+            for lvl, v in sorted(by_level.items())
+        },
+    }
+    return overall, objects, by_occlusion
+
+
+def evaluate_ocid(
+    root: str | os.PathLike,
+    annotations: str | os.PathLike | None = None,
+    meshes: str | os.PathLike | None = None,
+    *,
+    protocol: str = "sequence",
+    config: TrainingConfig | None = None,
+    skip_objects: Iterable[str] = (),
+    intrinsics: Sequence[float] | None = None,
+    n_jobs: int | None = None,
+    verbose: bool = False,
+) -> OCIDReport:
+    """The paper's evaluation on frames in OCID's layout.
+
+    For each sequence under ``root`` (a folder holding ``depth/`` and
+    ``label/``), train a library on the annotated objects of that sequence
+    that have a mesh (``protocol="sequence"``, the paper's; sequences of the
+    same objects share one), or one library of every mesh (``"all"``), and
+    recognise every annotated instance of every frame. Instances of objects
+    without a mesh are counted as skipped; instances that extraction does not
+    return count as wrong.
+
+    Parameters
+    ----------
+    root : str or path-like
+        The OCID folder (or any folder inside it).
+    annotations : str or path-like, default=None
+        TSV with columns frame, label_id, object; None: ``root/annotations.tsv``.
+    meshes : str or path-like, default=None
+        A folder of mesh files; None: the bundled YCB meshes.
+    protocol : {"sequence", "all"}, default="sequence"
+    config : TrainingConfig, default=None
+        How every library is trained; None: ``TrainingConfig()``.
+    skip_objects : iterable of str, default=()
+        Objects known to lack a mesh, counted as skipped (besides
+        :data:`UNMESHED_OBJECTS`); any other object without a mesh is an error.
+    intrinsics : (fx, fy, cx, cy), default=None
+        The camera; None: OCID's (:func:`frame_intrinsics`).
+    n_jobs : int, default=None
+        Processes for training.
+    verbose : bool, default=False
+        Progress on stderr.
+
+    Returns
+    -------
+    report : OCIDReport
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes, write_ocid
+    >>> from skslice.evaluation import evaluate_ocid
+    >>> from skslice.training import TrainingConfig
+    >>> folder = tempfile.mkdtemp()
+    >>> o3d.io.write_triangle_mesh(os.path.join(folder, "box.ply"),
+    ...     o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05))
+    True
+    >>> o3d.io.write_triangle_mesh(os.path.join(folder, "can.ply"),
+    ...     o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12))
+    True
+    >>> from skslice.datasets import load_meshes
+    >>> scenes = make_cluttered_scenes(load_meshes(path=folder), 2, n_objects=2, random_state=1)
+    >>> root = write_ocid(scenes, os.path.join(folder, "ocid"))
+    >>> report = evaluate_ocid(root, meshes=folder,
+    ...                        config=TrainingConfig(azimuth_step=60, elevation_step=40))
+    >>> report.overall["n"], len(report.sequences), report.config["protocol"]
+    (4, 2, 'sequence')
+    """
+    from ..datasets import mesh_names
+    from ..datasets._ocid import _read_annotations
+
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
+    config = TrainingConfig() if config is None else config
+    root = Path(root)
+    if not root.is_dir():
+        raise ValueError(f"OCID root {str(root)!r} is not a folder")
+    ann_path = Path(annotations) if annotations else root / "annotations.tsv"
+    if not ann_path.is_file():
+        raise ValueError(f"annotations file {str(ann_path)!r} does not exist")
+    available = set(mesh_names(meshes))
+    _check_objects(_read_annotations(ann_path), available,
+                   available | set(UNMESHED_OBJECTS) | set(skip_objects), ann_path, meshes)
+    sequences = ocid_sequences(root, ann_path)
+
+    t0 = time.perf_counter()
+    libraries = _Libraries(meshes, available, config, protocol, n_jobs, verbose)
+    seq_rows, instances = [], []
+    per_object: dict = defaultdict(Counter)
+    for seq, frames in sequences.items():
+        rel = seq.relative_to(root).as_posix() if seq != root else "."
+        names = sorted({n for f in frames for n in f.objects.values()})
+        meshed = [n for n in names if n in available]
+        pipe = libraries.get(rel, meshed)
+        counts = Counter(n=0, correct=0, skipped=0, missed=0, absent=0)
+        annotated = [f for f in frames if f.objects]
+        for frame in _progress(annotated, verbose, f"recognising {rel}"):
+            _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances)
+        seq_rows.append({
+            "path": rel, "n": counts["n"], "correct": int(counts["correct"]),
+            "accuracy": accuracy(counts["correct"], counts["n"]),
+            "skipped": counts["skipped"], "missed": counts["missed"], "absent": counts["absent"],
+            "objects": libraries.objects(meshed),
+        })
+    overall, objects, by_occlusion = _summary(seq_rows, instances, per_object)
+    training = config.to_dict()
+    training.pop("pipeline_params", None)
+    run = {
+        "protocol": protocol,
+        "root": str(root),
+        "annotations": str(ann_path),
+        "meshes": str(meshes) if meshes else "bundled",
+        "intrinsics": list(intrinsics) if intrinsics is not None else "ocid",
+        "training": training if libraries.any_trained else None,
+        "pipeline_params": {k: repr(v) for k, v in config.pipeline_params.items()},
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
+    return OCIDReport(seq_rows, overall, objects, by_occlusion, run, instances)
+
+
+def _progress(items: list, verbose: bool, desc: str):
+    from tqdm.auto import tqdm
+
+    return tqdm(items, disable=not verbose, file=sys.stderr, desc=desc, unit="frame")

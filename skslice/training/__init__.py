@@ -1,0 +1,21 @@
+"""Training libraries from meshes, and library files that are safe to share.
+
+:class:`TrainingConfig` says how the training views are made (and the
+pipeline's parameters); :func:`train_library` renders them and fits
+:func:`skslice.slicing_pipeline`; :func:`save_library` and
+:func:`load_library` write and read library files (skops, with metadata).
+"""
+
+from ._config import TrainingConfig
+from ._files import LIBRARY_FORMAT, LibraryFile, load_library, save_library
+from ._train import train_library, training_set
+
+__all__: list[str] = [
+    "LIBRARY_FORMAT",
+    "LibraryFile",
+    "TrainingConfig",
+    "load_library",
+    "save_library",
+    "train_library",
+    "training_set",
+]

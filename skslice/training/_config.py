@@ -1,0 +1,157 @@
+"""The training configuration: how the training views of a library are made."""
+
+from __future__ import annotations
+
+import dataclasses
+import numbers
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+from .._noise import DepthNoise
+
+__all__ = ["TrainingConfig"]
+
+_VIEW_SETS = ("viewpoint", "geometric", None)
+
+
+def _positive(name: str, value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
+        raise ValueError(f"TrainingConfig.{name} must be a positive number, got {value!r}")
+    return float(value)
+
+
+@dataclass(frozen=True)
+class TrainingConfig:
+    """How :func:`train_library` makes the training views, and the pipeline it fits.
+
+    The defaults are skslice's: a 20 degree viewpoint grid (162 viewpoints per
+    mesh) with the four mirrorings, clean depth, the authors' viewpoint rule
+    for view sets, and one copy of every view with part of it hidden by
+    :func:`skslice.datasets.occlude_views` (what makes occluded objects
+    recognisable: see the Notes of :class:`skslice.ObjectUnityLibrary`).
+
+    Parameters
+    ----------
+    occluded_copies : int, default=1
+        Occluded copies of every training view added, seeds
+        ``random_state + 1, + 2, ...``.
+    azimuth_step, elevation_step : float, default=20.0
+        Steps of the viewpoint grid, degrees
+        (:func:`skslice.datasets.make_training_views`).
+    mirror : bool, default=True
+        Each view four times, once per mirroring.
+    noise : DepthNoise, default=None
+        Depth-sensor noise of the training views; None: exact depth.
+    view_sets : {"viewpoint", "geometric"} or None, default="viewpoint"
+        The view set of each training view; None: one view-independent set.
+    distance : float, default=1.0
+        Camera distance from each mesh, metres.
+    random_state : int or None, default=0
+        Seed of the noise and of the occluded copies.
+    pipeline_params : dict, default={}
+        Parameters of :func:`skslice.slicing_pipeline` (e.g.
+        ``{"slice__thickness": 0.05}``); empty: its defaults.
+
+    Examples
+    --------
+    >>> from skslice.training import TrainingConfig
+    >>> cfg = TrainingConfig(azimuth_step=30)
+    >>> cfg.azimuth_step, cfg.elevation_step, cfg.mirror
+    (30.0, 20.0, True)
+    >>> cfg.replace(mirror=False).mirror
+    False
+    >>> TrainingConfig().to_dict()["noise"] is None
+    True
+    """
+
+    occluded_copies: int = 1
+    azimuth_step: float = 20.0
+    elevation_step: float = 20.0
+    mirror: bool = True
+    noise: DepthNoise | None = None
+    view_sets: str | None = "viewpoint"
+    distance: float = 1.0
+    random_state: int | None = 0
+    pipeline_params: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        def put(name, value):
+            object.__setattr__(self, name, value)
+
+        for name in ("azimuth_step", "elevation_step", "distance"):
+            put(name, _positive(name, getattr(self, name)))
+        copies = self.occluded_copies
+        if isinstance(copies, bool) or not isinstance(copies, numbers.Integral) or copies < 0:
+            raise ValueError(
+                f"TrainingConfig.occluded_copies must be an integer >= 0, got {copies!r}"
+            )
+        put("occluded_copies", int(copies))
+        if not isinstance(self.mirror, (bool, numbers.Integral)):
+            raise TypeError(f"TrainingConfig.mirror must be a bool, got {self.mirror!r}")
+        put("mirror", bool(self.mirror))
+        if self.noise is True:
+            put("noise", DepthNoise())
+        elif self.noise is False:
+            put("noise", None)
+        elif self.noise is not None and not isinstance(self.noise, DepthNoise):
+            raise TypeError(
+                f"TrainingConfig.noise must be a DepthNoise or None, got {self.noise!r}"
+            )
+        if self.view_sets == "none":
+            put("view_sets", None)
+        if self.view_sets not in _VIEW_SETS:
+            raise ValueError(
+                "TrainingConfig.view_sets must be 'viewpoint', 'geometric' or None, got "
+                f"{self.view_sets!r}"
+            )
+        seed = self.random_state
+        if seed is not None and (
+            isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or seed < 0
+        ):
+            raise ValueError(
+                f"TrainingConfig.random_state must be an integer >= 0 or None, got {seed!r}"
+            )
+        put("random_state", None if seed is None else int(seed))
+        if not isinstance(self.pipeline_params, Mapping):
+            raise TypeError(
+                "TrainingConfig.pipeline_params must be a dict of slicing_pipeline "
+                f"parameters, got {self.pipeline_params!r}"
+            )
+        put("pipeline_params", dict(self.pipeline_params))
+
+    def __hash__(self) -> int:
+        return hash(repr(self))
+
+    def replace(self, **changes: Any) -> TrainingConfig:
+        """A copy with some fields changed (checked like the constructor's)."""
+        return dataclasses.replace(self, **changes)
+
+    def view_options(self) -> dict[str, Any]:
+        """The options of :func:`skslice.datasets.make_training_views` this sets."""
+        return {
+            "azimuth_step": self.azimuth_step,
+            "elevation_step": self.elevation_step,
+            "distance": self.distance,
+            "view_sets": self.view_sets,
+            "mirror": self.mirror,
+            "noise": self.noise,
+            "random_state": self.random_state,
+        }
+
+    def to_dict(self) -> dict[str, Any]:
+        """A JSON-friendly form: the noise model and pipeline values as their repr.
+
+        ``pipeline_params`` is left out when empty, so that the training
+        options of a default configuration read as they always did.
+        """
+        out: dict[str, Any] = {
+            f.name: getattr(self, f.name)
+            for f in dataclasses.fields(self)
+            if f.name != "pipeline_params"
+        }
+        if self.noise is not None:
+            out["noise"] = repr(self.noise)
+        if self.pipeline_params:
+            out["pipeline_params"] = {k: repr(v) for k, v in self.pipeline_params.items()}
+        return out

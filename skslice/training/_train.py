@@ -1,0 +1,146 @@
+"""Training a library from meshes: training views, then the fitted slicing pipeline."""
+
+from __future__ import annotations
+
+import contextlib
+import sys
+from collections.abc import Mapping
+
+import numpy as np
+
+from .._pipeline import slicing_pipeline
+from ._config import TrainingConfig
+
+__all__ = ["train_library", "training_set"]
+
+
+def _check_config(config: TrainingConfig | None) -> TrainingConfig:
+    if config is None:
+        return TrainingConfig()
+    if not isinstance(config, TrainingConfig):
+        raise TypeError(
+            f"config must be a skslice.training.TrainingConfig, got {type(config).__name__}"
+        )
+    return config
+
+
+def training_set(
+    meshes: Mapping,
+    config: TrainingConfig | None = None,
+    *,
+    n_jobs: int | None = None,
+    verbose: bool = False,
+) -> tuple[list, np.ndarray]:
+    """The training views of a configuration: ``(X, y)``.
+
+    The rendered views (:func:`~skslice.datasets.make_training_views`) followed
+    by ``config.occluded_copies`` occluded copies of each
+    (:func:`~skslice.datasets.occlude_views`, seeds ``random_state + 1, + 2, ...``).
+
+    Parameters
+    ----------
+    meshes : dict of str to open3d TriangleMesh
+        The objects, keyed by name.
+    config : TrainingConfig, default=None
+        None: ``TrainingConfig()``.
+    n_jobs : int, default=None
+        Processes for rendering.
+    verbose : bool, default=False
+        A progress bar on stderr.
+
+    Returns
+    -------
+    X : list of ObjectCloud
+    y : ndarray of str
+
+    Examples
+    --------
+    >>> from skslice.datasets import load_meshes
+    >>> from skslice.training import TrainingConfig, training_set
+    >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
+    >>> cfg = TrainingConfig(azimuth_step=180, elevation_step=160, mirror=False)
+    >>> X, y = training_set(meshes, cfg)
+    >>> len(X), sum(c.occluded is True for c in X)
+    (16, 8)
+    """
+    from ..datasets import make_training_views, occlude_views
+
+    config = _check_config(config)
+    X, y = make_training_views(
+        meshes, **config.view_options(), n_jobs=n_jobs, progress=verbose
+    )
+    labels = np.asarray(y)
+    base_seed = 0 if config.random_state is None else config.random_state
+    copies = [
+        occlude_views(X, random_state=base_seed + 1 + copy)
+        for copy in range(config.occluded_copies)
+    ]
+    return list(X) + [c for part in copies for c in part], np.tile(labels, 1 + len(copies))
+
+
+def train_library(
+    meshes: Mapping,
+    config: TrainingConfig | None = None,
+    *,
+    n_jobs: int | None = None,
+    verbose: bool = False,
+):
+    """Render training views of ``meshes`` and fit :func:`~skslice.slicing_pipeline` on them.
+
+    Parameters
+    ----------
+    meshes : dict of str to open3d TriangleMesh
+        The objects (at least two), keyed by name (as
+        :func:`~skslice.datasets.load_meshes` returns them).
+    config : TrainingConfig, default=None
+        The training views and the pipeline's parameters; None:
+        ``TrainingConfig()``, skslice's defaults.
+    n_jobs : int, default=None
+        Processes for rendering and for every pipeline step.
+    verbose : bool, default=False
+        A progress bar while rendering, and the pipeline's own report of each
+        step it fits (``Pipeline(verbose=True)``), on stderr.
+
+    Returns
+    -------
+    pipeline : Pipeline
+        Fitted; ``pipeline.training_config_`` is ``config``.
+
+    Raises
+    ------
+    ValueError
+        For fewer than two objects, and when some view set holds too few
+        views of some object to calibrate its models (a grid too coarse).
+
+    Examples
+    --------
+    >>> from skslice.datasets import load_meshes
+    >>> from skslice.training import TrainingConfig, train_library
+    >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
+    >>> cfg = TrainingConfig(azimuth_step=120, elevation_step=80, mirror=False, view_sets=None)
+    >>> pipe = train_library(meshes, cfg)
+    >>> [str(c) for c in pipe.classes_]
+    ['058_golf_ball', '077_rubiks_cube']
+    """
+    config = _check_config(config)
+    if not isinstance(meshes, Mapping) or len(meshes) < 2:
+        names = sorted(meshes) if isinstance(meshes, Mapping) else meshes
+        raise ValueError(f"a library needs at least two objects, got {names!r}")
+    pipe = slicing_pipeline(n_jobs=n_jobs, **config.pipeline_params)
+    pipe.set_params(verbose=verbose)
+    X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
+    try:
+        # Pipeline(verbose=True) reports on stdout: keep stdout for results
+        with contextlib.redirect_stdout(sys.stderr):
+            pipe.fit(X, y)
+    except ValueError as exc:
+        if "cross-validation" not in str(exc):
+            raise
+        raise ValueError(
+            f"too few training views of some object in some view set to fit the "
+            f"library ({exc}); use a finer viewpoint grid than "
+            f"{config.azimuth_step:g} x {config.elevation_step:g} degrees, "
+            "mirroring, or no view sets"
+        ) from None
+    pipe.training_config_ = config
+    return pipe

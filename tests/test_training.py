@@ -1,0 +1,222 @@
+"""skslice.training: the configuration, training, and library files (skops, metadata, safety)."""
+
+from __future__ import annotations
+
+import json
+import zipfile
+
+import joblib
+import numpy as np
+import pytest
+
+import skslice
+from skslice import DepthNoise
+from skslice.datasets import load_meshes, make_training_views
+from skslice.training import (
+    LIBRARY_FORMAT,
+    TrainingConfig,
+    load_library,
+    save_library,
+    train_library,
+    training_set,
+)
+
+OBJECTS = ["058_golf_ball", "077_rubiks_cube"]
+TINY = TrainingConfig(azimuth_step=120, elevation_step=80, mirror=False, view_sets=None)
+
+
+@pytest.fixture(scope="module")
+def meshes():
+    return load_meshes(OBJECTS)
+
+
+@pytest.fixture(scope="module")
+def pipe(meshes):
+    return train_library(meshes, TINY)
+
+
+@pytest.fixture(scope="module")
+def saved(pipe, tmp_path_factory):
+    return save_library(pipe, tmp_path_factory.mktemp("lib") / "lib.skops")
+
+
+# ---------------------------------------------------------------------------
+# TrainingConfig
+# ---------------------------------------------------------------------------
+def test_config_defaults_and_conversions():
+    cfg = TrainingConfig()
+    assert (cfg.azimuth_step, cfg.elevation_step, cfg.mirror, cfg.occluded_copies) == (
+        20.0, 20.0, True, 1)
+    assert cfg.noise is None and cfg.view_sets == "viewpoint" and cfg.random_state == 0
+    assert TrainingConfig(noise=True).noise == DepthNoise()
+    assert TrainingConfig(noise=False).noise is None
+    assert TrainingConfig(view_sets="none").view_sets is None
+    assert TrainingConfig(azimuth_step=np.int64(30)).azimuth_step == 30.0
+    assert TrainingConfig(occluded_copies=np.int64(2)).occluded_copies == 2
+    with pytest.raises(Exception):  # noqa: B017 - frozen
+        cfg.mirror = False  # type: ignore[misc]
+    assert hash(cfg) == hash(TrainingConfig())
+    assert cfg.replace(mirror=False) == TrainingConfig(mirror=False)
+
+
+@pytest.mark.parametrize("kwargs, words", [
+    ({"azimuth_step": 0}, "azimuth_step"),
+    ({"distance": -1}, "distance"),
+    ({"occluded_copies": -1}, "occluded_copies"),
+    ({"occluded_copies": 1.5}, "occluded_copies"),
+    ({"view_sets": "random"}, "view_sets"),
+    ({"random_state": -3}, "random_state"),
+    ({"noise": "yes"}, "noise"),
+    ({"pipeline_params": [1]}, "pipeline_params"),
+])
+def test_config_rejects_bad_values(kwargs, words):
+    with pytest.raises((TypeError, ValueError), match=words):
+        TrainingConfig(**kwargs)
+
+
+def test_config_to_dict_is_json_and_names_the_noise():
+    d = TrainingConfig(noise=True, pipeline_params={"slice__thickness": 0.05}).to_dict()
+    assert json.loads(json.dumps(d)) == d
+    assert d["noise"].startswith("DepthNoise(")
+    assert d["pipeline_params"] == {"slice__thickness": "0.05"}
+    assert list(TrainingConfig().to_dict()) == [
+        "occluded_copies", "azimuth_step", "elevation_step", "mirror", "noise", "view_sets",
+        "distance", "random_state"]
+
+
+# ---------------------------------------------------------------------------
+# training
+# ---------------------------------------------------------------------------
+def test_training_set_is_the_views_and_their_occluded_copies(meshes):
+    cfg = TrainingConfig(azimuth_step=180, elevation_step=160, mirror=False, occluded_copies=2)
+    X, y = training_set(meshes, cfg)
+    views, names = make_training_views(meshes, **cfg.view_options(), progress=False)
+    assert len(X) == 3 * len(views)
+    assert list(y) == list(names) * 3
+    assert all(np.array_equal(a.points, b.points) for a, b in zip(X, views))
+    assert sum(c.occluded is True for c in X[len(views):]) == 2 * len(views)
+
+
+def test_train_library_fits_the_pipeline_as_pipeline_fit_does(meshes, pipe):
+    assert [str(c) for c in pipe.classes_] == OBJECTS
+    assert pipe.training_config_ is TINY
+    X, y = training_set(meshes, TINY)
+    reference = skslice.slicing_pipeline().fit(X, y)
+    assert np.array_equal(reference.predict_proba(X), pipe.predict_proba(X))
+
+
+def test_train_library_params_and_errors(meshes):
+    cfg = TINY.replace(pipeline_params={"slice__thickness": 0.05})
+    assert train_library(meshes, cfg).get_params()["slice__thickness"] == 0.05
+    with pytest.raises(ValueError, match="at least two"):
+        train_library({"a": meshes[OBJECTS[0]]}, TINY)
+    with pytest.raises(TypeError, match="TrainingConfig"):
+        train_library(meshes, {"azimuth_step": 90})
+
+
+def test_train_library_verbose_reports_on_stderr(meshes, capsys):
+    train_library(meshes, TINY, verbose=True)
+    out, err = capsys.readouterr()
+    assert out == ""
+    assert "Processing library" in err
+
+
+# ---------------------------------------------------------------------------
+# library files
+# ---------------------------------------------------------------------------
+def test_save_and_load_round_trip(pipe, saved, meshes):
+    lib = load_library(saved)
+    assert lib.objects == OBJECTS
+    assert lib.skslice_version == skslice.__version__
+    assert lib.training == TINY.to_dict()
+    assert lib.created and lib.created.endswith("+00:00")
+    assert lib.pipeline.training_config_ == TINY
+    X, _ = training_set(meshes, TINY)
+    assert np.array_equal(lib.pipeline.predict_proba(X), pipe.predict_proba(X))
+    with zipfile.ZipFile(saved) as zf:
+        meta = json.loads(zf.read("skslice.json"))
+    assert meta["format"] == LIBRARY_FORMAT
+
+
+def test_the_version_lives_in_one_place():
+    from importlib.metadata import version
+
+    assert skslice.__version__ == version("skslice")
+
+
+def _rewrite(src, dst, member, edit):
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for item in zin.infolist():
+            data = zin.read(item.filename)
+            zout.writestr(item, edit(data) if item.filename == member else data)
+    return dst
+
+
+def test_a_tampered_library_is_refused(saved, tmp_path):
+    # a type skslice's libraries never hold, as an edit of the file's schema would put it
+    def swap(data):
+        text = data.decode()
+        assert '"__module__": "skslice._slicing"' in text
+        return text.replace('"__class__": "Slicer",\n', '"__class__": "Popen",\n').replace(
+            '"__module__": "skslice._slicing"', '"__module__": "subprocess"').encode()
+
+    bad = _rewrite(saved, tmp_path / "bad.skops", "schema.json", swap)
+    with pytest.raises(ValueError, match=r"subprocess\.Popen.*tampered"):
+        load_library(bad)
+
+
+def test_another_version_names_both(saved, tmp_path):
+    def older(data):
+        meta = json.loads(data)
+        meta["skslice_version"] = "0.0.1"
+        return json.dumps(meta).encode()
+
+    old = _rewrite(saved, tmp_path / "old.skops", "skslice.json", older)
+    with pytest.raises(ValueError, match=rf"0\.0\.1.*{skslice.__version__}"):
+        load_library(old)
+
+
+def test_a_joblib_library_loads_only_when_trusted(pipe, tmp_path):
+    path = tmp_path / "old.joblib"
+    joblib.dump({"format": LIBRARY_FORMAT, "skslice_version": skslice.__version__,
+                 "pipeline": pipe, "objects": OBJECTS, "training": TINY.to_dict()}, path)
+    with pytest.raises(ValueError, match="not a skops file.*trusted"):
+        load_library(path)
+    lib = load_library(path, trusted=True)
+    assert lib.objects == OBJECTS and lib.pipeline is not None
+
+
+def test_unreadable_and_foreign_files(tmp_path):
+    junk = tmp_path / "junk.skops"
+    junk.write_bytes(b"PK\x03\x04 not really a zip")
+    with pytest.raises(ValueError, match=f"'{junk}' is not"):
+        load_library(junk, trusted=True)
+    zipped = tmp_path / "other.zip"
+    with zipfile.ZipFile(zipped, "w") as zf:
+        zf.writestr("a.txt", "hello")
+    with pytest.raises(ValueError, match="not an skslice library"):
+        load_library(zipped)
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        load_library(tmp_path / "none.skops")
+
+
+def test_writes_are_atomic(pipe, saved, tmp_path, monkeypatch):
+    import skslice.training._files as files
+
+    target = tmp_path / "lib.skops"
+    target.write_bytes(saved.read_bytes())
+    before = target.read_bytes()
+
+    def broken(fd, mode):
+        raise OSError("disk full")
+
+    monkeypatch.setattr(files.os, "fdopen", broken)
+    with pytest.raises(OSError, match="disk full"):
+        save_library(pipe, target)
+    assert target.read_bytes() == before  # the good library is untouched
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lib.skops"]  # no temporary left
+
+
+def test_save_library_needs_a_fitted_pipeline(tmp_path):
+    with pytest.raises(ValueError, match="fitted"):
+        save_library(skslice.slicing_pipeline(), tmp_path / "x.skops")
