@@ -57,6 +57,11 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     Each point ``(b, d)`` contributes ``weight(b, d - b)`` times the exact
     integral over every pixel of an isotropic Gaussian of standard deviation
     ``bandwidth`` centred at ``(b, d - b)`` in the birth–persistence plane.
+
+    The image of a diagram with ``s`` points is one matrix product of its
+    ``(n_birth, s)`` and ``(s, n_pers)`` pixel masses, computed together with
+    the other diagrams of ``s`` points: the same product of the same shape
+    whatever else is in the batch, so an image does not depend on the batch.
     """
     nb, npers = b_edges.size - 1, p_edges.size - 1
     n = len(diagrams)
@@ -71,19 +76,11 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     ub, inv = np.unique(birth, return_inverse=True)
     mb = _axis_mass(b_edges, ub, bandwidth)[inv] * w[:, None]
     mp = _axis_mass(p_edges, pers, bandwidth)
-    # pad to (n_diagrams, max_points, n_pixels) and contract the point axis
-    m = int(sizes.max())
-    owner = np.repeat(np.arange(n), sizes)
-    slot = np.arange(owner.size) - np.repeat(np.cumsum(sizes) - sizes, sizes)
-    step = max(1, int(2**24 // max(1, m * (nb + npers))))
-    for a in range(0, n, step):
-        b = min(n, a + step)
-        sel = (owner >= a) & (owner < b)
-        pb = np.zeros((b - a, m, nb))
-        pp = np.zeros((b - a, m, npers))
-        pb[owner[sel] - a, slot[sel]] = mb[sel]
-        pp[owner[sel] - a, slot[sel]] = mp[sel]
-        out[a:b] = np.matmul(pb.transpose(0, 2, 1), pp)
+    first = np.cumsum(sizes) - sizes  # each diagram's first point
+    for s in np.unique(sizes[sizes > 0]).tolist():
+        which = np.flatnonzero(sizes == s)
+        rows = first[which, None] + np.arange(s)  # (n_s, s) point indices
+        out[which] = np.matmul(mb[rows].transpose(0, 2, 1), mp[rows])
     return out
 
 

@@ -11,54 +11,125 @@ from ._base import RecordTransformer
 from ._cloud import ObjectCloud, as_object_cloud, check_batch
 from ._parallel import chunked_map
 
-__all__ = ["ViewNormalizer", "normalize_cloud"]
+__all__ = ["ViewNormalizer", "normalize_cloud", "normalize_clouds"]
 
-def _canonical_order(P: np.ndarray) -> np.ndarray:
-    """An order of the columns of ``P`` (3, n) that depends only on the set of points.
 
-    Sorted by x; when two points share an x, lexicographically by (x, y, z).
-    Equal points are interchangeable, so sums taken in this order do not
-    depend on the order of the input.
+#: Clouds are normalised in groups of about this many points, so that the
+#: temporaries of a group stay in the processor's cache.
+GROUP_POINTS = 1 << 15
+
+def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """``A @ B`` for stacks of 3x3 matrices, element by element (the same bits at any position)."""
+    return A[:, :, 0, None] * B[:, None, 0, :] + A[:, :, 1, None] * B[:, None, 1, :] + (
+        A[:, :, 2, None] * B[:, None, 2, :]
+    )
+
+
+def _matvec3(A: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """``A @ v`` for a stack of 3x3 matrices and of 3-vectors, element by element."""
+    return A[:, :, 0] * v[:, 0, None] + A[:, :, 1] * v[:, 1, None] + A[:, :, 2] * v[:, 2, None]
+
+
+class _Segments:
+    """The points of a group of clouds in one (3, N) array, cloud after cloud.
+
+    Per-cloud sums are *exact*: each value is first rounded to a grid
+    ``2**-g`` of its cloud, with ``g`` chosen from the cloud's point count and
+    a bound on the values so that every partial sum is an integer multiple of
+    the grid below 2**53. A sum then does not depend on the order of the
+    points, which makes the normalised frame a function of the point set.
     """
-    order = np.argsort(P[0])  # unique when the x are distinct; ties are handled below
-    xs = P[0][order]
-    if np.any(xs[1:] == xs[:-1]):
-        order = np.lexsort((P[2], P[1], P[0]))
-    return order
+
+    def __init__(self, sizes: np.ndarray):
+        self.sizes = sizes
+        self.starts = np.zeros(sizes.size, dtype=np.int64)
+        np.cumsum(sizes[:-1], out=self.starts[1:])
+        # bits of an exact sum of n values: n * 2**bits <= 2**52
+        self.bits = 52 - np.ceil(np.log2(sizes + 1.0)).astype(np.int64)
+        self.tmp = np.empty(int(sizes.sum()))
+
+    def spread(self, per_cloud: np.ndarray) -> np.ndarray:
+        """A per-cloud value repeated for each point of the cloud."""
+        return np.repeat(per_cloud, self.sizes)
+
+    def grid(self, bound_exp: np.ndarray) -> np.ndarray:
+        """Per cloud, the exponent ``g`` of the summation grid of values up to ``2**bound_exp``."""
+        return self.bits - bound_exp
+
+    def rounded_sums(self, scaled: np.ndarray) -> np.ndarray:
+        """Per-cloud sums of ``rint(scaled)`` (in place): exact for values scaled to a grid."""
+        np.rint(scaled, out=scaled)
+        return np.add.reduceat(scaled, self.starts)
+
+    def min(self, values: np.ndarray) -> np.ndarray:
+        return np.minimum.reduceat(values, self.starts, axis=-1)
+
+    def max(self, values: np.ndarray) -> np.ndarray:
+        return np.maximum.reduceat(values, self.starts, axis=-1)
+
+    def combine(self, coef: np.ndarray, rows: np.ndarray, out: np.ndarray) -> np.ndarray:
+        """``sum_k coef[:, k] * rows[k]`` per point, for per-cloud coefficients (m, 3)."""
+        t = self.tmp
+        np.multiply(self.spread(coef[:, 0]), rows[0], out=out)
+        for k in (1, 2):
+            np.multiply(self.spread(coef[:, k]), rows[k], out=t)
+            out += t
+        return out
 
 
-def _rows_dot(A: np.ndarray, P: np.ndarray) -> np.ndarray:
-    """``A @ P`` for a (3, 3) ``A`` and a (3, n) ``P``, element by element.
-
-    Written out so that each output depends only on its own point (a BLAS
-    kernel may round a column differently depending on where it sits).
-    """
-    return np.stack([A[k, 0] * P[0] + A[k, 1] * P[1] + A[k, 2] * P[2] for k in range(3)])
+def _magnitude_exp(values: np.ndarray) -> np.ndarray:
+    """The smallest integers ``e`` with ``values <= 2**e`` (0 for zero)."""
+    return np.frexp(values)[1].astype(np.int64)
 
 
-def _pca_axes(centred: np.ndarray) -> np.ndarray:
-    """Principal axes as rows, largest variance first, of canonically ordered (3, n) points."""
-    n = centred.shape[1]
-    cov = np.empty((3, 3))
+def _means(P: np.ndarray, seg: _Segments) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-cloud means (m, 3) by exact sums, and the per-cloud minima and maxima (3, m)."""
+    lo, hi = seg.min(P), seg.max(P)
+    grid = seg.grid(_magnitude_exp(np.maximum(hi, -lo).max(axis=0)))
+    scale = seg.spread(np.ldexp(1.0, grid))
+    mean = np.empty((seg.sizes.size, 3))
+    for k in range(3):
+        np.multiply(P[k], scale, out=seg.tmp)
+        mean[:, k] = np.ldexp(seg.rounded_sums(seg.tmp), -grid) / seg.sizes
+    return mean, lo, hi
+
+
+def _covariances(c: np.ndarray, radius_exp: np.ndarray, seg: _Segments, work: np.ndarray):
+    """Covariance matrices (m, 3, 3) of centred points ``c`` with ``|c| <= 2**radius_exp``."""
+    # c scaled by 2**h, h = floor(g / 2): the products fall on the grid 2**-g or coarser
+    half = seg.grid(2 * radius_exp) // 2
+    np.multiply(c, seg.spread(np.ldexp(1.0, half)), out=work)
+    cov = np.empty((seg.sizes.size, 3, 3))
     for i in range(3):
         for j in range(i, 3):
-            cov[i, j] = cov[j, i] = float((centred[i] * centred[j]).sum()) / n
-    evals, evecs = np.linalg.eigh(cov)
-    return evecs[:, ::-1].T.copy()
+            np.multiply(work[i], work[j], out=seg.tmp)
+            cov[:, i, j] = cov[:, j, i] = (
+                np.ldexp(seg.rounded_sums(seg.tmp), -2 * half) / seg.sizes
+            )
+    return cov
 
 
-def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
+def _third_moments(x: np.ndarray, radius_exp: np.ndarray, seg: _Segments) -> np.ndarray:
+    """Per-cloud sums of ``x**3`` by exact sums, for ``|x| <= 2**(radius_exp + 1)``."""
+    grid = seg.grid(3 * (radius_exp + 1))
+    t = seg.tmp
+    np.multiply(x, x, out=t)
+    t *= x
+    t *= seg.spread(np.ldexp(1.0, grid))
+    return np.ldexp(seg.rounded_sums(t), -grid)
+
+
+def _minimal_axes(points: np.ndarray, centred: np.ndarray, pca: np.ndarray, cov: np.ndarray):
     """Axes of open3d's minimal oriented box, ordered by the variance along them.
 
-    ``points`` is (n, 3); ``centred`` the same points centred, (3, n), in
-    canonical order.
+    ``points`` is (n, 3), ``centred`` the same points centred, (3, n); ``pca``
+    the principal axes (rows) and ``cov`` the covariance matrix. The principal
+    axes are returned for flat or tiny clouds, where qhull fails.
     """
     import open3d as o3d
 
     spread = np.ptp(centred, axis=1)
     scale = float(np.max(spread)) if spread.size else 0.0
-    pca = _pca_axes(centred)
-    # qhull needs a full-dimensional cloud: fall back to the PCA box when flat.
     thickness = np.ptp(pca[2] @ centred)
     if points.shape[0] < 4 or scale == 0.0 or thickness <= 1e-9 * scale:
         return pca
@@ -71,7 +142,7 @@ def _minimal_axes(points: np.ndarray, centred: np.ndarray) -> np.ndarray:
     # open3d's rotation is orthonormal only to about 1e-8: make it exact (polar factor)
     u, _, vt = np.linalg.svd(np.asarray(box.R).T)
     axes = u @ vt
-    var = np.array([float(((_rows_dot(axes, centred)[k]) ** 2).sum()) for k in range(3)])
+    var = np.einsum("ij,jk,ik->i", axes, cov, axes)
     return axes[np.argsort(-var, kind="stable")]
 
 
@@ -82,14 +153,179 @@ def _rot_y(alpha_deg: float) -> np.ndarray:
     return np.array([[c, 0.0, -s], [0.0, 1.0, 0.0], [s, 0.0, c]])
 
 
-def normalize_cloud(
-    cloud: ObjectCloud,
+def _occluded_end_flips(clouds: list, x: np.ndarray, seg: _Segments, occlusion_end: float):
+    """Per cloud, whether its occluded end lies at -x (more boundary points there)."""
+    occ = np.array(
+        [c.boundary is not None and bool(c.occluded) and bool(c.boundary.any()) for c in clouds]
+    )
+    if not occ.any():
+        return occ
+    b = np.concatenate(
+        [c.boundary if o else np.zeros(c.n_points, dtype=bool) for c, o in zip(clouds, occ)]
+    )
+    lo, hi = seg.min(x), seg.max(x)
+    band = occlusion_end * (hi - lo)
+    at_start = np.add.reduceat(b & (x <= seg.spread(lo + band)), seg.starts)
+    at_end = np.add.reduceat(b & (x >= seg.spread(hi - band)), seg.starts)
+    return occ & (at_start > at_end)
+
+
+def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Row-wise cross products of (m, 3) arrays."""
+    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+
+
+def _frames(clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scale: float,
+            occlusion_end: float, proj: np.ndarray):
+    """The box frame of each cloud: axes (m, 3, 3) as rows, means (m, 3), coordinates in ``proj``.
+
+    ``P`` holds the (scaled) points and is centred in place.
+    """
+    mean, lo, hi = _means(P, seg)
+    for k in range(3):
+        P[k] -= seg.spread(mean[:, k])
+    # |P - mean| <= max(hi - mean, mean - lo), with a margin for rounding
+    radius = np.maximum(hi - mean.T, mean.T - lo).max(axis=0) * (1.0 + 2.0**-40)
+    radius_exp = _magnitude_exp(radius)
+    cov = _covariances(P, radius_exp, seg, proj)
+    axes = np.linalg.eigh(cov)[1][:, :, ::-1].transpose(0, 2, 1).copy()  # largest first
+    if bounding_box == "minimal":
+        for i, c in enumerate(clouds):
+            a, b = seg.starts[i], seg.starts[i] + seg.sizes[i]
+            pts = c.points * scale if scale != 1.0 else c.points
+            axes[i] = _minimal_axes(pts, P[:, a:b], axes[i], cov[i])
+
+    # Deterministic signs. z: the camera on the negative side (the authors'
+    # "camera at the bottom"); x: positive third moment, or towards the
+    # occluded end; y completes a right-handed frame (a proper rotation).
+    cam_c = np.stack([c.camera for c in clouds]) * scale - mean
+    axes[(cam_c * axes[:, 2]).sum(axis=1) > 0, 2] *= -1.0
+    x = seg.combine(axes[:, 0], P, proj[0])
+    flip_x = _third_moments(x, radius_exp, seg) < 0
+    if flip_x.any():
+        np.multiply(x, seg.spread(np.where(flip_x, -1.0, 1.0)), out=x)  # exact negation
+    towards_end = _occluded_end_flips(clouds, x, seg, occlusion_end)
+    if towards_end.any():
+        np.multiply(x, seg.spread(np.where(towards_end, -1.0, 1.0)), out=x)
+    axes[flip_x ^ towards_end, 0] *= -1.0
+    axes[:, 1] = _cross(axes[:, 2], axes[:, 0])
+    seg.combine(axes[:, 1], P, proj[1])
+    seg.combine(axes[:, 2], P, proj[2])
+    return axes, mean, cam_c
+
+
+def _viewed_faces(extent: np.ndarray, cam_box: np.ndarray) -> np.ndarray:
+    """The face of each box (extents (m, 3)) that a camera at ``cam_box`` (box centre 0) sees."""
+    big = extent.max(axis=1, keepdims=True)
+    half = np.maximum(extent / 2, 1e-12 * big)
+    # a single (repeated) point has no box: the camera's direction decides
+    ratio = np.where(big > 0, np.abs(cam_box) / np.where(half > 0, half, 1.0), np.abs(cam_box))
+    return np.argmax(ratio, axis=1)
+
+
+def _normalize_group(clouds: list, alpha: float, bounding_box: str, scale: float,
+                     occlusion_end: float) -> list[ObjectCloud]:
+    """Normalise clouds together: every step over all their points at once."""
+    m = len(clouds)
+    seg = _Segments(np.fromiter((c.n_points for c in clouds), dtype=np.int64, count=m))
+    P = np.concatenate([c.points.T for c in clouds], axis=1)  # (3, N): contiguous rows
+    if scale != 1.0:
+        P *= scale
+    proj = np.empty_like(P)
+    axes, mean, cam_c = _frames(clouds, P, seg, bounding_box, scale, occlusion_end, proj)
+    lo, hi = seg.min(proj), seg.max(proj)  # (3, m)
+    extent = (hi - lo).T
+    viewed_face = _viewed_faces(extent, _matvec3(axes, cam_c) - ((lo + hi) / 2).T)
+
+    # The rest of the map in one step: mirror (x and/or y negated), the turn by
+    # alpha about y, then the shift that puts the minimum at 0. In the box frame
+    # q = R proj - shift, so the whole map is p -> A p + t with A = R axes scale.
+    mirror = np.fromiter((c.mirror for c in clouds), dtype=np.int64, count=m)
+    flip = np.ones((m, 3))
+    flip[mirror & 1 == 1, 0] = -1.0
+    flip[mirror & 2 == 2, 1] = -1.0
+    for k in (0, 1):
+        if (flip[:, k] < 0).any():
+            proj[k] *= seg.spread(flip[:, k])  # exact negation
+    rot = _rot_y(alpha)
+    R = rot[None] * flip[:, None, :]  # R_y(alpha) @ diag(flip): x, z mix only
+    q, t = P, seg.tmp  # the centred points are no longer needed
+    np.multiply(proj[0], rot[0, 0], out=q[0])
+    np.multiply(proj[2], rot[0, 2], out=t)
+    q[0] += t
+    q[1] = proj[1]
+    np.multiply(proj[0], rot[2, 0], out=q[2])
+    np.multiply(proj[2], rot[2, 2], out=t)
+    q[2] += t
+    shift = seg.min(q)  # (3, m)
+    for k in range(3):
+        q[k] -= seg.spread(shift[k])
+    np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
+    q.setflags(write=False)
+    A = _mat3(R, axes) * scale
+    tvec = -_matvec3(R, _matvec3(axes, mean)) - shift.T
+    camera = _matvec3(A, np.stack([c.camera for c in clouds])) + tvec
+    transform = np.zeros((m, 4, 4))
+    transform[:, :3, :3], transform[:, :3, 3], transform[:, 3, 3] = A, tvec, 1.0
+    for arr in (camera, transform, extent):
+        arr.setflags(write=False)
+    out = []
+    for i, c in enumerate(clouds):
+        a = seg.starts[i]
+        out.append(c._evolve(
+            points=q[:, a : a + seg.sizes[i]].T,  # (n, 3), a view of the group's rows
+            camera=camera[i],
+            transform=transform[i],
+            box_extent=extent[i],
+            viewed_face=int(viewed_face[i]),
+            slices=None,
+            diagrams=None,
+        ))
+    return out
+
+
+def normalize_clouds(
+    clouds: list,
     *,
     alpha: float = 45.0,
     bounding_box: str = "pca",
     scale: float = 1.0,
     occlusion_end: float = 0.2,
-) -> ObjectCloud:
+) -> list[ObjectCloud]:
+    """Normalise many views at once; see :class:`ViewNormalizer` for the steps.
+
+    The clouds are processed in groups of about :data:`GROUP_POINTS` points;
+    a cloud's result does not depend on the group it falls in (per-cloud sums
+    are exact, every other step is element by element).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import ObjectCloud
+    >>> from skslice._normalize import normalize_clouds
+    >>> rng = np.random.default_rng(0)
+    >>> clouds = [ObjectCloud(rng.normal(size=(50, 3)) * [0.1, 0.05, 0.01] + [0, 0, 1])
+    ...           for _ in range(3)]
+    >>> out = normalize_clouds(clouds)
+    >>> [float(c.points.min()) for c in out], [c.viewed_face for c in out]
+    ([0.0, 0.0, 0.0], [2, 2, 2])
+    """
+    out: list = []
+    group: list = []
+    n = 0
+    for c in clouds:
+        if group and n + c.n_points > GROUP_POINTS:
+            out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end))
+            group, n = [], 0
+        group.append(c)
+        n += c.n_points
+    if group:
+        out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end))
+    return out
+
+
+def normalize_cloud(cloud: ObjectCloud, **params) -> ObjectCloud:
     """Normalise one view; see :class:`ViewNormalizer` for the steps.
 
     Examples
@@ -103,87 +339,7 @@ def normalize_cloud(
     >>> bool(out.points.min() == 0.0), out.viewed_face
     (True, 2)
     """
-    # Work on (3, n) rows: reductions along contiguous rows are fast.
-    P = np.ascontiguousarray(cloud.points.T)
-    if scale != 1.0:
-        P = P * scale
-    cam = cloud.camera * scale
-    n = P.shape[1]
-    # Statistics in a canonical point order, so that they do not depend on
-    # the order of the input points.
-    order = _canonical_order(P)
-    S = P[:, order]
-    mean = S.sum(axis=1) / n
-    S -= mean[:, None]
-    if bounding_box == "minimal":
-        axes = _minimal_axes(cloud.points * scale if scale != 1.0 else cloud.points, S)
-    else:
-        axes = _pca_axes(S)
-    cam_c = cam - mean
-
-    # Deterministic signs. z: the camera on the negative side (the authors'
-    # "camera at the bottom"); x: positive third moment; y completes a
-    # right-handed frame, so the map is a proper rotation.
-    if cam_c @ axes[2] > 0:
-        axes[2] = -axes[2]
-    if float(((axes[0] @ S) ** 3).sum()) < 0:
-        axes[0] = -axes[0]
-    centred = P - mean[:, None]
-    # An occluded object: its occluded end (more boundary points) goes to +x,
-    # i.e. to the last slices after the alpha rotation (a turn by pi about z).
-    if cloud.boundary is not None and cloud.occluded and cloud.boundary.any():
-        x = axes[0, 0] * centred[0] + axes[0, 1] * centred[1] + axes[0, 2] * centred[2]
-        lo, hi = x.min(), x.max()
-        band = occlusion_end * (hi - lo)
-        b = cloud.boundary
-        at_start = int(np.count_nonzero(b & (x <= lo + band)))
-        at_end = int(np.count_nonzero(b & (x >= hi - band)))
-        if at_start > at_end:
-            axes[0] = -axes[0]
-    axes[1] = np.cross(axes[2], axes[0])
-    proj = _rows_dot(axes, centred)
-
-    lo, hi = proj.min(axis=1), proj.max(axis=1)
-    extent = hi - lo
-    cam_box = axes @ cam_c - (lo + hi) / 2
-    if extent.max() > 0:
-        half = np.maximum(extent / 2, 1e-12 * float(extent.max()))
-        viewed_face = int(np.argmax(np.abs(cam_box) / half))
-    else:  # a single (repeated) point: no box, the camera's direction decides
-        viewed_face = int(np.argmax(np.abs(cam_box)))
-
-    # The rest of the map in one step: mirror (x and/or y negated), the turn by
-    # alpha about y, then the shift that puts the minimum at 0. In the box frame
-    # q = R proj - shift, so the whole map is p -> A p + t with A = R axes scale.
-    flip = np.ones(3)
-    if cloud.mirror in (1, 3):
-        flip[0] = -1.0
-    if cloud.mirror in (2, 3):
-        flip[1] = -1.0
-    R = _rot_y(alpha) * flip[None, :]  # R_y(alpha) @ diag(flip): rows 0, 2 mix x, z only
-    q = np.stack([R[0, 0] * proj[0] + R[0, 2] * proj[2], R[1, 1] * proj[1],
-                  R[2, 0] * proj[0] + R[2, 2] * proj[2]])
-    shift = q.min(axis=1)
-    q -= shift[:, None]
-    np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
-    q = q.T  # (n, 3), a view of the (3, n) rows
-    A = (R @ axes) * scale
-    t = -(R @ (axes @ mean)) - shift
-
-    transform = np.eye(4)
-    transform[:3, :3], transform[:3, 3] = A, t
-    camera = A @ cloud.camera + t
-    for a in (q, camera, transform, extent):
-        a.setflags(write=False)
-    return cloud._evolve(
-        points=q,
-        camera=camera,
-        transform=transform,
-        box_extent=extent,
-        viewed_face=viewed_face,
-        slices=None,
-        diagrams=None,
-    )
+    return normalize_clouds([cloud], **params)[0]
 
 
 class ViewNormalizer(RecordTransformer):
@@ -302,4 +458,4 @@ class _Normalize:
         self.params = params
 
     def __call__(self, clouds: list) -> list:
-        return [normalize_cloud(c, **self.params) for c in clouds]
+        return normalize_clouds(clouds, **self.params)

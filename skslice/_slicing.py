@@ -11,10 +11,96 @@ from ._base import RecordTransformer
 from ._cloud import ObjectCloud, as_object_cloud, check_batch
 from ._parallel import chunked_map
 
-__all__ = ["Slicer", "slice_cloud"]
+__all__ = ["Slicer", "slice_cloud", "slice_clouds"]
 
 #: More slices than this for one cloud is taken as a unit mistake.
 MAX_SLICES = 10_000
+
+
+#: Clouds are sliced in groups of about this many points (cache-sized temporaries).
+GROUP_POINTS = 1 << 15
+
+
+def _stable_order(key: np.ndarray) -> np.ndarray:
+    """``argsort(key, kind="stable")`` of non-negative integer keys (radix sort when small)."""
+    top = int(key.max()) if key.size else 0
+    for dtype in (np.uint8, np.uint16):
+        if top <= np.iinfo(dtype).max:
+            return np.argsort(key.astype(dtype), kind="stable")
+    return np.argsort(key, kind="stable")
+
+
+def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
+    """The slices of a group of clouds: all their points cut and sorted at once."""
+    m = len(points)
+    sizes = np.fromiter((p.shape[0] for p in points), dtype=np.int64, count=m)
+    starts = np.zeros(m, dtype=np.int64)
+    np.cumsum(sizes[:-1], out=starts[1:])
+    P = np.concatenate([p.T for p in points], axis=1)  # (3, N): contiguous rows
+    lo = np.minimum.reduceat(P, starts, axis=1)
+    z = P[2] - np.repeat(lo[2], sizes) if lo[2].any() else P[2]
+    n_slices = np.floor(np.maximum.reduceat(z, starts) / thickness).astype(np.int64) + 1
+    if n_slices.max() > MAX_SLICES:
+        i = int(np.argmax(n_slices))
+        height = float(z[starts[i] : starts[i] + sizes[i]].max())
+        raise ValueError(
+            f"thickness {thickness!r} cuts a cloud of height {height:.4g} into "
+            f"{n_slices[i]} slices (more than {MAX_SLICES}); is the cloud in metres?"
+        )
+    first = np.zeros(m, dtype=np.int64)  # the global number of each cloud's first slice
+    np.cumsum(n_slices[:-1], out=first[1:])
+    key = np.floor(z / thickness).astype(np.int64)
+    key += np.repeat(first, sizes)
+    # sorting by (cloud, slice) keeps every cloud within its own range of positions
+    order = _stable_order(key)
+    xy = np.empty((P.shape[1], 2))
+    for k in range(2):
+        np.take(P[k], order, out=xy[:, k])
+        if lo[k].any():
+            xy[:, k] -= np.repeat(lo[k], sizes)
+    xy.setflags(write=False)
+    counts = np.bincount(key, minlength=int(n_slices.sum()))
+    if empty == "drop":
+        owner = np.repeat(np.arange(m), n_slices)
+        kept = counts > 0
+        n_slices = np.bincount(owner[kept], minlength=m)
+        counts = counts[kept]
+    parts = np.split(xy, np.cumsum(counts)[:-1])
+    out, at = [], 0
+    for k in n_slices.tolist():
+        out.append(tuple(parts[at : at + k]))
+        at += k
+    return out
+
+
+def slice_clouds(points: list, thickness: float, empty: str = "keep") -> list[tuple]:
+    """The slices of many clouds; per cloud as :func:`slice_cloud`.
+
+    The clouds are cut in groups of about :data:`GROUP_POINTS` points: one sort
+    of all the group's points by (cloud, slice), stable, so that the points of a
+    slice keep their order in the cloud.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._slicing import slice_clouds
+    >>> a = np.array([[0.0, 0.0, 0.0], [0.01, 0.02, 0.05]])
+    >>> b = np.array([[0.0, 0.0, 0.0], [0.02, 0.0, 0.13]])
+    >>> [[s.shape[0] for s in slices] for slices in slice_clouds([a, b], 0.04)]
+    [[1, 1], [1, 0, 0, 1]]
+    """
+    out: list = []
+    group: list = []
+    n = 0
+    for p in points:
+        if group and n + p.shape[0] > GROUP_POINTS:
+            out.extend(_slice_group(group, thickness, empty))
+            group, n = [], 0
+        group.append(p)
+        n += p.shape[0]
+    if group:
+        out.extend(_slice_group(group, thickness, empty))
+    return out
 
 
 def slice_cloud(points: np.ndarray, thickness: float, empty: str = "keep") -> tuple:
@@ -34,27 +120,7 @@ def slice_cloud(points: np.ndarray, thickness: float, empty: str = "keep") -> tu
     >>> [s.shape[0] for s in slice_cloud(pts, 0.04, empty="drop")]
     [1, 1, 1]
     """
-    P = points.T  # (3, n) rows: reductions along contiguous rows are fast
-    if not P.flags.c_contiguous:
-        P = np.ascontiguousarray(P)
-    lo = P.min(axis=1)
-    z = P[2] - lo[2] if lo[2] else P[2]
-    n_slices = int(np.floor(z.max() / thickness)) + 1
-    if n_slices > MAX_SLICES:
-        raise ValueError(
-            f"thickness {thickness!r} cuts a cloud of height {z.max():.4g} into "
-            f"{n_slices} slices (more than {MAX_SLICES}); is the cloud in metres?"
-        )
-    idx = np.floor(z / thickness).astype(np.int16)  # MAX_SLICES < 2**15
-    order = np.argsort(idx, kind="stable")  # a radix sort for 16-bit keys
-    xy = np.empty((P.shape[1], 2))
-    for k in range(2):
-        xy[:, k] = P[k, order] - lo[k] if lo[k] else P[k, order]
-    counts = np.bincount(idx, minlength=int(idx.max()) + 1)
-    if empty == "drop":
-        counts = counts[counts > 0]
-    xy.setflags(write=False)
-    return tuple(np.split(xy, np.cumsum(counts)[:-1]))
+    return _slice_group([points], thickness, empty)[0]
 
 
 class Slicer(RecordTransformer):
@@ -125,4 +191,4 @@ class _Slice:
         self.thickness, self.empty = thickness, empty
 
     def __call__(self, points: list) -> list:
-        return [slice_cloud(p, self.thickness, self.empty) for p in points]
+        return slice_clouds(points, self.thickness, self.empty)
