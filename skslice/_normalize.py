@@ -13,10 +13,10 @@ from ._parallel import chunked_map
 
 __all__ = ["ViewNormalizer", "normalize_cloud", "normalize_clouds"]
 
-
 #: Clouds are normalised in groups of about this many points, so that the
 #: temporaries of a group stay in the processor's cache.
 GROUP_POINTS = 1 << 15
+
 
 def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B`` for stacks of 3x3 matrices, element by element (the same bits at any position)."""
