@@ -1,28 +1,46 @@
-"""Benchmark of the descriptor core on 100 partial views of YCB meshes.
+"""Benchmark of the descriptor core on partial views of YCB meshes, and of library training.
 
-Run: ``PYTHONPATH=$PWD python benchmarks/bench_descriptor.py [--clouds 100]``
+Run: ``PYTHONPATH=$PWD python benchmarks/bench_descriptor.py [--clouds 100]
+[--baseline DIR] [--train]`` (under ``flock /tmp/skslice-heavy.lock`` on a shared machine).
 
-Times, on one core and in one run:
-* the exact closed-form diagrams against the gudhi reference (chain construction);
+On one core (one process, one BLAS/OpenMP thread), in one run:
+
+* per cloud of 5,000 points, batched: the four stages (ViewNormalizer, Slicer,
+  SlicePersistence, PersistenceImager) and the whole descriptor, best of
+  ``--repeat`` runs;
+* the exact closed-form diagrams against the gudhi reference (chain construction),
+  and whether they are bit-equal;
 * our persistence images against persim's ``PersistenceImager`` on the same grid
-  (pixel 1/64 m, ranges of whole pixels; the diagrams of the clouds);
-* the whole descriptor, ViewNormalizer -> PersistenceImager, per cloud.
+  (pixel 1/64 m, ranges of whole pixels), and the largest difference relative to
+  the image maximum;
+* whether each cloud's features are bit-identical alone, in the batch and in
+  chunks of 7;
+* with ``--train``: ``skslice train`` of the 25 bundled objects with the default
+  training configuration, ``--n-jobs 1``, in a fresh process: wall time, the time
+  spent in the four descriptor stages, and the peak resident memory of the process.
 
-Targets: exact >= 100x gudhi; images >= 10x persim; whole descriptor <= 2 ms per cloud.
-The YCB meshes are read from ``../shared/data/ycb`` (or ``$SKSLICE_SHARED_DATA/ycb``).
+``--baseline DIR`` measures the same with the skslice package found in ``DIR``
+(e.g. a git worktree of an older commit: ``git worktree add /tmp/base <commit>``),
+each in its own process, and prints the ratios. Targets: whole descriptor <= 0.3 ms
+and normalisation <= 0.15 ms per cloud; exact >= 150x gudhi; images >= 10x persim,
+equal to 1e-10 relative; training >= 1.3x faster than before with a peak resident
+memory <= 2 GB. The YCB meshes are read from ``../shared/data/ycb`` (or
+``$SKSLICE_SHARED_DATA/ycb``).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import os
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
-os.environ.setdefault("OMP_NUM_THREADS", "1")
-os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
-os.environ.setdefault("MKL_NUM_THREADS", "1")
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ[_var] = "1"
 
 import numpy as np  # noqa: E402
 
@@ -31,17 +49,11 @@ sys.path.insert(0, str(ROOT / "tests"))
 
 from _ycb import partial_view, plane_cut, sample_mesh, ycb_meshes  # noqa: E402
 
-from skslice import (  # noqa: E402
-    ObjectCloud,
-    PersistenceImager,
-    SlicePersistence,
-    Slicer,
-    ViewNormalizer,
-)
-from skslice._persistence import exact_diagrams, gudhi_diagram  # noqa: E402
+STAGES = ("normalise", "slice", "diagrams", "images")
 
 
-def make_clouds(n_clouds: int, n_points: int, seed: int) -> list[ObjectCloud]:
+def make_clouds(n_clouds: int, n_points: int, seed: int) -> list[np.ndarray]:
+    """Partial views (points, camera) of YCB meshes: half facing a camera, half cut by a plane."""
     meshes = ycb_meshes()
     if not meshes:
         sys.exit("YCB meshes not found (../shared/data/ycb); set SKSLICE_SHARED_DATA")
@@ -60,7 +72,7 @@ def make_clouds(n_clouds: int, n_points: int, seed: int) -> list[ObjectCloud]:
             cam = view.mean(axis=0) + [0.0, 0.0, -0.8]
         if view.shape[0] > n_points:
             view = view[rng.choice(view.shape[0], n_points, replace=False)]
-        clouds.append(ObjectCloud(view, camera=cam))
+        clouds.append((view, cam))
     return clouds
 
 
@@ -73,106 +85,194 @@ def best_of(func, repeat: int) -> float:
     return best
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--clouds", type=int, default=100)
-    ap.add_argument("--points", type=int, default=5000)
-    ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--repeat", type=int, default=5)
-    args = ap.parse_args()
+def stage_times(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
+    """Seconds per cloud of each stage and of the whole descriptor (the skslice imported)."""
+    from skslice import ObjectCloud, PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
 
-    clouds = make_clouds(args.clouds, args.points, args.seed)
-    n = len(clouds)
-    sizes = [c.n_points for c in clouds]
-    print(f"{n} partial clouds, {np.mean(sizes):.0f} points on average (min {min(sizes)})")
+    clouds = [ObjectCloud(p, camera=c) for p, c in make_clouds(n_clouds, n_points, seed)]
+    steps = [ViewNormalizer(), Slicer(), SlicePersistence(), PersistenceImager()]
+    data = [clouds]
+    for step in steps:
+        data.append(step.fit(data[-1]).transform(data[-1]))
+    out = {"points": float(np.mean([c.n_points for c in clouds])),
+           "slices": float(np.mean([len(c.diagrams) for c in data[3]]))}
+    for name, step, x in zip(STAGES, steps, data):
+        out[name] = best_of(lambda s=step, x=x: s.transform(x), repeat) / len(clouds)
 
-    normalizer, slicer = ViewNormalizer(), Slicer()
-    persistence, imager = SlicePersistence(), PersistenceImager()
-    sliced = slicer.transform(normalizer.transform(clouds))
+    def whole():
+        x = clouds
+        for step in steps:
+            x = step.transform(x)
+        return x
+
+    out["whole"] = best_of(whole, repeat) / len(clouds)
+    features = np.asarray(data[-1])
+    alone = np.vstack([np.asarray(whole_of(steps, [c])) for c in clouds])
+    chunks = np.vstack([np.asarray(whole_of(steps, clouds[a : a + 7]))
+                        for a in range(0, len(clouds), 7)])
+    out["bit_identical"] = bool(np.array_equal(alone, features)
+                                and np.array_equal(chunks, features))
+    return out
+
+
+def whole_of(steps, clouds):
+    for step in steps:
+        clouds = step.transform(clouds)
+    return clouds
+
+
+def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
+    """exact / gudhi and ours / persim on the clouds' slices and diagrams."""
+    import persim
+
+    from skslice import ObjectCloud, PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
+    from skslice._persistence import exact_diagrams, gudhi_diagram
+
+    clouds = [ObjectCloud(p, camera=c) for p, c in make_clouds(n_clouds, n_points, seed)]
+    sliced = Slicer().transform(ViewNormalizer().transform(clouds))
     per_cloud_slices = [c.slices for c in sliced]
-    n_slices = sum(len(s) for s in per_cloud_slices)
-    print(f"{n_slices} slices, {n_slices / n:.1f} per cloud")
-
-    # -- diagrams: exact against gudhi ------------------------------------------------
-    w = float(persistence.column_width)
-    t_exact = best_of(lambda: exact_diagrams(per_cloud_slices, w), args.repeat)
+    w = float(SlicePersistence().column_width)
+    t_exact = best_of(lambda: exact_diagrams(per_cloud_slices, w), repeat)
     t0 = time.perf_counter()
     ref = [tuple(gudhi_diagram(s, w) for s in slices) for slices in per_cloud_slices]
     t_gudhi = time.perf_counter() - t0
     ex = exact_diagrams(per_cloud_slices, w)
     same = all(np.array_equal(a, b) for da, db in zip(ex, ref) for a, b in zip(da, db))
-    print(
-        f"diagrams: exact {1e3 * t_exact / n:.4f} ms/cloud, gudhi {1e3 * t_gudhi / n:.2f} "
-        f"ms/cloud, ratio {t_gudhi / t_exact:.0f}x (target >= 100x); bit-equal: {same}"
-    )
-
-    # -- images: ours against persim on the same grid ---------------------------------
-    import persim
 
     pix = 1 / 64
     br, pr = (0.0, 20 * pix), (0.0, 20 * pix)  # 0.3125 m, whole pixels
-    bw = float(imager.bandwidth)
-    flat = [d for dgms in ex for d in dgms]
+    bw = float(PersistenceImager().bandwidth)
     ours = PersistenceImager(pixel_size=pix, birth_range=br, persistence_range=pr, bandwidth=bw)
     ours.fit(ex)
-    t_ours = best_of(lambda: ours.transform(ex), args.repeat)
+    t_ours = best_of(lambda: ours.transform(ex), repeat)
     pim = persim.PersistenceImager(
-        birth_range=br,
-        pers_range=pr,
-        pixel_size=pix,
+        birth_range=br, pers_range=pr, pixel_size=pix,
         kernel_params={"sigma": [[bw**2, 0.0], [0.0, bw**2]]},
     )
+    flat = [d for dgms in ex for d in dgms]
     t0 = time.perf_counter()
     ref_img = [pim.transform([d])[0] if d.shape[0] else np.zeros(pim.resolution) for d in flat]
     t_persim = time.perf_counter() - t0
     X = np.asarray(ours.transform(ex))
     npix = int(np.prod(ours.image_shape_))
-    k = ours.n_slices_
     err, at = 0.0, 0
     for i, dgms in enumerate(ex):
         for j in range(len(dgms)):
-            got = X[i, j * npix : (j + 1) * npix]
-            want = ref_img[at].ravel()
+            got, want = X[i, j * npix : (j + 1) * npix], ref_img[at].ravel()
             at += 1
             err = max(err, np.abs(got - want).max() / max(np.abs(want).max(), 1e-300))
-    assert k >= max(len(d) for d in ex)
-    print(
-        f"images: ours {1e3 * t_ours / n:.3f} ms/cloud, persim {1e3 * t_persim / n:.2f} "
-        f"ms/cloud, ratio {t_persim / t_ours:.0f}x (target >= 10x); "
-        f"max error relative to image max {err:.1e}"
-    )
+    n = len(clouds)
+    return {"exact": t_exact / n, "gudhi": t_gudhi / n, "bit_equal": bool(same),
+            "ours": t_ours / n, "persim": t_persim / n, "image_error": float(err)}
 
-    # -- the whole descriptor, one core -----------------------------------------------
-    imager.fit(persistence.transform(sliced))
 
-    def whole():
-        return imager.transform(
-            persistence.transform(slicer.transform(normalizer.transform(clouds)))
+TRAIN_CHILD = r"""
+import json, resource, sys, time
+sys.path.insert(0, sys.argv[1])
+import skslice
+from skslice import PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
+from skslice.cli import main
+spent = [0.0]
+def timed(f):
+    def g(self, X, *args, **kwargs):
+        t = time.perf_counter()
+        try:
+            return f(self, X, *args, **kwargs)
+        finally:
+            spent[0] += time.perf_counter() - t
+    return g
+for cls in (ViewNormalizer, Slicer, SlicePersistence, PersistenceImager):
+    cls.transform = timed(cls.transform)
+t0 = time.perf_counter()
+rc = main(["train", "--n-jobs", "1", "--quiet", "--out", sys.argv[2]])
+print(json.dumps({"rc": rc, "seconds": time.perf_counter() - t0, "descriptor_seconds": spent[0],
+                  "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+                  "package": skslice.__file__}))
+"""
+
+
+def train_25(src: Path) -> dict:
+    """``skslice train`` of the 25 bundled objects on one core, with the skslice of ``src``."""
+    with tempfile.TemporaryDirectory() as tmp:
+        run = subprocess.run(
+            [sys.executable, "-c", TRAIN_CHILD, str(src), str(Path(tmp) / "lib.joblib")],
+            capture_output=True, text=True, check=False,
         )
+    if run.returncode != 0:
+        sys.exit(f"training with {src} failed:\n{run.stderr[-3000:]}")
+    return json.loads(run.stdout.strip().splitlines()[-1])
 
-    stages = {}
 
-    def staged():
-        t = time.perf_counter()
-        a = normalizer.transform(clouds)
-        stages["normalise"] = min(stages.get("normalise", np.inf), time.perf_counter() - t)
-        t = time.perf_counter()
-        b = slicer.transform(a)
-        stages["slice"] = min(stages.get("slice", np.inf), time.perf_counter() - t)
-        t = time.perf_counter()
-        c = persistence.transform(b)
-        stages["diagrams"] = min(stages.get("diagrams", np.inf), time.perf_counter() - t)
-        t = time.perf_counter()
-        imager.transform(c)
-        stages["images"] = min(stages.get("images", np.inf), time.perf_counter() - t)
+def in_process(src: Path, what: str, args) -> dict:
+    """Run one measurement in a fresh process importing skslice from ``src``."""
+    cmd = [sys.executable, __file__, "--child", what, "--src", str(src),
+           "--clouds", str(args.clouds), "--points", str(args.points),
+           "--seed", str(args.seed), "--repeat", str(args.repeat)]
+    run = subprocess.run(cmd, capture_output=True, text=True, check=False)
+    if run.returncode != 0:
+        sys.exit(f"{what} with {src} failed:\n{run.stderr[-3000:]}")
+    return json.loads(run.stdout.strip().splitlines()[-1])
 
-    t_whole = best_of(whole, args.repeat)
-    best_of(staged, args.repeat)
-    parts = ", ".join(f"{k} {1e3 * v / n:.3f}" for k, v in stages.items())
-    print(
-        f"whole descriptor: {1e3 * t_whole / n:.3f} ms/cloud (target <= 2 ms); "
-        f"per stage ms/cloud: {parts}"
-    )
+
+def _ms(seconds: float) -> str:
+    return f"{1e3 * seconds:.3f}"
+
+
+def report(args) -> None:
+    trees = {"now": ROOT}
+    if args.baseline:
+        trees = {"before": Path(args.baseline).resolve(), "now": ROOT}
+    stages = {k: in_process(src, "stages", args) for k, src in trees.items()}
+    now = stages["now"]
+    print(f"{args.clouds} partial YCB clouds of {now['points']:.0f} points on average, "
+          f"{now['slices']:.1f} slices per cloud; one core; ms per cloud (best of {args.repeat})")
+    print(f"{'':10}" + "".join(f"{k:>12}" for k in (*STAGES, "whole")))
+    for k, s in stages.items():
+        print(f"{k:10}" + "".join(f"{_ms(s[n]):>12}" for n in (*STAGES, "whole"))
+              + f"   features bit-identical alone/batch/chunks: {s['bit_identical']}")
+    if "before" in stages:
+        b = stages["before"]
+        print(f"{'ratio':10}" + "".join(f"{b[n] / now[n]:>11.1f}x" for n in (*STAGES, "whole")))
+    print("targets: whole <= 0.300, normalise <= 0.150 ms per cloud")
+
+    for k, src in trees.items():
+        r = in_process(src, "ratios", args)
+        print(f"{k}: diagrams exact {_ms(r['exact'])} ms/cloud, gudhi {_ms(r['gudhi'])}: "
+              f"{r['gudhi'] / r['exact']:.0f}x (target >= 150x), bit-equal {r['bit_equal']}; "
+              f"images ours {_ms(r['ours'])}, persim {_ms(r['persim'])}: "
+              f"{r['persim'] / r['ours']:.1f}x (target >= 10x), "
+              f"max error relative to image max {r['image_error']:.1e} (target <= 1e-10)")
+
+    if args.train:
+        runs = {k: train_25(src) for k, src in trees.items()}
+        for k, r in runs.items():
+            print(f"{k}: training the 25-object library (skslice train, --n-jobs 1): "
+                  f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
+                  f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)")
+        if "before" in runs:
+            b, n = runs["before"], runs["now"]
+            print(f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
+                  f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
+                  f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--clouds", type=int, default=100)
+    ap.add_argument("--points", type=int, default=5000)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--baseline", metavar="DIR", help="a source tree to compare with")
+    ap.add_argument("--train", action="store_true", help="also train the 25-object library")
+    ap.add_argument("--child", choices=("stages", "ratios"), help=argparse.SUPPRESS)
+    ap.add_argument("--src", help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.child:
+        sys.path.insert(0, args.src)
+        func = stage_times if args.child == "stages" else diagram_and_image_ratios
+        print(json.dumps(func(args.clouds, args.points, args.seed, args.repeat)))
+    else:
+        report(args)
 
 
 if __name__ == "__main__":

@@ -14,7 +14,7 @@ from ._images import PersistenceImager
 from ._library import ObjectUnityLibrary, default_estimator, published_estimator
 from ._noise import DepthNoise
 from ._normalize import ViewNormalizer
-from ._parallel import transform_in_chunks
+from ._parallel import fit_in_chunks, transform_in_chunks
 from ._persistence import SliceDiagrams, SlicePersistence
 from ._pipeline import slicing_pipeline
 from ._render import render_view, viewpoint_grid
@@ -38,6 +38,7 @@ __all__ = [
     "__version__",
     "candidate_view_sets",
     "default_estimator",
+    "fit_in_chunks",
     "geometric_view_set",
     "published_estimator",
     "render_view",

@@ -6,7 +6,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
-__all__ = ["DescriptorBatch"]
+__all__ = ["DeferredDescriptorBatch", "DescriptorBatch", "DiagramBatch"]
+
+#: Samples whose images a deferred batch makes at a time.
+ROW_CHUNK = 256
 
 
 class DescriptorBatch:
@@ -73,7 +76,7 @@ class DescriptorBatch:
             raise ValueError(
                 f"{features.shape[1]} features are not a whole number of {self.image_shape} images"
             )
-        self.features = features
+        self._features = features
         self.n_observed_slices = np.asarray(n_observed_slices, dtype=np.int64).reshape(n)
         if occluded is None:
             occluded = [None] * n
@@ -119,6 +122,11 @@ class DescriptorBatch:
 
     # -- array behaviour ------------------------------------------------------
     @property
+    def features(self) -> np.ndarray:
+        """The (n_samples, n_slices * slice_size) feature matrix."""
+        return self._features
+
+    @property
     def slice_size(self) -> int:
         """Features per slice: the pixels of one persistence image."""
         return int(np.prod(self.image_shape))
@@ -126,12 +134,12 @@ class DescriptorBatch:
     @property
     def n_slices(self) -> int:
         """Slices per sample (``K``)."""
-        return self.features.shape[1] // self.slice_size
+        return self.shape[1] // self.slice_size
 
     @property
     def shape(self) -> tuple:
         """``(n_samples, n_features)``, as for the feature array."""
-        return self.features.shape
+        return self._features.shape
 
     @property
     def ndim(self) -> int:
@@ -144,7 +152,7 @@ class DescriptorBatch:
         return self.features.dtype
 
     def __len__(self) -> int:
-        return self.features.shape[0]
+        return self.shape[0]
 
     def __array__(self, dtype=None, copy=None):
         if copy:
@@ -162,7 +170,7 @@ class DescriptorBatch:
         idx = np.arange(len(self))[key]
         new = object.__new__(DescriptorBatch)
         new.image_shape = self.image_shape
-        new.features = self.features[idx]
+        new._features = self.features[idx]
         for name in ("n_observed_slices", "occluded", "view_sets", "face_areas", "viewed_face"):
             setattr(new, name, getattr(self, name)[idx])
         return new
@@ -171,8 +179,215 @@ class DescriptorBatch:
         """The features of the first ``k`` slices (padded slices included)."""
         return self.features[:, : k * self.slice_size]
 
+    def row_chunks(self, size: int | None = None):
+        """The feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        size = ROW_CHUNK if size is None else size
+        for a in range(0, len(self), size):
+            b = min(len(self), a + size)
+            yield a, b, self.features[a:b]
+
+    def slice_images(self, cells: np.ndarray) -> np.ndarray:
+        """The images of the (sample, slice) cells ``sample * n_slices + slice``, one per row."""
+        return self.features.reshape(-1, self.slice_size)[cells]
+
     def __repr__(self) -> str:
         return (
             f"DescriptorBatch(n_samples={len(self)}, n_slices={self.n_slices}, "
             f"image_shape={self.image_shape})"
         )
+
+
+def _object_array(values) -> np.ndarray:
+    out = np.empty(len(values), dtype=object)
+    out[:] = list(values)
+    return out
+
+
+class DiagramBatch:
+    """The per-slice diagrams of many views in flat arrays, and what the library needs of each.
+
+    The descriptor of a view before its images: all diagram points of all
+    slices of all views in one ``(n_points, 2)`` array, the number of points of
+    each slice, the number of slices of each view, and each view's occlusion
+    flag, view sets, face areas and viewed face. A few hundred bytes per view
+    instead of the cloud, its slices and its images.
+
+    Parameters
+    ----------
+    points : ndarray of shape (n_points, 2)
+        (birth, death) points, slice after slice, view after view.
+    slice_sizes : ndarray of int of shape (n_total_slices,)
+        Points of each slice.
+    n_slices : ndarray of int of shape (n_views,)
+        Slices of each view.
+    occluded, view_sets, face_areas, viewed_face
+        Per view, as in :class:`DescriptorBatch`.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._descriptor import DiagramBatch
+    >>> from skslice._persistence import SliceDiagrams
+    >>> views = [SliceDiagrams((), (np.array([[0.01, 0.03]]), np.empty((0, 2))))]
+    >>> batch = DiagramBatch.from_records(views)
+    >>> len(batch), batch.n_slices.tolist(), [d.shape for d in batch.diagrams(0, 1)[0]]
+    (1, [2], [(1, 2), (0, 2)])
+    """
+
+    def __init__(self, points, slice_sizes, n_slices, occluded, view_sets, face_areas,
+                 viewed_face):
+        self.points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        self.slice_sizes = np.asarray(slice_sizes, dtype=np.int64)
+        self.n_slices = np.asarray(n_slices, dtype=np.int64)
+        self.occluded = _object_array(occluded)
+        self.view_sets = _object_array(view_sets)
+        self.face_areas = np.asarray(face_areas, dtype=np.float64).reshape(-1, 3)
+        self.viewed_face = np.asarray(viewed_face, dtype=np.int64)
+        self._first_slice = np.concatenate(([0], np.cumsum(self.n_slices)))
+        self._first_point = np.concatenate(([0], np.cumsum(self.slice_sizes)))
+
+    @classmethod
+    def from_records(cls, records: list) -> DiagramBatch:
+        """The diagrams and view information of records with a ``diagrams`` attribute."""
+        batch = DescriptorBatch.from_records(np.zeros((len(records), 1)), records,
+                                             [len(r.diagrams) for r in records], (1,))
+        flat = [d for r in records for d in r.diagrams]
+        points = np.concatenate(flat) if flat else np.empty((0, 2))
+        sizes = np.fromiter((d.shape[0] for d in flat), dtype=np.int64, count=len(flat))
+        return cls(points, sizes, batch.n_observed_slices, batch.occluded, batch.view_sets,
+                   batch.face_areas, batch.viewed_face)
+
+    @classmethod
+    def concatenate(cls, parts: list) -> DiagramBatch:
+        """One batch of the views of ``parts``, in order."""
+        return cls(
+            np.concatenate([p.points for p in parts]),
+            np.concatenate([p.slice_sizes for p in parts]),
+            np.concatenate([p.n_slices for p in parts]),
+            np.concatenate([p.occluded for p in parts]),
+            np.concatenate([p.view_sets for p in parts]),
+            np.concatenate([p.face_areas for p in parts]),
+            np.concatenate([p.viewed_face for p in parts]),
+        )
+
+    def __len__(self) -> int:
+        return self.n_slices.size
+
+    def diagrams(self, start: int, stop: int) -> list[tuple]:
+        """The diagrams of views ``start`` to ``stop`` (excluded), one tuple per view."""
+        s0, s1 = self._first_slice[start], self._first_slice[stop]
+        p0, p1 = self._first_point[s0], self._first_point[s1]
+        flat = np.split(self.points[p0:p1], np.cumsum(self.slice_sizes[s0:s1])[:-1])
+        if s1 == s0:
+            flat = []
+        out, at = [], 0
+        for k in self.n_slices[start:stop].tolist():
+            out.append(tuple(flat[at : at + k]))
+            at += k
+        return out
+
+    def take(self, idx) -> DiagramBatch:
+        """The views ``idx`` (integer indices), in that order."""
+        idx = np.asarray(idx, dtype=np.int64)
+        per_view = [np.arange(self._first_slice[i], self._first_slice[i + 1]) for i in idx]
+        slices = np.concatenate(per_view) if per_view else np.empty(0, dtype=np.int64)
+        pts = [self.points[self._first_point[s] : self._first_point[s + 1]] for s in slices]
+        return DiagramBatch(
+            np.concatenate(pts) if pts else np.empty((0, 2)), self.slice_sizes[slices],
+            self.n_slices[idx], self.occluded[idx], self.view_sets[idx], self.face_areas[idx],
+            self.viewed_face[idx],
+        )
+
+
+class DeferredDescriptorBatch(DescriptorBatch):
+    """A descriptor batch that keeps the diagrams and makes the images when they are read.
+
+    It behaves as the :class:`DescriptorBatch` of the same diagrams (same
+    features, bit for bit), but holds only a :class:`DiagramBatch`: the
+    feature rows are computed chunk by chunk (:meth:`row_chunks`,
+    :meth:`slice_images`) and the whole matrix only when :attr:`features` is
+    read. Made by :meth:`PersistenceImager.transform_deferred`.
+
+    Parameters
+    ----------
+    diagrams : DiagramBatch
+        The diagrams and view information.
+    images : callable
+        ``images(list of per-view diagram tuples) -> (n_views, n_features) array``.
+    n_features : int
+        Features per view.
+    image_shape : tuple of int
+        Pixels of one slice image.
+    """
+
+    def __init__(self, diagrams: DiagramBatch, images, n_features: int, image_shape: tuple):
+        self.diagrams = diagrams
+        self.images = images
+        self.image_shape = tuple(int(v) for v in image_shape)
+        self._shape = (len(diagrams), int(n_features))
+        self._features = None
+        self.n_observed_slices = diagrams.n_slices
+        self.occluded = diagrams.occluded
+        self.view_sets = diagrams.view_sets
+        self.face_areas = diagrams.face_areas
+        self.viewed_face = diagrams.viewed_face
+
+    @property
+    def shape(self) -> tuple:
+        """``(n_samples, n_features)``, as for the feature array."""
+        return self._shape
+
+    def _rows(self, start: int, stop: int) -> np.ndarray:
+        return self.images(self.diagrams.diagrams(start, stop))
+
+    @property
+    def features(self) -> np.ndarray:
+        """The whole feature matrix, computed (once) when first read."""
+        if self._features is None:
+            out = np.empty(self._shape)
+            for a, b, rows in self.row_chunks():
+                out[a:b] = rows
+            self._features = out
+        return self._features
+
+    def row_chunks(self, size: int | None = None):
+        """The feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        if self._features is not None:
+            yield from super().row_chunks(size)
+            return
+        size = ROW_CHUNK if size is None else size
+        for a in range(0, len(self), size):
+            b = min(len(self), a + size)
+            yield a, b, self._rows(a, b)
+
+    def slice_images(self, cells: np.ndarray) -> np.ndarray:
+        """The images of the (sample, slice) cells ``sample * n_slices + slice``, one per row."""
+        if self._features is not None:
+            return super().slice_images(cells)
+        cells = np.asarray(cells, dtype=np.int64)
+        K, S = self.n_slices, self.slice_size
+        out = np.empty((cells.size, S))
+        samples = cells // K
+        for a, b, rows in self.row_chunks():
+            sel = np.flatnonzero((samples >= a) & (samples < b))
+            if sel.size:
+                out[sel] = rows.reshape(-1, S)[cells[sel] - a * K]
+        return out
+
+    def __getitem__(self, key) -> DeferredDescriptorBatch:
+        if isinstance(key, tuple):
+            if len(key) == 2 and key[1] is Ellipsis:
+                key = key[0]
+            else:
+                raise IndexError("a DescriptorBatch is indexed by samples only")
+        if isinstance(key, (int, np.integer)):
+            key = [int(key)]
+        idx = np.arange(len(self))[key]
+        new = DeferredDescriptorBatch(self.diagrams.take(idx), self.images, self._shape[1],
+                                      self.image_shape)
+        if self._features is not None:
+            new._features = self._features[idx]
+        return new
+
+    def __repr__(self) -> str:
+        return super().__repr__().replace("DescriptorBatch(", "DeferredDescriptorBatch(", 1)

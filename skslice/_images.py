@@ -12,7 +12,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from ._base import RecordTransformer
 from ._cloud import _as_2col_tuple, check_batch
-from ._descriptor import DescriptorBatch
+from ._descriptor import DeferredDescriptorBatch, DescriptorBatch, DiagramBatch
 from ._parallel import chunked_map
 
 __all__ = ["PersistenceImager", "pixel_edges"]
@@ -265,12 +265,11 @@ class PersistenceImager(RecordTransformer):
         self : PersistenceImager
         """
         b, p = self._grid()
-        items = self._diagrams(X)
-        self.n_slices_ = (
-            int(self.n_slices)
-            if self.n_slices is not None
-            else max(1, max(len(d) for _, d in items))
-        )
+        if isinstance(X, DiagramBatch):
+            counts = X.n_slices.tolist()
+        else:
+            counts = [len(d) for _, d in self._diagrams(X)]
+        self.n_slices_ = int(self.n_slices) if self.n_slices is not None else max([1, *counts])
         self.image_shape_ = (b.size - 1, p.size - 1)
         return self
 
@@ -290,17 +289,72 @@ class PersistenceImager(RecordTransformer):
             count and view information.
         """
         check_is_fitted(self)
-        b_edges, p_edges = self._grid()
+        work = self._worker()
+        if isinstance(X, DiagramBatch):
+            lazy = self.transform_deferred(X)
+            return DescriptorBatch(lazy.features, X.n_slices, self.image_shape_, X.occluded,
+                                   X.view_sets, X.face_areas, X.viewed_face)
         items = self._diagrams(X)
-        weight = _WEIGHTS[self.weight] if isinstance(self.weight, str) else self.weight
-        work = _Images(
-            b_edges, p_edges, float(self.bandwidth), weight, self.n_slices_, float(self.pad_value)
-        )
         rows = chunked_map(work, [d for _, d in items], self.n_jobs)
         features = np.vstack(rows) if rows else np.empty((0, 0))
         return DescriptorBatch.from_records(
             features, [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
         )
+
+
+    def _worker(self) -> _Images:
+        b_edges, p_edges = self._grid()
+        weight = _WEIGHTS[self.weight] if isinstance(self.weight, str) else self.weight
+        return _Images(
+            b_edges, p_edges, float(self.bandwidth), weight, self.n_slices_, float(self.pad_value)
+        )
+
+    def transform_deferred(self, X) -> DeferredDescriptorBatch:
+        """The descriptors of ``X`` as a batch that makes its images when they are read.
+
+        Equal to :meth:`transform` (feature for feature, bit for bit), but only
+        the diagrams are kept: the images are computed chunk by chunk when the
+        batch is read, which is how a library is trained on many views
+        without holding all their images (:class:`ObjectUnityLibrary` reads a
+        deferred batch in chunks).
+
+        Parameters
+        ----------
+        X : DiagramBatch, or list of records with a ``diagrams`` attribute
+            The diagrams of each view.
+
+        Returns
+        -------
+        batch : DeferredDescriptorBatch
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skslice import PersistenceImager
+        >>> dgms = [[np.array([[0.05, 0.15]])], [np.array([[0.05, 0.1]]), np.empty((0, 2))]]
+        >>> imager = PersistenceImager().fit(dgms)
+        >>> lazy = imager.transform_deferred(dgms)
+        >>> lazy.shape, bool(np.array_equal(np.asarray(lazy), np.asarray(imager.transform(dgms))))
+        ((2, 1800), True)
+        """
+        check_is_fitted(self)
+        if not isinstance(X, DiagramBatch):
+            items = self._diagrams(X)
+            X = DiagramBatch.from_records([_Record(rec, d) for rec, d in items])
+        npix = int(np.prod(self.image_shape_))
+        return DeferredDescriptorBatch(X, self._worker().matrix, self.n_slices_ * npix,
+                                       self.image_shape_)
+
+
+class _Record:
+    """A record's view information with its (validated) diagrams."""
+
+    def __init__(self, record, diagrams: tuple):
+        self.diagrams = diagrams
+        for name in ("occluded", "view_sets", "face_areas", "viewed_face"):
+            setattr(self, name, getattr(record, name, None))
+        if self.view_sets is None:
+            self.view_sets = ()
 
 
 class _Images:
@@ -310,6 +364,10 @@ class _Images:
         self.n_slices, self.pad_value = n_slices, pad_value
 
     def __call__(self, per_cloud: list) -> list:
+        return list(self.matrix(per_cloud))
+
+    def matrix(self, per_cloud: list) -> np.ndarray:
+        """The (n_clouds, n_slices * n_pixels) features of the clouds' diagrams."""
         k = self.n_slices
         npix = (self.b_edges.size - 1) * (self.p_edges.size - 1)
         flat, slots = [], []
@@ -321,4 +379,4 @@ class _Images:
         if flat:
             imgs = images_of(flat, self.b_edges, self.p_edges, self.bandwidth, self.weight)
             feats[np.asarray(slots)] = imgs.reshape(len(flat), npix)
-        return list(feats.reshape(len(per_cloud), k * npix))
+        return feats.reshape(len(per_cloud), k * npix)

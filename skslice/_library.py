@@ -24,9 +24,14 @@ from sklearn.preprocessing import StandardScaler
 from sklearn.svm import SVC
 from sklearn.utils._param_validation import HasMethods, Interval, StrOptions
 from sklearn.utils.multiclass import check_classification_targets
-from sklearn.utils.validation import check_is_fitted, validate_data
+from sklearn.utils.validation import (
+    check_consistent_length,
+    check_is_fitted,
+    column_or_1d,
+    validate_data,
+)
 
-from ._descriptor import DescriptorBatch
+from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
 from ._view_sets import candidate_view_sets
 
 __all__ = [
@@ -315,6 +320,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 "PersistenceImager (see slicing_pipeline)"
             )
         batch = X if isinstance(X, DescriptorBatch) else None
+        if isinstance(batch, DeferredDescriptorBatch) and reset:
+            # images made when read: validate the labels and the width without them
+            y = column_or_1d(y, warn=True)
+            check_consistent_length(batch, y)
+            self.n_features_in_ = batch.shape[1]
+            return batch, y
         data = batch.features if batch is not None else X
         if reset:
             A, y = validate_data(self, data, y, dtype=np.float64)
@@ -405,7 +416,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if rows.size > self.max_pca_samples:
             rows = rows[np.linspace(0, rows.size - 1, self.max_pca_samples).astype(np.int64)]
         n_comp = min(int(self.slice_components), S, rows.size)
-        images = batch.features.reshape(-1, S)[rows]
+        images = batch.slice_images(rows)
         return PCA(n_components=n_comp, svd_solver="auto", random_state=0).fit(images)
 
     def _reduce(self, batch: DescriptorBatch) -> tuple[np.ndarray, int]:
@@ -413,8 +424,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         and the number of features per slice."""
         if self.slice_pca_ is None:
             return batch.features, batch.slice_size
-        reduced = _project(self.slice_pca_, batch.features.reshape(-1, batch.slice_size))
-        return reduced.reshape(len(batch), -1), reduced.shape[1]
+        # chunk by chunk (a row's projection does not depend on the others): a
+        # deferred batch never holds all its images
+        S, width = batch.slice_size, self.slice_pca_.n_components_
+        reduced = np.empty((len(batch), batch.n_slices * width))
+        for a, b, rows in batch.row_chunks():
+            reduced[a:b] = _project(self.slice_pca_, rows.reshape(-1, S)).reshape(b - a, -1)
+        return reduced, width
 
     # -- predict ------------------------------------------------------------------
     def _plan(self, batch: DescriptorBatch) -> list[list[tuple]]:

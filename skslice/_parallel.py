@@ -3,15 +3,16 @@
 from __future__ import annotations
 
 import copy
+import itertools
 import numbers
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
 import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 from sklearn.utils.validation import check_is_fitted
 
-__all__ = ["chunked_map", "parallel_workers", "transform_in_chunks"]
+__all__ = ["chunked_map", "fit_in_chunks", "parallel_workers", "transform_in_chunks"]
 
 
 def parallel_workers(n_jobs: int | None) -> int:
@@ -102,10 +103,24 @@ class _Apply:
         return getattr(self.estimator, self.method)(chunk)
 
 
+class _Diagrams:
+    """A chunk task: the diagram steps of a pipeline, and only the diagrams back."""
+
+    def __init__(self, featurizer):
+        self.featurizer = featurizer
+
+    def __call__(self, chunk: list):
+        from ._descriptor import DiagramBatch
+
+        return DiagramBatch.from_records(self.featurizer.transform(chunk))
+
+
 def _concatenate(parts: list):
-    from ._descriptor import DescriptorBatch
+    from ._descriptor import DescriptorBatch, DiagramBatch
 
     first = parts[0]
+    if all(isinstance(p, DiagramBatch) for p in parts):
+        return DiagramBatch.concatenate(parts)
     if all(isinstance(p, DescriptorBatch) for p in parts):
         return DescriptorBatch(
             np.vstack([p.features for p in parts]),
@@ -186,10 +201,7 @@ def transform_in_chunks(
     if isinstance(min_chunk, bool) or not isinstance(min_chunk, numbers.Integral) or min_chunk < 1:
         raise ValueError(f"min_chunk must be a positive integer, got {min_chunk!r}")
     check_is_fitted(estimator)
-    single = copy.deepcopy(estimator)
-    keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
-    single.set_params(**dict.fromkeys(keys, 1))
-    func = _Apply(single, method)
+    func = _Apply(_single_threaded(estimator), method)
     items = list(X)
     workers = parallel_workers(n_jobs)
     if workers == 0 or len(items) < 2 * min_chunk:
@@ -199,3 +211,94 @@ def transform_in_chunks(
         for a, b in _bounds(len(items), workers, min_chunk)
     )
     return _concatenate(parts)
+
+
+def _single_threaded(estimator):
+    """A copy of ``estimator`` with every ``n_jobs`` parameter set to 1."""
+    single = copy.deepcopy(estimator)
+    keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
+    return single.set_params(**dict.fromkeys(keys, 1))
+
+
+def _chunks(items: Iterable, size: int):
+    it = iter(items)
+    while chunk := list(itertools.islice(it, size)):
+        yield chunk
+
+
+def fit_in_chunks(pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256):
+    """Fit a :func:`~skslice.slicing_pipeline` on many clouds without holding their descriptors.
+
+    The clouds are turned into diagrams chunk by chunk (normalise, slice,
+    diagrams: in this process or on joblib/Dask workers, as
+    :func:`transform_in_chunks`) and only the diagrams and what the library
+    needs of each view are kept; the clouds of a chunk are dropped once
+    described (``X`` may be an iterator that makes them). The images are made
+    when the library reads them, chunk by chunk
+    (:meth:`~skslice.PersistenceImager.transform_deferred`). The fitted
+    pipeline is the same, bit for bit, as ``pipeline.fit(X, y)``; memory grows
+    with the number of views by a few hundred bytes per view instead of the
+    clouds, their slices and their images.
+
+    Parameters
+    ----------
+    pipeline : Pipeline
+        A slicing pipeline (steps ``normalize``, ``slice``, ``persistence``,
+        ``image``, ``library``); fitted in place.
+    X : iterable of ObjectCloud
+        The training views (a list, or an iterator consumed once).
+    y : array-like of shape (n_samples,)
+        Their labels.
+    n_jobs : int, default=None
+        Workers for the diagrams, as :func:`parallel_workers` (the Dask
+        backend under ``joblib.parallel_config(backend="dask")``); the
+        library's own ``n_jobs`` is its parameter.
+    chunk_size : int, default=256
+        Views described together (one task on a worker).
+
+    Returns
+    -------
+    pipeline : Pipeline
+        The fitted ``pipeline``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> import open3d as o3d
+    >>> from skslice import fit_in_chunks, slicing_pipeline
+    >>> from skslice.datasets import make_training_views
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.1, 0.1, 0.2),
+    ...           "slab": o3d.geometry.TriangleMesh.create_box(0.2, 0.1, 0.05)}
+    >>> X, y = make_training_views(meshes, azimuth_step=90, elevation_step=80, progress=False)
+    >>> pipe = fit_in_chunks(slicing_pipeline(library__view_sets=None), X, y, chunk_size=10)
+    >>> ref = slicing_pipeline(library__view_sets=None).fit(X, y)
+    >>> bool(np.array_equal(pipe.predict_proba(X), ref.predict_proba(X)))
+    True
+    """
+    if isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) \
+            or chunk_size < 1:
+        raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
+    names = [name for name, _ in pipeline.steps]
+    if names[-2:] != ["image", "library"] or len(names) != 5:
+        raise ValueError(
+            f"fit_in_chunks needs a slicing_pipeline (normalize, slice, persistence, image, "
+            f"library), got steps {names}"
+        )
+    featurizer = pipeline[:3]
+    for _, step in featurizer.steps:
+        step.fit(None)
+    func = _Diagrams(_single_threaded(featurizer))
+    workers = parallel_workers(n_jobs)
+    if workers == 0:
+        parts = [func(chunk) for chunk in _chunks(X, chunk_size)]
+    else:
+        tasks = (delayed(_run)(func, _Chunk(chunk)) for chunk in _chunks(X, chunk_size))
+        parts = list(Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")(tasks))
+    if not parts:
+        raise ValueError("X is empty: expected at least one training view")
+    diagrams = _concatenate(parts)
+    del parts
+    imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
+    imager.fit(diagrams)
+    library.fit(imager.transform_deferred(diagrams), y)
+    return pipeline
