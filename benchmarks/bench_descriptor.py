@@ -171,31 +171,39 @@ import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
 import skslice
 from skslice import PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
+from skslice import _images
 from skslice.cli import main
-spent = [0.0]
+spent, depth = [0.0], [0]
 def timed(f):
-    def g(self, X, *args, **kwargs):
+    # time in the descriptor stages; images made while a library reads them included
+    def g(*args, **kwargs):
+        depth[0] += 1
         t = time.perf_counter()
         try:
-            return f(self, X, *args, **kwargs)
+            return f(*args, **kwargs)
         finally:
-            spent[0] += time.perf_counter() - t
+            depth[0] -= 1
+            if depth[0] == 0:
+                spent[0] += time.perf_counter() - t
     return g
 for cls in (ViewNormalizer, Slicer, SlicePersistence, PersistenceImager):
     cls.transform = timed(cls.transform)
+if hasattr(_images._Images, "matrix"):
+    _images._Images.matrix = timed(_images._Images.matrix)
 t0 = time.perf_counter()
-rc = main(["train", "--n-jobs", "1", "--quiet", "--out", sys.argv[2]])
+rc = main(["train", "--n-jobs", "1", "--quiet", "--out", sys.argv[2], *sys.argv[3:]])
 print(json.dumps({"rc": rc, "seconds": time.perf_counter() - t0, "descriptor_seconds": spent[0],
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "package": skslice.__file__}))
 """
 
 
-def train_25(src: Path) -> dict:
+def train_25(src: Path, objects: list | None = None) -> dict:
     """``skslice train`` of the 25 bundled objects on one core, with the skslice of ``src``."""
+    extra = ["--objects", *objects] if objects else []
     with tempfile.TemporaryDirectory() as tmp:
         run = subprocess.run(
-            [sys.executable, "-c", TRAIN_CHILD, str(src), str(Path(tmp) / "lib.joblib")],
+            [sys.executable, "-c", TRAIN_CHILD, str(src), str(Path(tmp) / "lib.joblib"), *extra],
             capture_output=True, text=True, check=False,
         )
     if run.returncode != 0:
@@ -222,6 +230,13 @@ def report(args) -> None:
     trees = {"now": ROOT}
     if args.baseline:
         trees = {"before": Path(args.baseline).resolve(), "now": ROOT}
+    if not args.skip_stages:
+        report_stages(trees, args)
+    if args.train:
+        report_training(trees, args)
+
+
+def report_stages(trees: dict, args) -> None:
     stages = {k: in_process(src, "stages", args) for k, src in trees.items()}
     now = stages["now"]
     print(f"{args.clouds} partial YCB clouds of {now['points']:.0f} points on average, "
@@ -243,17 +258,19 @@ def report(args) -> None:
               f"{r['persim'] / r['ours']:.1f}x (target >= 10x), "
               f"max error relative to image max {r['image_error']:.1e} (target <= 1e-10)")
 
-    if args.train:
-        runs = {k: train_25(src) for k, src in trees.items()}
-        for k, r in runs.items():
-            print(f"{k}: training the 25-object library (skslice train, --n-jobs 1): "
-                  f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
-                  f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)")
-        if "before" in runs:
-            b, n = runs["before"], runs["now"]
-            print(f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
-                  f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
-                  f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller")
+
+def report_training(trees: dict, args) -> None:
+    runs = {k: train_25(src, args.train_objects) for k, src in trees.items()}
+    what = f"{len(args.train_objects)}-object" if args.train_objects else "25-object"
+    for k, r in runs.items():
+        print(f"{k}: training the {what} library (skslice train, --n-jobs 1): "
+              f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
+              f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)")
+    if "before" in runs:
+        b, n = runs["before"], runs["now"]
+        print(f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
+              f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
+              f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller")
 
 
 def main() -> None:
@@ -264,6 +281,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--baseline", metavar="DIR", help="a source tree to compare with")
     ap.add_argument("--train", action="store_true", help="also train the 25-object library")
+    ap.add_argument("--train-objects", nargs="+", metavar="NAME",
+                    help="train on these bundled objects instead of all 25 (a quick check)")
+    ap.add_argument("--skip-stages", action="store_true", help="only the training (--train)")
     ap.add_argument("--child", choices=("stages", "ratios"), help=argparse.SUPPRESS)
     ap.add_argument("--src", help=argparse.SUPPRESS)
     args = ap.parse_args()

@@ -12,7 +12,9 @@ import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 from sklearn.utils.validation import check_is_fitted
 
-__all__ = ["chunked_map", "fit_in_chunks", "parallel_workers", "transform_in_chunks"]
+__all__ = [
+    "chunked_map", "drained", "fit_in_chunks", "parallel_workers", "transform_in_chunks"
+]
 
 
 def parallel_workers(n_jobs: int | None) -> int:
@@ -218,6 +220,24 @@ def _single_threaded(estimator):
     single = copy.deepcopy(estimator)
     keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
     return single.set_params(**dict.fromkeys(keys, 1))
+
+
+def drained(items: list):
+    """The items of ``items`` in order, each removed from the list as it is handed out.
+
+    A caller that owns a list of many clouds passes ``drained(X)`` to
+    :func:`fit_in_chunks` so that each cloud is freed once described.
+
+    Examples
+    --------
+    >>> from skslice._parallel import drained
+    >>> X = [1, 2, 3]
+    >>> list(drained(X)), X
+    ([1, 2, 3], [])
+    """
+    items.reverse()
+    while items:
+        yield items.pop()
 
 
 def _chunks(items: Iterable, size: int):
