@@ -37,6 +37,7 @@ import subprocess
 import sys
 import tempfile
 import time
+from importlib import import_module
 from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -125,8 +126,13 @@ def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: in
     """exact / gudhi and ours / persim on the clouds' slices and diagrams."""
     import persim
 
+    import skslice
     from skslice import ObjectCloud, PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
-    from skslice._persistence import exact_diagrams, gudhi_diagram
+
+    # the closed form and its reference, where the measured tree has them
+    public = hasattr(skslice, "exact_diagrams")
+    where = skslice if public else import_module("skslice._persistence")
+    exact_diagrams, gudhi_diagram = where.exact_diagrams, where.gudhi_diagram
 
     clouds = [ObjectCloud(p, camera=c) for p, c in make_clouds(n_clouds, n_points, seed)]
     sliced = Slicer().transform(ViewNormalizer().transform(clouds))

@@ -5,6 +5,8 @@ from __future__ import annotations
 import copy
 import itertools
 import numbers
+import sys
+import time
 from collections.abc import Callable, Iterable, Sequence
 from typing import Any
 
@@ -246,7 +248,10 @@ def _chunks(items: Iterable, size: int):
         yield chunk
 
 
-def fit_in_chunks(pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256):
+def fit_in_chunks(
+    pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256,
+    verbose: bool = False,
+):
     """Fit a :func:`~skslice.slicing_pipeline` on many clouds without holding their descriptors.
 
     The clouds are turned into diagrams chunk by chunk (normalise, slice,
@@ -275,6 +280,8 @@ def fit_in_chunks(pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_
         library's own ``n_jobs`` is its parameter.
     chunk_size : int, default=256
         Views described together (one task on a worker).
+    verbose : bool, default=False
+        Report the time of the diagrams and of the library on stderr.
 
     Returns
     -------
@@ -308,6 +315,7 @@ def fit_in_chunks(pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_
     for _, step in featurizer.steps:
         step.fit(None)
     func = _Diagrams(_single_threaded(featurizer))
+    t0 = time.perf_counter()
     workers = parallel_workers(n_jobs)
     if workers == 0:
         parts = [func(chunk) for chunk in _chunks(X, chunk_size)]
@@ -318,7 +326,14 @@ def fit_in_chunks(pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_
         raise ValueError("X is empty: expected at least one training view")
     diagrams = _concatenate(parts)
     del parts
+    if verbose:
+        print(f"[fit_in_chunks] diagrams of {len(diagrams)} views: "
+              f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+    t0 = time.perf_counter()
     imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
     imager.fit(diagrams)
     library.fit(imager.transform_deferred(diagrams), y)
+    if verbose:
+        print(f"[fit_in_chunks] images and library: {time.perf_counter() - t0:.1f} s",
+              file=sys.stderr)
     return pipeline

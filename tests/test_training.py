@@ -118,7 +118,7 @@ def test_train_library_verbose_reports_on_stderr(meshes, capsys):
     train_library(meshes, TINY, verbose=True)
     out, err = capsys.readouterr()
     assert out == ""
-    assert "Processing library" in err
+    assert "[fit_in_chunks] images and library" in err
 
 
 # ---------------------------------------------------------------------------

@@ -2,12 +2,11 @@
 
 from __future__ import annotations
 
-import contextlib
-import sys
 from collections.abc import Mapping
 
 import numpy as np
 
+from .._parallel import drained, fit_in_chunks
 from .._pipeline import slicing_pipeline
 from ._config import TrainingConfig
 
@@ -96,10 +95,16 @@ def train_library(
         The training views and the pipeline's parameters; None:
         ``TrainingConfig()``, skslice's defaults.
     n_jobs : int, default=None
-        Processes for rendering and for every pipeline step.
+        Processes for rendering, for the diagrams and for the library's models.
     verbose : bool, default=False
-        A progress bar while rendering, and the pipeline's own report of each
-        step it fits (``Pipeline(verbose=True)``), on stderr.
+        A progress bar while rendering, and the times of the fit, on stderr.
+
+    Notes
+    -----
+    The pipeline is fitted with :func:`~skslice.fit_in_chunks`: the same fit
+    as ``Pipeline.fit``, in memory that holds the views' diagrams rather than
+    their clouds, slices and images (the 25 bundled objects: see
+    ``benchmarks/bench_descriptor.py``).
 
     Returns
     -------
@@ -127,12 +132,11 @@ def train_library(
         names = sorted(meshes) if isinstance(meshes, Mapping) else meshes
         raise ValueError(f"a library needs at least two objects, got {names!r}")
     pipe = slicing_pipeline(n_jobs=n_jobs, **config.pipeline_params)
-    pipe.set_params(verbose=verbose)
     X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
     try:
-        # Pipeline(verbose=True) reports on stdout: keep stdout for results
-        with contextlib.redirect_stdout(sys.stderr):
-            pipe.fit(X, y)
+        # chunk by chunk: each view is dropped once turned into diagrams, and the
+        # images are made when the library reads them (the same fit as pipe.fit)
+        fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose)
     except ValueError as exc:
         if "cross-validation" not in str(exc):
             raise
