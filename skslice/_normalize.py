@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import functools
 from numbers import Real
 
 import numpy as np
@@ -201,18 +202,62 @@ def _frames(clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scal
     # occluded end; y completes a right-handed frame (a proper rotation).
     cam_c = np.stack([c.camera for c in clouds]) * scale - mean
     axes[(cam_c * axes[:, 2]).sum(axis=1) > 0, 2] *= -1.0
-    x = seg.combine(axes[:, 0], P, proj[0])
+    # y = z x x flips with x, exactly: project on all three axes at once, then
+    # negate the x and y rows of the clouds whose x turns out to point backwards
+    axes[:, 1] = _cross(axes[:, 2], axes[:, 0])
+    _project(axes, P, seg, proj)
+    x = proj[0]
     flip_x = _third_moments(x, radius_exp, seg) < 0
     if flip_x.any():
         np.multiply(x, seg.spread(np.where(flip_x, -1.0, 1.0)), out=x)  # exact negation
     towards_end = _occluded_end_flips(clouds, x, seg, occlusion_end)
     if towards_end.any():
         np.multiply(x, seg.spread(np.where(towards_end, -1.0, 1.0)), out=x)
-    axes[flip_x ^ towards_end, 0] *= -1.0
-    axes[:, 1] = _cross(axes[:, 2], axes[:, 0])
-    seg.combine(axes[:, 1], P, proj[1])
-    seg.combine(axes[:, 2], P, proj[2])
+    flip = flip_x ^ towards_end
+    axes[flip, :2] *= -1.0
+    if flip.any():
+        proj[1] *= seg.spread(np.where(flip, -1.0, 1.0))
     return axes, mean, cam_c
+
+
+#: Columns per matrix product of the projection (one BLAS thread: 3 * 3 * 16384
+#: multiplications are below OpenBLAS's threading threshold).
+PRODUCT_COLUMNS = 1 << 14
+
+
+@functools.cache
+def _pointwise_products() -> bool:
+    """Whether ``A @ P`` (3x3 times 3xn) rounds every column the same wherever it sits.
+
+    True of the usual BLAS kernels (each column is one dot product of length
+    3): checked once on random data for columns permuted, shifted in memory,
+    taken alone and in short runs. When it holds, the projection is one
+    matrix product per cloud; otherwise it is written out element by element.
+    """
+    rng = np.random.default_rng(0)
+    A, P = rng.normal(size=(3, 3)), rng.normal(size=(3, 1031))
+    full = A @ P
+    perm = rng.permutation(P.shape[1])
+    wide = np.zeros((3, P.shape[1] + 3))
+    wide[:, 3:] = P
+    out = np.empty_like(wide)
+    np.matmul(A, wide[:, 3:], out=out[:, 3:])
+    same = np.array_equal(A @ P[:, perm], full[:, perm]) and np.array_equal(out[:, 3:], full)
+    for n in (1, 2, 3, 5, 8, 13, 100):
+        same = same and np.array_equal(A @ P[:, 7 : 7 + n], full[:, 7 : 7 + n])
+    return bool(same)
+
+
+def _project(axes: np.ndarray, c: np.ndarray, seg: _Segments, out: np.ndarray) -> None:
+    """``out = axes[i] @ c`` on the columns of each cloud ``i``: the box-frame coordinates."""
+    if not _pointwise_products():
+        for k in range(3):
+            seg.combine(axes[:, k], c, out[k])
+        return
+    for i, (start, n) in enumerate(zip(seg.starts.tolist(), seg.sizes.tolist())):
+        for a in range(start, start + n, PRODUCT_COLUMNS):
+            b = min(start + n, a + PRODUCT_COLUMNS)
+            np.matmul(axes[i], c[:, a:b], out=out[:, a:b])
 
 
 def _viewed_faces(extent: np.ndarray, cam_box: np.ndarray) -> np.ndarray:
