@@ -17,6 +17,7 @@ distributed = pytest.importorskip(
 from skslice import (  # noqa: E402
     DescriptorBatch,
     ObjectUnityLibrary,
+    fit_in_chunks,
     slicing_pipeline,
     transform_in_chunks,
 )
@@ -129,6 +130,21 @@ def test_transform_in_chunks(client, views, descriptors):
     featurizer.set_params(normalize__n_jobs=2)
     transform_in_chunks(featurizer, X[:10])
     assert featurizer.get_params()["normalize__n_jobs"] == 2
+
+
+def test_fit_in_chunks(client, views):
+    X, y = views
+    local = slicing_pipeline(library__view_sets=None).fit(X, y)
+
+    def fit():
+        return fit_in_chunks(slicing_pipeline(library__view_sets=None), X, y, n_jobs=2,
+                             chunk_size=16)
+
+    dask, workers = on_cluster(client, fit)
+    check_ran_on(client, workers, len(X) // 16)  # one task per chunk of views
+    np.testing.assert_array_equal(dask.predict_proba(X), local.predict_proba(X))
+    lib, ref = dask.named_steps["library"], local.named_steps["library"]
+    np.testing.assert_array_equal(lib.slice_pca_.components_, ref.slice_pca_.components_)
 
 
 def test_library(client, views, descriptors):
