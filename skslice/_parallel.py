@@ -248,6 +248,19 @@ def _chunks(items: Iterable, size: int):
         yield chunk
 
 
+def _diagrams_in_chunks(featurizer, X: Iterable, n_jobs, chunk_size: int):
+    """The DiagramBatch of ``X``, chunk by chunk, in this process or on workers."""
+    func = _Diagrams(_single_threaded(featurizer))
+    if parallel_workers(n_jobs) == 0:
+        parts = [func(chunk) for chunk in _chunks(X, chunk_size)]
+    else:
+        tasks = (delayed(_run)(func, _Chunk(chunk)) for chunk in _chunks(X, chunk_size))
+        parts = list(Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")(tasks))
+    if not parts:
+        raise ValueError("X is empty: expected at least one training view")
+    return _concatenate(parts)
+
+
 def fit_in_chunks(
     pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256,
     verbose: bool = False,
@@ -314,18 +327,8 @@ def fit_in_chunks(
     featurizer = pipeline[:3]
     for _, step in featurizer.steps:
         step.fit(None)
-    func = _Diagrams(_single_threaded(featurizer))
     t0 = time.perf_counter()
-    workers = parallel_workers(n_jobs)
-    if workers == 0:
-        parts = [func(chunk) for chunk in _chunks(X, chunk_size)]
-    else:
-        tasks = (delayed(_run)(func, _Chunk(chunk)) for chunk in _chunks(X, chunk_size))
-        parts = list(Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")(tasks))
-    if not parts:
-        raise ValueError("X is empty: expected at least one training view")
-    diagrams = _concatenate(parts)
-    del parts
+    diagrams = _diagrams_in_chunks(featurizer, X, n_jobs, chunk_size)
     if verbose:
         print(f"[fit_in_chunks] diagrams of {len(diagrams)} views: "
               f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)

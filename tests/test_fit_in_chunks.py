@@ -25,6 +25,12 @@ def views():
     return X, np.concatenate([y, y])
 
 
+@pytest.fixture(scope="module")
+def reference(views):
+    X, y = views
+    return slicing_pipeline().fit(X, y)
+
+
 def _same_fit(a, b, X):
     np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
     la, lb = a.named_steps["library"], b.named_steps["library"]
@@ -33,16 +39,15 @@ def _same_fit(a, b, X):
 
 
 @pytest.mark.parametrize("chunk_size", [1, 7, 10_000])
-def test_equals_fit(views, chunk_size):
+def test_equals_fit(views, reference, chunk_size):
     X, y = views
-    ref = slicing_pipeline().fit(X, y)
     got = fit_in_chunks(slicing_pipeline(), iter(X), y, chunk_size=chunk_size)
-    _same_fit(got, ref, X[::5])
+    _same_fit(got, reference, X[::5])
 
 
-def test_equals_fit_on_workers(views):
+def test_equals_fit_on_workers(views, reference):
     X, y = views
-    ref = slicing_pipeline().fit(X, y)
+    ref = reference
     with joblib.parallel_config(backend="threading"):
         got = fit_in_chunks(slicing_pipeline(), X, y, n_jobs=2, chunk_size=16)
     _same_fit(got, ref, X[::5])
