@@ -113,3 +113,13 @@ def test_memory_does_not_grow_with_the_views_beyond_their_descriptors(monkeypatc
     views = list(_synthetic_views(n))
     dense = _peak_bytes(lambda: pipe().fit(views, np.arange(n) % 2))
     assert dense > n * (descriptor + cloud)
+
+
+def test_bad_arguments(views):
+    X, y = views
+    with pytest.raises(ValueError, match="chunk_size must be a positive integer"):
+        fit_in_chunks(slicing_pipeline(), X, y, chunk_size=0)
+    with pytest.raises(ValueError, match="needs a slicing_pipeline"):
+        fit_in_chunks(slicing_pipeline()[:-1], X, y)
+    with pytest.raises(ValueError, match="X is empty"):
+        fit_in_chunks(slicing_pipeline(), iter([]), [])
