@@ -430,12 +430,17 @@ class ViewNormalizer(RecordTransformer):
 
     Notes
     -----
-    The result does not depend on the order of the points (sums are taken in
-    sorted order) and, up to rounding, not on a translation of the cloud or on a
-    rigid rotation of cloud and camera together: the sign rules above replace
-    the arbitrary signs of the principal axes. Principal axes of a cloud whose
-    spread is equal along two axes (a sphere, a square) are not unique, and
-    neither is the normalised frame.
+    The result does not depend on the order of the points, nor on the other
+    clouds of the batch, to the bit: the clouds are normalised together in
+    groups of points, with the per-cloud means, covariances and third moments
+    as exact sums of values rounded to a grid fine enough for 39 significant
+    bits at 5,000 points (so the statistics are a function of the point set),
+    a batched ``eigh`` of the 3x3 covariances, and every other step point by
+    point. Up to rounding it does not depend on a translation of the cloud or
+    on a rigid rotation of cloud and camera together: the sign rules above
+    replace the arbitrary signs of the principal axes. Principal axes of a
+    cloud whose spread is equal along two axes (a sphere, a square) are not
+    unique, and neither is the normalised frame.
 
     Examples
     --------
