@@ -13,7 +13,7 @@ from sklearn.utils.validation import check_is_fitted
 from ._base import RecordTransformer
 from ._cloud import _as_2col_tuple, check_batch
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch, DiagramBatch
-from ._parallel import chunked_map
+from ._parallel import chunked_map, parallel_workers
 
 __all__ = ["PersistenceImager", "pixel_edges"]
 
@@ -64,11 +64,18 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     whatever else is in the batch, so an image does not depend on the batch.
     """
     nb, npers = b_edges.size - 1, p_edges.size - 1
+    out = np.zeros((len(diagrams), nb * npers))
+    _fill_images(diagrams, b_edges, p_edges, bandwidth, weight, out, np.arange(len(diagrams)))
+    return out.reshape(len(diagrams), nb, npers)
+
+
+def _fill_images(diagrams: list, b_edges, p_edges, bandwidth: float, weight, out: np.ndarray,
+                 dest: np.ndarray) -> None:
+    """Add the flattened image of ``diagrams[i]`` to row ``dest[i]`` of ``out`` (zeros)."""
     n = len(diagrams)
     sizes = np.fromiter((d.shape[0] for d in diagrams), dtype=np.int64, count=n)
-    out = np.zeros((n, nb, npers))
     if sizes.sum() == 0:
-        return out
+        return
     pts = np.concatenate([d for d in diagrams if d.shape[0]], axis=0)
     birth, pers = pts[:, 0], pts[:, 1] - pts[:, 0]
     w = weight(birth, pers)
@@ -80,8 +87,8 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     for s in np.unique(sizes[sizes > 0]).tolist():
         which = np.flatnonzero(sizes == s)
         rows = first[which, None] + np.arange(s)  # (n_s, s) point indices
-        out[which] = np.matmul(mb[rows].transpose(0, 2, 1), mp[rows])
-    return out
+        prod = np.matmul(mb[rows].transpose(0, 2, 1), mp[rows])
+        out[dest[which]] = prod.reshape(which.size, -1)
 
 
 def _check_diagram_values(diagrams: tuple, i: int) -> None:
@@ -295,8 +302,11 @@ class PersistenceImager(RecordTransformer):
             return DescriptorBatch(lazy.features, X.n_slices, self.image_shape_, X.occluded,
                                    X.view_sets, X.face_areas, X.viewed_face)
         items = self._diagrams(X)
-        rows = chunked_map(work, [d for _, d in items], self.n_jobs)
-        features = np.vstack(rows) if rows else np.empty((0, 0))
+        per_cloud = [d for _, d in items]
+        if parallel_workers(self.n_jobs) == 0:
+            features = work.matrix(per_cloud)
+        else:
+            features = np.vstack(chunked_map(work, per_cloud, self.n_jobs))
         return DescriptorBatch.from_records(
             features, [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
         )
@@ -377,6 +387,8 @@ class _Images:
                 slots.append(i * k + j)
         feats = np.full((len(per_cloud) * k, npix), self.pad_value)
         if flat:
-            imgs = images_of(flat, self.b_edges, self.p_edges, self.bandwidth, self.weight)
-            feats[np.asarray(slots)] = imgs.reshape(len(flat), npix)
+            slots = np.asarray(slots)
+            feats[slots] = 0.0
+            _fill_images(flat, self.b_edges, self.p_edges, self.bandwidth, self.weight, feats,
+                         slots)
         return feats.reshape(len(per_cloud), k * npix)
