@@ -53,12 +53,12 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
     key += np.repeat(first, sizes)
     # sorting by (cloud, slice) keeps every cloud within its own range of positions
     order = _stable_order(key)
-    xy = np.empty((P.shape[1], 2))
+    rows = np.take(P[:2], order, axis=1)  # (2, N): x and y in slice order
     for k in range(2):
-        np.take(P[k], order, out=xy[:, k])
         if lo[k].any():
-            xy[:, k] -= np.repeat(lo[k], sizes)
-    xy.setflags(write=False)
+            rows[k] -= np.repeat(lo[k], sizes)
+    rows.setflags(write=False)
+    xy = rows.T  # (N, 2), a view of the rows
     counts = np.bincount(key, minlength=int(n_slices.sum()))
     if empty == "drop":
         owner = np.repeat(np.arange(m), n_slices)
