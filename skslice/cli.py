@@ -92,6 +92,10 @@ def _config(args) -> TrainingConfig:
         noise=(DEFAULTS.noise or DepthNoise()) if args.noise else None,
         view_sets=None if args.view_sets == "none" else args.view_sets,
         occluded_copies=args.occluded_copies,
+        views=args.views,
+        n_views=args.n_views,
+        focal_jitter=args.focal_jitter,
+        label_band=args.label_band,
         pipeline_params=_pipeline_params(args),
     )
 
@@ -173,7 +177,7 @@ def cmd_evaluate_ocid(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from . import DepthNoise
+    from . import DepthNoise, viewpoint_grid
     from .datasets import load_meshes, make_cluttered_scenes
     from .evaluation import percent, scene_figure, scene_scores, score_scenes, write_tsv
     from .training import train_library
@@ -183,9 +187,12 @@ def cmd_demo(args) -> int:
     meshes = load_meshes(names)
     if len(meshes) < 2:
         raise CLIError(f"the demo needs at least two objects, got {names}")
-    _say(args, f"1/3 training a library of {len(meshes)} objects "
-         f"({args.step:g} degree viewpoint grid)")
-    config = DEFAULTS.replace(azimuth_step=args.step, elevation_step=args.step)
+    n_views = len(viewpoint_grid(args.step, args.step))
+    what = (f"{args.step:g} degree viewpoint grid" if DEFAULTS.views == "grid"
+            else f"{DEFAULTS.views} views, {n_views} per object")
+    _say(args, f"1/3 training a library of {len(meshes)} objects ({what})")
+    config = DEFAULTS.replace(azimuth_step=args.step, elevation_step=args.step,
+                              n_views=n_views)
     pipe = train_library(meshes, config, n_jobs=args.n_jobs, verbose=not args.quiet)
     t_train = time.perf_counter() - t0
     _say(args, f"2/3 generating {args.scenes} cluttered scenes (seed {args.seed})")
@@ -227,6 +234,17 @@ def _add_common(p) -> None:
 def _add_training(p) -> None:
     d, bool_opt = DEFAULTS, argparse.BooleanOptionalAction
     g = p.add_argument_group("training views and descriptor (skslice.training.TrainingConfig)")
+    g.add_argument("--views", choices=["grid", "table", "table+occluders"], default=d.views,
+                   help="grid: the viewpoint sphere (the paper's protocol); table: table-top "
+                   "frames cut out as real frames are; table+occluders: a share of them with "
+                   "another mesh in front")
+    g.add_argument("--n-views", type=int, default=d.n_views, metavar="N",
+                   help="table views per mesh")
+    g.add_argument("--focal-jitter", type=float, default=d.focal_jitter, metavar="F",
+                   help="table views: the focal length of each render scaled by up to exp(+-F)")
+    g.add_argument("--label-band", type=float, default=d.label_band, metavar="M",
+                   help="table views: object pixels less than M metres above the table are "
+                   "labelled table")
     g.add_argument("--azimuth-step", type=float, default=d.azimuth_step, metavar="DEG",
                    help="viewpoint grid step in azimuth")
     g.add_argument("--elevation-step", type=float, default=d.elevation_step, metavar="DEG",
@@ -294,7 +312,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenes", type=int, default=DEMO_SCENES, metavar="N", help="scenes")
     p.add_argument("--seed", type=int, default=DEMO_SEED, help="scene seed")
     p.add_argument("--step", type=float, default=DEMO_STEP, metavar="DEG",
-                   help="viewpoint grid step of the training views")
+                   help="viewpoint grid step of the training views (table views: as many "
+                   "views per object as that grid has viewpoints)")
     _add_common(p)
 
     p = _subparser(sub, "train", cmd_train, "train a library from meshes and save it",

@@ -188,16 +188,20 @@ def resting_poses(
     areas = 0.5 * np.linalg.norm(np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]), axis=1)
     normals = hull.equations[:, :3]
     cos_tol = np.cos(np.radians(angle_tol))
-    groups: list[list] = []  # [normal_sum, area]
+    # facets by decreasing area join the first group whose mean normal is within angle_tol
+    sums = np.zeros((len(areas), 3))  # area-weighted normal sums of the groups
+    units = np.zeros((len(areas), 3))  # their directions
+    group_area = np.zeros(len(areas))
+    n_groups = 0
     for i in np.argsort(-areas):
         n = normals[i]
-        for g in groups:
-            if g[0] @ n / np.linalg.norm(g[0]) > cos_tol:
-                g[0] = g[0] + areas[i] * n
-                g[1] += areas[i]
-                break
-        else:
-            groups.append([areas[i] * n, areas[i]])
+        close = np.nonzero(units[:n_groups] @ n > cos_tol)[0]
+        g = close[0] if close.size else n_groups
+        n_groups += not close.size
+        sums[g] += areas[i] * n
+        units[g] = sums[g] / np.linalg.norm(sums[g])
+        group_area[g] += areas[i]
+    groups = list(zip(sums[:n_groups], group_area[:n_groups]))
     tol = max(0.002, 0.01 * size)
     poses = []
     for nsum, area in groups:

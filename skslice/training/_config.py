@@ -14,6 +14,9 @@ __all__ = ["TrainingConfig"]
 
 _VIEW_SETS = ("viewpoint", "geometric", None)
 
+#: The kinds of training views (:attr:`TrainingConfig.views`).
+VIEWS = ("grid", "table", "table+occluders")
+
 
 def _positive(name: str, value: Any) -> float:
     if isinstance(value, bool) or not isinstance(value, numbers.Real) or not value > 0:
@@ -49,6 +52,25 @@ class TrainingConfig:
         Camera distance from each mesh, metres.
     random_state : int or None, default=0
         Seed of the noise and of the occluded copies.
+    views : {"grid", "table", "table+occluders"}, default="grid"
+        How the training views are made: "grid", the viewpoint sphere of the
+        paper's protocol (:func:`skslice.datasets.make_training_views` with the
+        grid steps and ``distance`` above); "table", whole synthetic table-top
+        frames cut out by the real frames' extraction
+        (:func:`skslice.datasets.make_table_views`, ``n_views`` per mesh);
+        "table+occluders", the same with a share ``occluders`` of them having
+        another mesh in front.
+    n_views : int, default=162
+        Table views per mesh (162: as many as the 20 degree grid has
+        viewpoints).
+    occluders : float, default=0.5
+        Share of the table views with an occluder, for "table+occluders".
+    focal_jitter : float, default=0.0
+        Table views: the focal length of each render scaled by up to
+        ``exp(±focal_jitter)`` (robustness to an unknown focal length).
+    label_band : float, default=0.0
+        Table views: object pixels less than this many metres above the table
+        are labelled table, as real annotations stop short of it.
     pipeline_params : dict, default={}
         Parameters of :func:`skslice.slicing_pipeline` (e.g.
         ``{"slice__thickness": 0.05}``); empty: its defaults.
@@ -73,6 +95,11 @@ class TrainingConfig:
     view_sets: str | None = "viewpoint"
     distance: float = 1.0
     random_state: int | None = 0
+    views: str = "grid"
+    n_views: int = 162
+    occluders: float = 0.5
+    focal_jitter: float = 0.0
+    label_band: float = 0.0
     pipeline_params: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -113,6 +140,26 @@ class TrainingConfig:
                 f"TrainingConfig.random_state must be an integer >= 0 or None, got {seed!r}"
             )
         put("random_state", None if seed is None else int(seed))
+        if self.views not in VIEWS:
+            raise ValueError(
+                f"TrainingConfig.views must be one of {list(VIEWS)}, got {self.views!r}"
+            )
+        if self.views != "grid" and self.view_sets not in ("viewpoint", None):
+            raise ValueError(
+                f"TrainingConfig.view_sets={self.view_sets!r} is not available for table views "
+                "(only 'viewpoint' or None)"
+            )
+        n = self.n_views
+        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+            raise ValueError(f"TrainingConfig.n_views must be a positive integer, got {n!r}")
+        put("n_views", int(n))
+        for name, hi in (("occluders", 1.0), ("focal_jitter", 0.5), ("label_band", 0.2)):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, numbers.Real) or not 0 <= v <= hi:
+                raise ValueError(
+                    f"TrainingConfig.{name} must be a number in [0, {hi:g}], got {v!r}"
+                )
+            put(name, float(v))
         if not isinstance(self.pipeline_params, Mapping):
             raise TypeError(
                 "TrainingConfig.pipeline_params must be a dict of slicing_pipeline "
@@ -136,6 +183,19 @@ class TrainingConfig:
             "view_sets": self.view_sets,
             "mirror": self.mirror,
             "noise": self.noise,
+            "random_state": self.random_state,
+        }
+
+    def table_options(self) -> dict[str, Any]:
+        """The options of :func:`skslice.datasets.make_table_views` this sets."""
+        return {
+            "n_views": self.n_views,
+            "occluders": self.occluders if self.views == "table+occluders" else 0.0,
+            "focal_jitter": self.focal_jitter,
+            "label_band": self.label_band,
+            "noise": self.noise,
+            "mirror": self.mirror,
+            "view_sets": self.view_sets,
             "random_state": self.random_state,
         }
 

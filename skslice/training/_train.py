@@ -32,7 +32,8 @@ def training_set(
 ) -> tuple[list, np.ndarray]:
     """The training views of a configuration: ``(X, y)``.
 
-    The rendered views (:func:`~skslice.datasets.make_training_views`) followed
+    The rendered views (:func:`~skslice.datasets.make_training_views` for
+    ``config.views == "grid"``, else :func:`~skslice.datasets.make_table_views`) followed
     by ``config.occluded_copies`` occluded copies of each
     (:func:`~skslice.datasets.occlude_views`, seeds ``random_state + 1, + 2, ...``).
 
@@ -62,12 +63,17 @@ def training_set(
     >>> len(X), sum(c.occluded is True for c in X)
     (16, 8)
     """
-    from ..datasets import make_training_views, occlude_views
+    from ..datasets import make_table_views, make_training_views, occlude_views
 
     config = _check_config(config)
-    X, y = make_training_views(
-        meshes, **config.view_options(), n_jobs=n_jobs, progress=verbose
-    )
+    if config.views == "grid":
+        X, y = make_training_views(
+            meshes, **config.view_options(), n_jobs=n_jobs, progress=verbose
+        )
+    else:
+        X, y = make_table_views(
+            meshes, **config.table_options(), n_jobs=n_jobs, progress=verbose
+        )
     labels = np.asarray(y)
     base_seed = 0 if config.random_state is None else config.random_state
     copies = [

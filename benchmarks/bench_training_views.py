@@ -1,0 +1,252 @@
+"""Which training views? The viewpoint grid against table-top frames, with a sensor model.
+
+One table, one run. For each training configuration (:class:`skslice.training.TrainingConfig`
+fields), the library's accuracy on
+
+- held-out synthetic views (``render_view`` at the 30 degree grid offset by 10 degrees, no noise);
+- objects of synthetic cluttered scenes (``make_cluttered_scenes`` of the same objects with
+  ``DepthNoise()``, clouds by ``extract_objects``), by hidden fraction;
+- the real dev OCID frames, per sequence, in both protocols: a library of the sequence's
+  annotated objects that have a mesh, and one library of all the objects;
+
+with the time to render the training views, describe them and fit the library of all objects.
+
+The library of a sequence is fit on the views of its objects taken from the training set of all
+objects (the same views a library of those objects alone gets, up to the random cuts of
+``occlude_views``): the descriptor stages before the persistence image are computed once.
+
+Run (heavy: about 6-8 minutes per configuration with the 25 bundled objects on two cores)::
+
+    flock /tmp/skslice-heavy.lock python -m benchmarks.bench_training_views \\
+        --out benchmarks/results/training_views.md
+
+``--objects 6 --scenes 40 --configs grid table`` for a quick look.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from skslice import DepthNoise, render_view, slicing_pipeline, viewpoint_grid
+from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
+from skslice.scene import extract_objects
+from skslice.training import TrainingConfig, training_set
+
+ROOT = Path(__file__).resolve().parents[1]
+OCID = next((p / "shared" / "data" / "ocid" for p in (ROOT.parent, ROOT.parents[1])
+             if (p / "shared" / "data" / "ocid").is_dir()), ROOT.parent / "shared/data/ocid")
+
+#: The sensor model the configurations "+ sensor model" train with.
+SENSOR = DepthNoise(grazing_angle=70.0, edge_dropout=0.5)
+
+#: name -> TrainingConfig fields.
+CONFIGS = {
+    "grid": {"views": "grid"},
+    "grid+sensor": {"views": "grid", "noise": SENSOR},
+    "table+sensor": {"views": "table", "noise": SENSOR},
+    "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR},
+    "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
+                                     "focal_jitter": 0.03},
+}
+
+#: Hidden-fraction bins of the scene column (left-closed; the last one closed).
+HIDDEN_BINS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.0))
+
+
+def _log(*parts) -> None:
+    print(time.strftime("%H:%M:%S"), *parts, flush=True)
+
+
+def held_out(meshes) -> tuple[list, np.ndarray]:
+    X, y = [], []
+    for name, mesh in meshes.items():
+        for az, el in viewpoint_grid(30, 30, offset=(10, 10)):
+            X.append(render_view(mesh, az, el, name=name))
+            y.append(name)
+    return X, np.asarray(y)
+
+
+def scene_objects(meshes, n_scenes: int, seed: int = 11):
+    """Clouds, names and hidden fractions of the objects extracted from synthetic scenes."""
+    scenes = make_cluttered_scenes(meshes, n_scenes, n_objects=(4, min(10, len(meshes))),
+                                   random_state=seed, noise=DepthNoise())
+    X, y, hidden = [], [], []
+    for scene in scenes:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            found = {c.instance_id: c for c in extract_objects(
+                scene.depth, scene.labels, scene.intrinsics, ignore=scene.ignore)}
+        for obj in scene.objects:
+            if obj.label_id in found:
+                X.append(found[obj.label_id])
+                y.append(obj.name)
+                hidden.append(obj.hidden_fraction)
+    return X, np.asarray(y), np.asarray(hidden)
+
+
+def real_objects(available) -> dict:
+    """Per sequence: (clouds or None when not extracted, names) of annotated meshed instances."""
+    out: dict = {}
+    for frame in read_ocid(OCID):
+        seq = frame.sequence.relative_to(OCID).as_posix()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            found = {c.instance_id: c for c in extract_objects(frame.depth, frame.labels,
+                                                               ignore=frame.ignore)}
+        X, y = out.setdefault(seq, ([], []))
+        for i, name in sorted(frame.objects.items()):
+            if name in available and i in frame.instance_ids:
+                X.append(found.get(i))
+                y.append(name)
+    return {k: (X, np.asarray(y)) for k, (X, y) in out.items()}
+
+
+def _predict(head, tail, X) -> np.ndarray:
+    """Predictions, with None for clouds that were not extracted (counted wrong)."""
+    keep = [i for i, c in enumerate(X) if c is not None]
+    pred = np.full(len(X), None, dtype=object)
+    if keep:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            pred[keep] = tail.predict(head.transform([X[i] for i in keep]))
+    return pred
+
+
+def run_config(name, options, meshes, tests, n_jobs) -> dict:
+    cfg = TrainingConfig(**options)
+    pipe = slicing_pipeline(n_jobs=n_jobs)
+    head = pipe[:3]  # view normalisation, slices, diagrams: no fitted state
+    t0 = time.perf_counter()
+    X, y = training_set(meshes, cfg, n_jobs=n_jobs)
+    t_render = time.perf_counter() - t0
+    _log(f"{name}: {len(X)} training views rendered in {t_render:.0f} s")
+    t0 = time.perf_counter()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        D = head.fit_transform(X)
+    t_head = time.perf_counter() - t0
+    _log(f"{name}: diagrams in {t_head:.0f} s")
+    row = {"config": name, "options": {k: repr(v) for k, v in options.items()},
+           "n_train": len(X), "render_s": round(t_render, 1)}
+    libraries = {"all": sorted(meshes)}
+    for seq, (_, names) in tests["real"].items():
+        libraries[seq] = sorted(set(names))
+    for lib_name, objects in libraries.items():
+        sel = np.isin(y, objects)
+        tail = slicing_pipeline(n_jobs=n_jobs)[3:]
+        t0 = time.perf_counter()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            tail.fit([D[i] for i in np.nonzero(sel)[0]], y[sel])
+        t_fit = time.perf_counter() - t0
+        _log(f"{name}: library {lib_name} ({len(objects)} objects) fit in {t_fit:.0f} s")
+        if lib_name == "all":
+            row["describe_s"] = round(t_head, 1)
+            row["fit_s"] = round(t_fit, 1)
+            row["train_s"] = round(t_render + t_head + t_fit, 1)
+            Xh, yh = tests["held_out"]
+            row["held_out"] = _score(_predict(head, tail, Xh), yh)
+            Xs, ys, hs = tests["scenes"]
+            ps = _predict(head, tail, Xs)
+            row["scenes"] = _score(ps, ys)
+            bins = np.searchsorted([b[1] for b in HIDDEN_BINS[:-1]], hs, side="right")
+            row["scenes_by_hidden"] = [_score(ps[bins == b], ys[bins == b])
+                                       for b in range(len(HIDDEN_BINS))]
+            for seq, (Xr, yr) in tests["real"].items():
+                row[f"real_all:{seq}"] = _score(_predict(head, tail, Xr), yr)
+        else:
+            Xr, yr = tests["real"][lib_name]
+            row[f"real_seq:{lib_name}"] = _score(_predict(head, tail, Xr), yr)
+    _log(f"{name}: {json.dumps(row)}")
+    return row
+
+
+def _score(pred, truth) -> tuple[int, int]:
+    return int(np.sum(pred == truth)), int(len(truth))
+
+
+def _cell(score) -> str:
+    k, n = score
+    return f"{100 * k / n:.1f} % ({k}/{n})" if n else "-"
+
+
+def table(rows, tests) -> str:
+    seqs = list(tests["real"])
+    short = {s: s.split("/")[-2] + "/" + s.split("/")[-1] for s in seqs}
+    head = ["training views", "held-out views", "scenes, all"]
+    head += [f"scenes {int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
+    head += [f"real {short[s]}, per sequence" for s in seqs]
+    head += [f"real {short[s]}, all objects" for s in seqs]
+    head += ["train s (all objects)"]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for r in rows:
+        cells = [r["config"], _cell(r["held_out"]), _cell(r["scenes"])]
+        cells += [_cell(s) for s in r["scenes_by_hidden"]]
+        cells += [_cell(r[f"real_seq:{s}"]) for s in seqs]
+        cells += [_cell(r[f"real_all:{s}"]) for s in seqs]
+        cells += [f"{r['train_s']:.0f} ({r['render_s']:.0f} + {r['describe_s']:.0f} + "
+                  f"{r['fit_s']:.0f})"]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def main(argv=None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--objects", type=int, default=len(BUNDLED_MESHES),
+                    help="the first N bundled objects plus those of the real frames")
+    ap.add_argument("--scenes", type=int, default=300)
+    ap.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--step", type=float, default=None,
+                    help="grid step of every configuration (default: the configuration's)")
+    ap.add_argument("--n-views", type=int, default=None,
+                    help="table views per mesh (default: the configuration's)")
+    ap.add_argument("--out", type=Path, default=None, help="write the table (markdown) here")
+    args = ap.parse_args(argv)
+    t_start = time.perf_counter()
+    real_names = set()
+    for frame in read_ocid(OCID):
+        real_names |= set(frame.objects.values())
+    names = [n for n in BUNDLED_MESHES
+             if n in list(BUNDLED_MESHES)[: args.objects] or n in real_names]
+    meshes = load_meshes(names)
+    _log(f"{len(meshes)} objects; building the tests")
+    tests = {"held_out": held_out(meshes), "scenes": scene_objects(meshes, args.scenes),
+             "real": real_objects(set(meshes))}
+    _log(f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} scene "
+         f"objects of {args.scenes} scenes, real: "
+         + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items()))
+    size = {}
+    if args.step is not None:
+        size.update(azimuth_step=args.step, elevation_step=args.step)
+    if args.n_views is not None:
+        size["n_views"] = args.n_views
+    rows = [run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs)
+            for c in args.configs]
+    text = table(rows, tests)
+    total = (time.perf_counter() - t_start) / 60
+    print(text)
+    if args.out is not None:
+        cfgs = "\n".join(
+            f"- `{c}`: `TrainingConfig("
+            + ", ".join(f"{k}={v!r}" for k, v in CONFIGS[c].items()) + ")`"
+            for c in args.configs
+        )
+        args.out.write_text(
+            "# Training views: grid against table-top frames\n\n"
+            f"Produced by `python -m benchmarks.bench_training_views` in {total:.1f} min "
+            f"({len(meshes)} objects, {args.scenes} scenes, {args.n_jobs} jobs).\n\n"
+            f"{cfgs}\n\n{text}\n\n"
+            "Train s: render + describe + fit, for the library of all objects.\n"
+        )
+        args.out.with_suffix(".json").write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()
