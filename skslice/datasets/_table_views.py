@@ -1,7 +1,8 @@
 """Training views as whole table-top frames: the object resting on a table, seen as OCID sees it.
 
-Each view is a small synthetic frame: a table plane, the object in one of its
-stable resting poses (:func:`~skslice.datasets.resting_poses`) at a random yaw
+Each view is a small synthetic frame: a table plane, the object in one of the
+stable resting poses of its convex hull (as
+:func:`~skslice.datasets.make_cluttered_scenes` places objects) at a random yaw
 and position, the camera above the table in an OCID-like band of heights and
 tilts, optionally another mesh standing in front of the object, the depth
 passed through a sensor model, and the object's cloud cut out of the frame by
@@ -361,8 +362,9 @@ def make_table_views(
 ) -> tuple:
     """Training views as whole synthetic table-top frames, cut out as real frames are.
 
-    For every view of every mesh: the mesh rests on a table plane in one of its
-    stable poses (:func:`~skslice.datasets.resting_poses`, drawn with their
+    For every view of every mesh: the mesh rests on a table plane in one of the
+    stable poses of its convex hull (as
+    :func:`~skslice.datasets.make_cluttered_scenes` places objects, drawn with their
     weights) at a random yaw, its footprint centred within ``position`` metres
     of the table origin; the camera stands ``camera_height`` metres above the
     table, its optical axis ``camera_tilt`` degrees from the table normal, at a
