@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -39,8 +40,11 @@ from skslice.scene import extract_objects
 from skslice.training import TrainingConfig, training_set
 
 ROOT = Path(__file__).resolve().parents[1]
-OCID = next((p / "shared" / "data" / "ocid" for p in (ROOT.parent, ROOT.parents[1])
-             if (p / "shared" / "data" / "ocid").is_dir()), ROOT.parent / "shared/data/ocid")
+#: The real dev frames: ``$SKSLICE_SHARED_DATA/ocid``, else ``shared/data/ocid`` beside the
+#: repository or one level further up.
+_NEAR = [p / "shared" / "data" / "ocid" for p in (ROOT.parent, ROOT.parents[1])]
+OCID = (Path(os.environ["SKSLICE_SHARED_DATA"]) / "ocid" if "SKSLICE_SHARED_DATA" in os.environ
+        else next((p for p in _NEAR if p.is_dir()), _NEAR[0]))
 
 #: The sensor model the configurations "+ sensor model" train with.
 SENSOR = DepthNoise(grazing_angle=70.0, edge_dropout=0.5)
@@ -51,8 +55,10 @@ CONFIGS = {
     "grid+sensor": {"views": "grid", "noise": SENSOR},
     "table+sensor": {"views": "table", "noise": SENSOR},
     "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR},
-    "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
-                                     "focal_jitter": 0.03},
+    "table+occluders+sensor+band": {"views": "table+occluders", "noise": SENSOR,
+                                    "label_band": 0.014},
+    "table+occluders+sensor+band+focal": {"views": "table+occluders", "noise": SENSOR,
+                                          "label_band": 0.014, "focal_jitter": 0.03},
 }
 
 #: Hidden-fraction bins of the scene column (left-closed; the last one closed).
@@ -227,16 +233,22 @@ def main(argv=None) -> None:
         size.update(azimuth_step=args.step, elevation_step=args.step)
     if args.n_views is not None:
         size["n_views"] = args.n_views
-    rows = [run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs)
-            for c in args.configs]
+    rows = []
+    for c in args.configs:
+        rows.append(run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs))
+        _write(args, rows, tests, meshes, t_start)
+    print(table(rows, tests))
+
+
+def _write(args, rows, tests, meshes, t_start) -> None:
+    """The table so far (markdown) and the rows (JSON), after every configuration."""
     text = table(rows, tests)
     total = (time.perf_counter() - t_start) / 60
-    print(text)
     if args.out is not None:
         cfgs = "\n".join(
             f"- `{c}`: `TrainingConfig("
             + ", ".join(f"{k}={v!r}" for k, v in CONFIGS[c].items()) + ")`"
-            for c in args.configs
+            for c in [r["config"] for r in rows]
         )
         args.out.write_text(
             "# Training views: grid against table-top frames\n\n"
