@@ -41,9 +41,9 @@ _OBJECT, _OCCLUDER, _TABLE = 3, 4, 2
 #: Pixels added around the object's projected bounding box (the frame rendered).
 _MARGIN = 8
 
-#: Draws tried before a view is given up (the object cloud too small, or no
-#: occluder placement hiding a share in the asked range).
-_ATTEMPTS = 12
+#: Draws tried before a view is given up (the object cloud too small), or, with
+#: an occluder, before the draw hiding the share nearest the asked range is taken.
+_ATTEMPTS = 10
 
 #: Occluders drawn per placement of the object before it is placed again.
 _OCCLUDER_DRAWS = 6
@@ -73,7 +73,10 @@ class _Mesh:
         self.scene = MeshScene(vertices, triangles, name)
         used = vertices[np.unique(triangles)]
         self.hull = used[ConvexHull(used).vertices]
-        self.poses = poses
+        self.poses = [R for R, _ in poses]
+        weights = np.array([w for _, w in poses])
+        self.weights = weights / weights.sum()
+        self._turned: dict = {}  # pose -> (hull turned face down, its footprint), lazily
 
     def place(self, rng: np.random.Generator, xy: np.ndarray):
         """A resting pose at a random yaw with its footprint centred on ``xy``.
@@ -81,14 +84,17 @@ class _Mesh:
         Returns ``(R, t, footprint)``: mesh to table frame ``x -> R @ x + t``
         (table top at z = 0) and the footprint polygon in the table plane.
         """
-        weights = np.array([w for _, w in self.poses])
-        k = int(rng.choice(len(self.poses), p=weights / weights.sum()))
+        k = int(rng.choice(len(self.poses), p=self.weights))
         yaw = Rotation.from_euler("z", rng.uniform(0.0, 2.0 * np.pi)).as_matrix()
-        R = yaw @ self.poses[k][0]
-        hv = self.hull @ R.T
+        R = yaw @ self.poses[k]
+        if k not in self._turned:
+            turned = self.hull @ self.poses[k].T
+            self._turned[k] = (turned, _polygon(turned[:, :2]))
+        turned, footprint = self._turned[k]
+        hv = turned @ yaw.T
         centre = (hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2
         t = np.r_[xy - centre, -hv[:, 2].min()]
-        return R, t, _polygon(hv[:, :2] + t[:2])
+        return R, t, footprint @ yaw[:2, :2].T + t[:2]
 
 
 def _camera(rng, height, tilt, roll, aim):
@@ -136,12 +142,13 @@ def _render(
     pose: np.ndarray,
     K_render: Intrinsics,
     win: tuple,
+    stride: int = 1,
 ):
     """Depth, labels, incidence cosines and heights above the table of the frame window,
     and the count of the object's pixels were it alone."""
     v0, v1, u0, u1 = win
-    xs = (np.arange(u0, u1) - K_render.cx) / K_render.fx
-    ys = (np.arange(v0, v1) - K_render.cy) / K_render.fy
+    xs = (np.arange(u0, u1, stride) - K_render.cx) / K_render.fx
+    ys = (np.arange(v0, v1, stride) - K_render.cy) / K_render.fy
     dc = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], 1.0), axis=-1).reshape(-1, 3)
     Rwc, origin = pose[:3, :3], pose[:3, 3]
     dt = dc @ Rwc.T
@@ -160,7 +167,7 @@ def _render(
         depth = np.where(closer, t_hit, depth)
         cos = np.where(closer, c_hit, cos)
         labels = np.where(closer, lab, labels)
-    shape = (v1 - v0, u1 - u0)
+    shape = (len(ys), len(xs))
     depth = np.where(np.isfinite(depth), depth, 0.0)
     return (
         depth.reshape(shape),
@@ -183,9 +190,10 @@ def _extract(depth, labels, K: Intrinsics, win, extract_params):
 
 
 def _occlude(target, placed, poly, pose, K_render, win, meshes, rng, opts):
-    """The render with an occluder hiding a share in ``hidden``, or the one hiding most.
+    """The render with an occluder hiding a share in ``hidden``, else the one nearest it.
 
-    Returns ``(render, occluder, hidden, in_range)``.
+    Returns ``(render, occluder, hidden, miss)``, ``miss`` how far the hidden
+    share lies outside the range (0 inside it).
     """
     lo_h, hi_h = opts["hidden"]
     others = [n for n in opts["occluder_names"] if n != target.name] or [target.name]
@@ -193,22 +201,42 @@ def _occlude(target, placed, poly, pose, K_render, win, meshes, rng, opts):
     for _ in range(_OCCLUDER_DRAWS):
         occ = meshes[others[int(rng.integers(len(others)))]]
         occluder = _place_occluder(occ, poly, pose, rng, opts["min_gap"])
-        render = _render(target, placed, occluder, pose, K_render, win)
-        hidden = 1.0 - int((render[1] == _OBJECT).sum()) / max(render[3], 1)
-        if lo_h <= hidden <= hi_h:
-            return render, occluder, hidden, True
-        miss = lo_h - hidden if hidden < lo_h else hidden - hi_h
-        if best is None or miss < best[0]:
-            best = (miss, render, occluder, hidden)
-    return best[1], best[2], best[3], False
+        # the hidden share on every other pixel: a quarter of the rays
+        coarse = _render(target, placed, occluder, pose, K_render, win, stride=2)
+        hidden = 1.0 - int((coarse[1] == _OBJECT).sum()) / max(coarse[3], 1)
+        miss = max(lo_h - hidden, hidden - hi_h, 0.0)
+        if best is None or miss < best[2]:
+            best = (occluder, hidden, miss)
+        if miss == 0:
+            break
+    occluder = best[0]
+    render = _render(target, placed, occluder, pose, K_render, win)
+    hidden = 1.0 - int((render[1] == _OBJECT).sum()) / max(render[3], 1)
+    return render, occluder, hidden, max(lo_h - hidden, hidden - hi_h, 0.0)
+
+
+def _finish(render, K, win, rng, opts):
+    """The object's cloud of a rendered window: annotation band, sensor model, extraction."""
+    depth, labels, cos, _, height = render
+    band = rng.uniform(*opts["label_band"])
+    if band > 0:  # annotation stops short of the table
+        labels = np.where((labels > _TABLE) & (height < band), _TABLE, labels)
+    if opts["noise"] is not None:
+        depth, keep = opts["noise"]._apply(depth, depth > 0, cos, rng)
+        labels = np.where(keep, labels, 0)
+    return _extract(depth, labels, K, win, opts["extract_params"])
 
 
 def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict):
-    """One table view of ``target``: (cloud, info) or None when no draw gave a cloud."""
+    """One table view of ``target``: (cloud, info) or None when no draw gave a cloud.
+
+    With an occluder, when no draw hides a share in the asked range, the draw
+    closest to it is taken.
+    """
     K = opts["intrinsics"]
     want_occluder = opts["occluders"] > 0 and rng.random() < opts["occluders"]
     fallback = None
-    for attempt in range(_ATTEMPTS):
+    for _ in range(_ATTEMPTS):
         xy = rng.uniform(-1.0, 1.0, 2) * opts["position"]
         R, t, poly = target.place(rng, xy)
         pose = _camera(rng, opts["camera_height"], opts["camera_tilt"], opts["roll"],
@@ -218,22 +246,12 @@ def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict)
         win = _window(target.hull @ R.T + t, pose, K_render)
         if win is None:
             continue
-        occluder, hidden = None, 0.0
+        occluder, hidden, miss = None, 0.0, 0.0
         if want_occluder:
-            render, occluder, hidden, ok = _occlude(
+            render, occluder, hidden, miss = _occlude(
                 target, (R, t), poly, pose, K_render, win, meshes, rng, opts)
         else:
-            render, ok = _render(target, (R, t), None, pose, K_render, win), True
-        depth, labels, cos, _, height = render
-        band = rng.uniform(*opts["label_band"])
-        if band > 0:  # annotation stops short of the table
-            labels = np.where((labels > _TABLE) & (height < band), _TABLE, labels)
-        if opts["noise"] is not None:
-            depth, keep = opts["noise"]._apply(depth, depth > 0, cos, rng)
-            labels = np.where(keep, labels, 0)
-        cloud = _extract(depth, labels, K, win, opts["extract_params"])
-        if cloud is None:
-            continue
+            render = _render(target, (R, t), None, pose, K_render, win)
         info = {
             "pose": _homogeneous(R, t),
             "camera_pose": pose,
@@ -242,15 +260,19 @@ def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict)
             "occluder_pose": None if occluder is None else _homogeneous(*occluder[1]),
             "focal_scale": float(scale),
         }
-        if ok:
+        if miss > 0:
+            if fallback is None or miss < fallback[0]:
+                fallback = (miss, render, win, info)
+            continue
+        cloud = _finish(render, K, win, rng, opts)
+        if cloud is not None:
             return cloud, info
-        if fallback is None or abs(hidden - np.mean(opts["hidden"])) < abs(
-            fallback[1]["hidden_fraction"] - np.mean(opts["hidden"])
-        ):
-            fallback = (cloud, info)
-        if attempt >= _ATTEMPTS // 2:
-            break
-    return fallback
+    if fallback is not None:
+        _, render, win, info = fallback
+        cloud = _finish(render, K, win, rng, opts)
+        if cloud is not None:
+            return cloud, info
+    return None
 
 
 def _homogeneous(R, t) -> np.ndarray:
@@ -264,7 +286,7 @@ def _place_occluder(occ: _Mesh, target_poly: np.ndarray, pose: np.ndarray, rng, 
 
     Its footprint is slid towards the target's, along the direction to the
     camera (with a random sideways offset), until the gap between the two is
-    ``min_gap`` plus up to 2 cm.
+    ``min_gap`` plus up to 1 cm.
     """
     centre = target_poly.mean(axis=0)
     toward = pose[:2, 3] - centre
@@ -274,10 +296,10 @@ def _place_occluder(occ: _Mesh, target_poly: np.ndarray, pose: np.ndarray, rng, 
     R, t, poly = occ.place(rng, np.zeros(2))
     poly = poly - t[:2]
     r_o = float(np.linalg.norm(poly, axis=1).max())
-    gap = min_gap + rng.uniform(0.0, 0.02)
-    offset = side * r_t * rng.uniform(-0.6, 0.6)
+    gap = min_gap + rng.uniform(0.0, 0.01)
+    offset = side * r_t * rng.uniform(-0.5, 0.5)
     lo, hi = 0.0, r_t + r_o + gap + 1e-3
-    for _ in range(14):  # the smallest reach at which the footprints are ``gap`` apart
+    for _ in range(9):  # the smallest reach at which the footprints are ``gap`` apart
         mid = (lo + hi) / 2
         if _separated(poly + centre + offset + toward * mid, target_poly, gap):
             hi = mid
@@ -377,7 +399,7 @@ def make_table_views(
     depth goes through ``noise``, and the object's cloud comes out of
     :func:`skslice.scene.extract_objects`: the cleaning, the occlusion boundary
     and the ``occluded`` flag are those of real frames. A draw whose cloud is
-    too small for extraction is drawn again (at most 12 times).
+    too small for extraction is drawn again (at most 10 times).
 
     ``focal_jitter`` makes training robust to an unknown focal length: each
     view is rendered with the focal length scaled by ``exp(u * focal_jitter)``,
