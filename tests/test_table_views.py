@@ -191,7 +191,7 @@ def test_training_config_selects_the_views():
         ({"camera_tilt": (30, 80)}, ValueError, "camera_tilt must satisfy"),
         ({"hidden": (0.5, 0.2)}, ValueError, "hidden must satisfy"),
         ({"camera_height": "high"}, TypeError, "camera_height must be a number or a"),
-        ({"noise": "kinect"}, TypeError, "noise must be a DepthNoise"),
+        ({"noise": "kinect"}, TypeError, "noise must be a DepthNoise, a SensorModel"),
         ({"view_sets": "geometric"}, ValueError, "view_sets must be"),
         ({"intrinsics": (570, 570)}, TypeError, "intrinsics must be"),
         ({"meshes": {}}, ValueError, "meshes is empty"),

@@ -121,7 +121,10 @@ def _window(corners_t: np.ndarray, pose: np.ndarray, K: Intrinsics):
 
 
 def _cast(mesh: _Mesh, R, t, origin, dirs):
-    """Ray distances and |cos incidence| against a posed mesh (rays in the table frame)."""
+    """Ray distances, |cos incidence| and table-frame normals against a posed mesh.
+
+    The rays are given in the table frame.
+    """
     import open3d as o3d
 
     o = (origin - t) @ R
@@ -132,7 +135,7 @@ def _cast(mesh: _Mesh, R, t, origin, dirs):
     th = out["t_hit"].numpy().astype(np.float64)
     n = out["primitive_normals"].numpy().astype(np.float64)
     cos = np.abs((n * d).sum(axis=1)) / np.linalg.norm(d, axis=1)
-    return th, cos
+    return th, cos, n @ R.T
 
 
 def _render(
@@ -152,20 +155,22 @@ def _render(
     dc = np.stack(np.broadcast_arrays(xs[None, :], ys[:, None], 1.0), axis=-1).reshape(-1, 3)
     Rwc, origin = pose[:3, :3], pose[:3, 3]
     dt = dc @ Rwc.T
-    t_obj, c_obj = _cast(target, placed[0], placed[1], origin, dt)
+    t_obj, c_obj, n_obj = _cast(target, placed[0], placed[1], origin, dt)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_tab = np.where(dt[:, 2] < 0, -origin[2] / dt[:, 2], np.inf)
     c_tab = np.abs(dt[:, 2]) / np.linalg.norm(dt, axis=1)
     depth, cos = t_tab.copy(), c_tab.copy()
+    normals = np.broadcast_to([0.0, 0.0, 1.0], dt.shape)
     labels = np.where(np.isfinite(t_tab), _TABLE, 0)
     alone = np.isfinite(t_obj) & (t_obj < t_tab)
-    hits = [(t_obj, c_obj, _OBJECT)]
+    hits = [(t_obj, c_obj, n_obj, _OBJECT)]
     if occluder is not None:
         hits.append((*_cast(occluder[0], *occluder[1], origin, dt), _OCCLUDER))
-    for t_hit, c_hit, lab in hits:
+    for t_hit, c_hit, n_hit, lab in hits:
         closer = np.isfinite(t_hit) & (t_hit < depth)
         depth = np.where(closer, t_hit, depth)
         cos = np.where(closer, c_hit, cos)
+        normals = np.where(closer[:, None], n_hit, normals)
         labels = np.where(closer, lab, labels)
     shape = (len(ys), len(xs))
     depth = np.where(np.isfinite(depth), depth, 0.0)
@@ -175,6 +180,7 @@ def _render(
         cos.reshape(shape),
         int(alone.sum()),
         (origin[2] + depth * dt[:, 2]).reshape(shape),
+        (normals @ Rwc).reshape(shape + (3,)),  # camera frame
     )
 
 
@@ -215,14 +221,31 @@ def _occlude(target, placed, poly, pose, K_render, win, meshes, rng, opts):
     return render, occluder, hidden, max(lo_h - hidden, hidden - hi_h, 0.0)
 
 
-def _finish(render, K, win, rng, opts):
-    """The object's cloud of a rendered window: annotation band, sensor model, extraction."""
-    depth, labels, cos, _, height = render
+def _finish(render, K, K_render, pose, win, rng, opts):
+    """The object's cloud of a rendered window: annotation band, sensor model, extraction.
+
+    A sensor model with an ``apply_frame`` method (:class:`skslice.SensorModel`)
+    gets the window's depth, labels, camera-frame normals and table plane; a
+    :class:`~skslice.DepthNoise` the depth and the incidence angles.
+    """
+    depth, labels, cos, _, height, normals = render
     band = rng.uniform(*opts["label_band"])
     if band > 0:  # annotation stops short of the table
         labels = np.where((labels > _TABLE) & (height < band), _TABLE, labels)
-    if opts["noise"] is not None:
-        depth, keep = opts["noise"]._apply(depth, depth > 0, cos, rng)
+    noise = opts["noise"]
+    if hasattr(noise, "apply_frame"):
+        from ..scene import TablePlane
+
+        v0, v1, u0, u1 = win
+        Kw = Intrinsics(K_render.fx, K_render.fy, K_render.cx - u0, K_render.cy - v0,
+                        u1 - u0, v1 - v0)
+        h = float(pose[2, 3])
+        plane = TablePlane(pose[2, :3].copy(), h, n_inliers=0, height=h,
+                           tilt=float(np.degrees(np.arccos(-pose[2, 2]))), rms=0.0)
+        depth, labels = noise.apply_frame(depth, labels, normals=normals, plane=plane,
+                                          intrinsics=Kw, table_label=_TABLE, random_state=rng)
+    elif noise is not None:
+        depth, keep = noise._apply(depth, depth > 0, cos, rng)
         labels = np.where(keep, labels, 0)
     return _extract(depth, labels, K, win, opts["extract_params"])
 
@@ -262,14 +285,14 @@ def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict)
         }
         if miss > 0:
             if fallback is None or miss < fallback[0]:
-                fallback = (miss, render, win, info)
+                fallback = (miss, render, win, info, K_render, pose)
             continue
-        cloud = _finish(render, K, win, rng, opts)
+        cloud = _finish(render, K, K_render, pose, win, rng, opts)
         if cloud is not None:
             return cloud, info
     if fallback is not None:
-        _, render, win, info = fallback
-        cloud = _finish(render, K, win, rng, opts)
+        _, render, win, info, K_render, pose = fallback
+        cloud = _finish(render, K, K_render, pose, win, rng, opts)
         if cloud is not None:
             return cloud, info
     return None
@@ -438,9 +461,12 @@ def make_table_views(
         The annotation of real frames stops short of the table: object pixels
         less than this many metres above the table (drawn per view from the
         range) are labelled table. 0: none.
-    noise : DepthNoise, default=None
-        Sensor model applied to the rendered depth (with the surfaces'
-        incidence angles); pixels it drops get label 0. None: exact depth.
+    noise : SensorModel or DepthNoise, default=None
+        Sensor model applied to the rendered frame: a ``SensorModel``
+        (anything with an ``apply_frame`` method) gets depth, labels, surface
+        normals and the table plane; a :class:`~skslice.DepthNoise` the depth
+        and the incidence angles. Pixels that lose their reading get label 0.
+        None: exact depth.
     mirror : bool, default=True
         Emit each view four times with ``mirror`` = 0, 1, 2, 3.
     view_sets : {"viewpoint"} or None, default="viewpoint"
@@ -511,8 +537,10 @@ def make_table_views(
             raise ValueError(f"{label} must be a number in [0, {hi:g}], got {value!r}")
     if view_sets not in ("viewpoint", None):
         raise ValueError(f"view_sets must be 'viewpoint' or None, got {view_sets!r}")
-    if noise is not None and not isinstance(noise, DepthNoise):
-        raise TypeError(f"noise must be a DepthNoise or None, got {type(noise).__name__}")
+    if noise is not None and not (isinstance(noise, DepthNoise) or hasattr(noise, "apply_frame")):
+        raise TypeError(
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}"
+        )
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
