@@ -46,19 +46,20 @@ _NEAR = [p / "shared" / "data" / "ocid" for p in (ROOT.parent, ROOT.parents[1])]
 OCID = (Path(os.environ["SKSLICE_SHARED_DATA"]) / "ocid" if "SKSLICE_SHARED_DATA" in os.environ
         else next((p for p in _NEAR if p.is_dir()), _NEAR[0]))
 
-#: The sensor model the configurations "+ sensor model" train with.
+#: The sensor model the configurations "+ sensor model" train with: drop-out at grazing angles
+#: and depth edges, and, for table views, the annotation stopping 10.5 mm above the table (the
+#: mean band of the sensor model's fit to the dev frames).
 SENSOR = DepthNoise(grazing_angle=70.0, edge_dropout=0.5)
+BAND = 0.0105
 
-#: name -> TrainingConfig fields.
+#: name -> training configuration fields.
 CONFIGS = {
     "grid": {"views": "grid"},
     "grid+sensor": {"views": "grid", "noise": SENSOR},
-    "table+sensor": {"views": "table", "noise": SENSOR},
-    "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR},
-    "table+occluders+sensor+band": {"views": "table+occluders", "noise": SENSOR,
-                                    "label_band": 0.014},
-    "table+occluders+sensor+band+focal": {"views": "table+occluders", "noise": SENSOR,
-                                          "label_band": 0.014, "focal_jitter": 0.03},
+    "table+sensor": {"views": "table", "noise": SENSOR, "label_band": BAND},
+    "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR, "label_band": BAND},
+    "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
+                                     "label_band": BAND, "focal_jitter": 0.03},
 }
 
 #: Hidden-fraction bins of the scene column (left-closed; the last one closed).
