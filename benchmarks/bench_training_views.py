@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from skslice import DepthNoise, render_view, slicing_pipeline, viewpoint_grid
+from skslice import DepthNoise, Intrinsics, render_view, slicing_pipeline, viewpoint_grid
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
 from skslice.scene import extract_objects
 from skslice.training import TrainingConfig, training_set
@@ -61,6 +61,9 @@ CONFIGS = {
     "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
                                      "label_band": BAND, "focal_jitter": 0.03},
 }
+
+#: Focal-length scales the real frames are also read with (per-sequence protocol).
+FOCAL_SHIFTS = (0.97, 1.03)
 
 #: Hidden-fraction bins of the scene column (left-closed; the last one closed).
 HIDDEN_BINS = ((0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.0))
@@ -97,14 +100,20 @@ def scene_objects(meshes, n_scenes: int, seed: int = 11):
     return X, np.asarray(y), np.asarray(hidden)
 
 
-def real_objects(available) -> dict:
-    """Per sequence: (clouds or None when not extracted, names) of annotated meshed instances."""
+def real_objects(available, focal_scale: float = 1.0) -> dict:
+    """Per sequence: (clouds or None when not extracted, names) of annotated meshed instances.
+
+    ``focal_scale`` scales OCID's assumed focal length (the clouds shrink across the optical
+    axis by that factor): the sensitivity to the focal length OCID does not give.
+    """
+    K0 = Intrinsics.ocid()
+    K = Intrinsics(K0.fx * focal_scale, K0.fy * focal_scale, K0.cx, K0.cy, K0.width, K0.height)
     out: dict = {}
     for frame in read_ocid(OCID):
         seq = frame.sequence.relative_to(OCID).as_posix()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            found = {c.instance_id: c for c in extract_objects(frame.depth, frame.labels,
+            found = {c.instance_id: c for c in extract_objects(frame.depth, frame.labels, K,
                                                                ignore=frame.ignore)}
         X, y = out.setdefault(seq, ([], []))
         for i, name in sorted(frame.objects.items()):
@@ -170,6 +179,11 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
         else:
             Xr, yr = tests["real"][lib_name]
             row[f"real_seq:{lib_name}"] = _score(_predict(head, tail, Xr), yr)
+            for s in FOCAL_SHIFTS:
+                Xf, yf = tests[f"real@{s}"][lib_name]
+                k, n = row.get(f"real_seq@{s}", (0, 0))
+                k2, n2 = _score(_predict(head, tail, Xf), yf)
+                row[f"real_seq@{s}"] = (k + k2, n + n2)
     _log(f"{name}: {json.dumps(row)}")
     return row
 
@@ -190,6 +204,7 @@ def table(rows, tests) -> str:
     head += [f"scenes {int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
     head += [f"real {short[s]}, per sequence" for s in seqs]
     head += [f"real {short[s]}, all objects" for s in seqs]
+    head += [f"real per sequence, focal x{s:g}" for s in FOCAL_SHIFTS]
     head += ["train s (all objects)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
@@ -197,6 +212,7 @@ def table(rows, tests) -> str:
         cells += [_cell(s) for s in r["scenes_by_hidden"]]
         cells += [_cell(r[f"real_seq:{s}"]) for s in seqs]
         cells += [_cell(r[f"real_all:{s}"]) for s in seqs]
+        cells += [_cell(r[f"real_seq@{s}"]) for s in FOCAL_SHIFTS]
         cells += [f"{r['train_s']:.0f} ({r['render_s']:.0f} + {r['describe_s']:.0f} + "
                   f"{r['fit_s']:.0f})"]
         lines.append("| " + " | ".join(cells) + " |")
@@ -226,6 +242,8 @@ def main(argv=None) -> None:
     _log(f"{len(meshes)} objects; building the tests")
     tests = {"held_out": held_out(meshes), "scenes": scene_objects(meshes, args.scenes),
              "real": real_objects(set(meshes))}
+    for s in FOCAL_SHIFTS:
+        tests[f"real@{s}"] = real_objects(set(meshes), s)
     _log(f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} scene "
          f"objects of {args.scenes} scenes, real: "
          + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items()))
