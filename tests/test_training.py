@@ -81,7 +81,8 @@ def test_config_to_dict_is_json_and_names_the_noise():
     assert d["pipeline_params"] == {"slice__thickness": "0.05"}
     assert list(TrainingConfig().to_dict()) == [
         "occluded_copies", "azimuth_step", "elevation_step", "mirror", "noise", "view_sets",
-        "distance", "random_state"]
+        "distance", "random_state", "views", "n_views", "occluders", "focal_jitter",
+        "label_band"]
 
 
 # ---------------------------------------------------------------------------
