@@ -177,7 +177,7 @@ def cmd_evaluate_ocid(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from . import DepthNoise, viewpoint_grid
+    from . import DepthNoise
     from .datasets import load_meshes, make_cluttered_scenes
     from .evaluation import percent, scene_figure, scene_scores, score_scenes, write_tsv
     from .training import train_library
@@ -187,12 +187,11 @@ def cmd_demo(args) -> int:
     meshes = load_meshes(names)
     if len(meshes) < 2:
         raise CLIError(f"the demo needs at least two objects, got {names}")
-    n_views = len(viewpoint_grid(args.step, args.step))
     what = (f"{args.step:g} degree viewpoint grid" if DEFAULTS.views == "grid"
-            else f"{DEFAULTS.views} views, {n_views} per object")
+            else f"{DEFAULTS.views} views, as many per object as the {args.step:g} degree grid "
+            "has viewpoints")
     _say(args, f"1/3 training a library of {len(meshes)} objects ({what})")
-    config = DEFAULTS.replace(azimuth_step=args.step, elevation_step=args.step,
-                              n_views=n_views)
+    config = DEFAULTS.replace(azimuth_step=args.step, elevation_step=args.step)
     pipe = train_library(meshes, config, n_jobs=args.n_jobs, verbose=not args.quiet)
     t_train = time.perf_counter() - t0
     _say(args, f"2/3 generating {args.scenes} cluttered scenes (seed {args.seed})")
@@ -239,7 +238,8 @@ def _add_training(p) -> None:
                    "frames cut out as real frames are; table+occluders: a share of them with "
                    "another mesh in front")
     g.add_argument("--n-views", type=int, default=d.n_views, metavar="N",
-                   help="table views per mesh")
+                   help="table views per mesh (default: as many as the viewpoint grid has "
+                   "viewpoints)")
     g.add_argument("--focal-jitter", type=float, default=d.focal_jitter, metavar="F",
                    help="table views: the focal length of each render scaled by up to exp(+-F)")
     g.add_argument("--label-band", type=float, default=d.label_band, metavar="M",

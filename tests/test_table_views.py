@@ -179,6 +179,9 @@ def test_training_config_selects_the_views():
     # table options reach make_table_views: occluders only for "table+occluders"
     assert TrainingConfig(views="table").table_options()["occluders"] == 0.0
     assert TrainingConfig(views="table+occluders").table_options()["occluders"] == 0.5
+    # as many table views as the grid has viewpoints, unless given
+    assert TrainingConfig(views="table").table_options()["n_views"] == 162
+    assert TrainingConfig(azimuth_step=90, elevation_step=80).table_options()["n_views"] == 12
 
 
 @pytest.mark.parametrize(

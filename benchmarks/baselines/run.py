@@ -133,19 +133,12 @@ def predict_network(model, X, classes, cfg) -> tuple[np.ndarray, float]:
 # ---------------------------------------------------------------------------
 # the library
 # ---------------------------------------------------------------------------
-def _n_views(step: float) -> int:
-    """Table views per mesh at a grid step: as many as the grid has viewpoints."""
-    from skslice import viewpoint_grid
-
-    return len(viewpoint_grid(step, step))
-
-
 def fit_library(meshes, cfg):
     from skslice.training import TrainingConfig, train_library
 
     t0 = time.perf_counter()
     config = TrainingConfig(azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"],
-                            n_views=_n_views(cfg["step_used"]), random_state=cfg["seed"])
+                            random_state=cfg["seed"])
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pipe = train_library(meshes, config)
@@ -172,7 +165,7 @@ def train_all(meshes, cfg, step):
 
     t0 = time.perf_counter()
     X, y, tcfg = training_views(meshes, azimuth_step=step, elevation_step=step,
-                                n_views=_n_views(step), random_state=cfg["seed"])
+                                random_state=cfg["seed"])
     render_s = time.perf_counter() - t0
     classes = sorted(meshes)
     _log(f"  {len(X)} training views of {len(classes)} objects ({render_s:.0f} s to render)")

@@ -60,9 +60,10 @@ class TrainingConfig:
         (:func:`skslice.datasets.make_table_views`, ``n_views`` per mesh);
         "table+occluders", the same with a share ``occluders`` of them having
         another mesh in front.
-    n_views : int, default=162
-        Table views per mesh (162: as many as the 20 degree grid has
-        viewpoints).
+    n_views : int, default=None
+        Table views per mesh; None: as many as the viewpoint grid of
+        ``azimuth_step`` x ``elevation_step`` has viewpoints (162 at 20
+        degrees), so that a coarser grid gives fewer table views too.
     occluders : float, default=0.5
         Share of the table views with an occluder, for "table+occluders".
     focal_jitter : float, default=0.0
@@ -96,7 +97,7 @@ class TrainingConfig:
     distance: float = 1.0
     random_state: int | None = 0
     views: str = "grid"
-    n_views: int = 162
+    n_views: int | None = None
     occluders: float = 0.5
     focal_jitter: float = 0.0
     label_band: float = 0.0
@@ -150,9 +151,12 @@ class TrainingConfig:
                 "(only 'viewpoint' or None)"
             )
         n = self.n_views
-        if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
-            raise ValueError(f"TrainingConfig.n_views must be a positive integer, got {n!r}")
-        put("n_views", int(n))
+        if n is not None:
+            if isinstance(n, bool) or not isinstance(n, numbers.Integral) or n < 1:
+                raise ValueError(
+                    f"TrainingConfig.n_views must be a positive integer or None, got {n!r}"
+                )
+            put("n_views", int(n))
         for name, hi in (("occluders", 1.0), ("focal_jitter", 0.5), ("label_band", 0.2)):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not 0 <= v <= hi:
@@ -188,8 +192,13 @@ class TrainingConfig:
 
     def table_options(self) -> dict[str, Any]:
         """The options of :func:`skslice.datasets.make_table_views` this sets."""
+        from .._render import viewpoint_grid
+
+        n_views = self.n_views
+        if n_views is None:
+            n_views = len(viewpoint_grid(self.azimuth_step, self.elevation_step))
         return {
-            "n_views": self.n_views,
+            "n_views": n_views,
             "occluders": self.occluders if self.views == "table+occluders" else 0.0,
             "focal_jitter": self.focal_jitter,
             "label_band": self.label_band,
