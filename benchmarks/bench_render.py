@@ -1,7 +1,8 @@
 """Speed of make_training_views: views per second per core.
 
 Renders bundled meshes at 640x480 with OCID's intrinsics, 1 m away, on one core
-(one process, one Embree thread), and prints views/s. Target: >= 200 views/s/core.
+(one process pinned to one CPU, so that Embree runs one thread), and prints
+views/s. Target: >= 200 views/s/core.
 
     python benchmarks/bench_render.py [--step 15] [--meshes 5]
 """
@@ -9,11 +10,11 @@ Renders bundled meshes at 640x480 with OCID's intrinsics, 1 m away, on one core
 from __future__ import annotations
 
 import argparse
+import os
 import time
 
 import numpy as np
 
-import skslice.datasets._training as training
 from skslice import DepthNoise
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_training_views
 
@@ -24,8 +25,8 @@ def main() -> None:
     parser.add_argument("--meshes", type=int, default=len(BUNDLED_MESHES))
     parser.add_argument("--distance", type=float, default=1.0)
     args = parser.parse_args()
+    os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})  # one core
     meshes = load_meshes(BUNDLED_MESHES[: args.meshes])
-    training._NTHREADS = 1  # one core
     noisy = DepthNoise(grazing_angle=75, edge_dropout=0.5)
     for label, noise, view_sets in (
         ("clean", None, "viewpoint"),

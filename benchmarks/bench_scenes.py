@@ -1,6 +1,6 @@
 """Extraction of object clouds from synthetic cluttered scenes and from the real OCID frames.
 
-Prints (issue 5, "Measure"): on N synthetic scenes of YCB meshes, the share of objects at least
+Prints: on N synthetic scenes of YCB meshes, the share of objects at least
 30 % visible that ``extract_objects`` finds, and the agreement of its ``occluded`` flag with the
 ground truth "hidden fraction > 10 %"; then the agreement of the flags with the ``occlusion``
 column of ../shared/data/ocid/annotations.tsv (partial/heavy = occluded).

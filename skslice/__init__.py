@@ -15,7 +15,7 @@ from ._library import ObjectUnityLibrary, default_estimator, published_estimator
 from ._noise import DepthNoise
 from ._normalize import ViewNormalizer
 from ._parallel import fit_in_chunks, transform_in_chunks
-from ._persistence import SliceDiagrams, SlicePersistence
+from ._persistence import SliceDiagrams, SlicePersistence, exact_diagrams, gudhi_diagram
 from ._pipeline import slicing_pipeline
 from ._render import render_view, viewpoint_grid
 from ._slicing import Slicer
@@ -38,8 +38,10 @@ __all__ = [
     "__version__",
     "candidate_view_sets",
     "default_estimator",
+    "exact_diagrams",
     "fit_in_chunks",
     "geometric_view_set",
+    "gudhi_diagram",
     "published_estimator",
     "render_view",
     "slicing_pipeline",

@@ -1,4 +1,4 @@
-"""Persistence images of the slice diagrams, stacked into one descriptor (DESIGN.md §1.6)."""
+"""Persistence images of the slice diagrams, stacked into one descriptor."""
 
 from __future__ import annotations
 
@@ -187,7 +187,7 @@ class PersistenceImager(RecordTransformer):
         "weight": [StrOptions(set(_WEIGHTS)), callable],
         "n_slices": [None, Interval(Integral, 1, None, closed="left")],
         "pad_value": [Real],
-        "n_jobs": [None, int],
+        "n_jobs": [None, Integral],
     }
 
     def __init__(

@@ -1,6 +1,6 @@
 """The library of classifiers that recognises occluded objects by "object unity".
 
-DESIGN.md §1.7 and §2: one classifier per view set and slice count
+One classifier per view set and slice count
 ``k = 1..K``, trained on the first ``k`` slices of every training view of that
 view set; at test time the view set(s) come from the area of the face the
 camera views, the slice count from occlusion, and among the models consulted
@@ -72,7 +72,7 @@ def published_estimator():
     -------
     estimator : Pipeline
         ``StandardScaler() -> CalibratedClassifierCV(SVC(gamma="auto"),
-        method="sigmoid", cv=3)`` (DESIGN.md §2).
+        method="sigmoid", cv=3)``, as in the authors' code.
 
     Examples
     --------
@@ -216,9 +216,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     with one copy occluded by :func:`skslice.datasets.occlude_views`; test
     views on a 30° grid offset by 7.5° (432 views), clean and with 30–50 % of
     each view hidden behind a straight edge (``benchmarks/bench_library.py``
-    runs the default against the published classifier on 10 objects; the
-    slow test in ``tests/test_pipeline.py`` repeats the ablation on a 20°
-    grid):
+    runs the default against the published classifier on 10 objects;
+    ``benchmarks/bench_ablation.py`` repeats the ablation on a 20° grid):
 
     ==========================================  =====  ========  =========
     configuration                               clean  occluded  fit (2 cores, loaded)

@@ -1,9 +1,9 @@
-"""View normalisation: each view into the frame of its bounding box (DESIGN.md §1.2)."""
+"""View normalisation: each view into the frame of its bounding box."""
 
 from __future__ import annotations
 
 import functools
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -390,7 +390,7 @@ def normalize_cloud(cloud: ObjectCloud, **params) -> ObjectCloud:
 class ViewNormalizer(RecordTransformer):
     """Rotate each view into the frame of its bounding box (view normalisation).
 
-    For each cloud, in order (DESIGN.md §1.2):
+    For each cloud, in order:
 
     1. multiply coordinates by ``scale`` (2.5 reproduces the authors' code);
     2. rotate into the frame of the view's bounding box — the principal axes
@@ -460,7 +460,7 @@ class ViewNormalizer(RecordTransformer):
         "bounding_box": [StrOptions({"pca", "minimal"})],
         "scale": [Interval(Real, 0, None, closed="neither")],
         "occlusion_end": [Interval(Real, 0, 0.5, closed="right")],
-        "n_jobs": [None, int],
+        "n_jobs": [None, Integral],
     }
 
     def __init__(

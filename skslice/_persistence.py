@@ -1,4 +1,4 @@
-"""Per-slice persistence diagrams of the slicing filtration (DESIGN.md §1.4-1.5).
+"""Per-slice persistence diagrams of the slicing filtration.
 
 Inside a slice, x is binned into columns of width ``sigma2``; column ``j``
 (``j = floor(x / sigma2)``) gets an *origin* point (its lowest y, at
@@ -30,7 +30,7 @@ filtration with gudhi and is the reference.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -105,7 +105,7 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
     Examples
     --------
     >>> import numpy as np
-    >>> from skslice._persistence import exact_diagrams
+    >>> from skslice import exact_diagrams
     >>> s = np.array([[0.001, 0.0], [0.002, 0.05], [0.015, 0.01], [0.016, 0.02], [0.03, 0.0]])
     >>> exact_diagrams([[s]], 0.01)[0][0]
     array([[0.01, 0.06],
@@ -163,12 +163,27 @@ def gudhi_diagram(slice_xy: np.ndarray, column_width: float, all_pairs: bool = F
     filter. With ``all_pairs=False`` only the edges between y-sorted neighbours
     inside a column (plus origin–termination edges and a chain of termination
     edges) are inserted: within a column the y values lie on a line, so this
-    gives the same H0 as all pairs at a fraction of the size.
+    gives the same H0 as all pairs at a fraction of the size. The reference
+    that :func:`exact_diagrams` is tested against.
+
+    Parameters
+    ----------
+    slice_xy : array-like of shape (m, 2)
+        The (x, y) points of one slice (x >= 0).
+    column_width : float
+        Column width ``sigma2``.
+    all_pairs : bool, default=False
+        Insert the edges between all pairs of points of a column.
+
+    Returns
+    -------
+    diagram : ndarray of shape (d, 2)
+        (birth, death) pairs sorted by birth.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from skslice._persistence import gudhi_diagram
+    >>> from skslice import gudhi_diagram
     >>> s = np.array([[0.001, 0.0], [0.002, 0.05], [0.015, 0.01], [0.016, 0.02]])
     >>> gudhi_diagram(s, 0.01)
     array([[0.01, 0.06],
@@ -281,7 +296,7 @@ class SlicePersistence(RecordTransformer):
     _parameter_constraints: dict = {
         "column_width": [Interval(Real, 0, None, closed="neither")],
         "method": [StrOptions({"exact", "gudhi"})],
-        "n_jobs": [None, int],
+        "n_jobs": [None, Integral],
     }
 
     def __init__(

@@ -1,8 +1,8 @@
-"""Slices: cut a normalised cloud along z into slabs (DESIGN.md §1.3)."""
+"""Slices: cut a normalised cloud along z into slabs."""
 
 from __future__ import annotations
 
-from numbers import Real
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
@@ -156,7 +156,7 @@ class Slicer(RecordTransformer):
     _parameter_constraints: dict = {
         "thickness": [Interval(Real, 0, None, closed="neither")],
         "empty": [StrOptions({"keep", "drop"})],
-        "n_jobs": [None, int],
+        "n_jobs": [None, Integral],
     }
 
     def __init__(self, thickness: float = 0.04, empty: str = "keep", n_jobs: int | None = None):

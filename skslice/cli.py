@@ -1,10 +1,7 @@
-"""The ``skslice`` command: ``demo``, ``train``, ``recognize`` and ``evaluate-ocid``.
+"""The ``skslice`` command (demo, train, recognize, evaluate-ocid): it parses, calls and prints.
 
-The command parses its arguments, calls :mod:`skslice.training` and
-:mod:`skslice.evaluation`, and prints. Errors a user can make (missing files,
-an 8-bit depth image, an annotations file naming unknown objects, a library
-from another skslice version or holding unexpected types) end the command with
-one line on stderr and a non-zero exit code.
+The work is :mod:`skslice.training`'s and :mod:`skslice.evaluation`'s. A user's error (a missing
+file, an 8-bit depth, an unknown object, a library of another version) ends in one line on stderr.
 """
 
 from __future__ import annotations
@@ -59,17 +56,15 @@ def _parse_value(text: str):
         return text
 
 
+#: The descriptor options of the command and the pipeline parameters they set.
+DESCRIPTOR_OPTIONS = {"thickness": "slice__thickness", "column_width": "persistence__column_width",
+                      "pixel_size": "image__pixel_size"}
+
+
 def _pipeline_params(args) -> dict:
-    params: dict[str, Any] = {}
-    for opt, key in (
-        ("thickness", "slice__thickness"),
-        ("column_width", "persistence__column_width"),
-        ("pixel_size", "image__pixel_size"),
-    ):
-        value = getattr(args, opt, None)
-        if value is not None:
-            params[key] = value
-    for item in getattr(args, "param", None) or []:
+    params: dict[str, Any] = {key: getattr(args, opt) for opt, key in DESCRIPTOR_OPTIONS.items()
+                              if getattr(args, opt) is not None}
+    for item in args.param or []:
         if "=" not in item:
             raise CLIError(f"--param {item!r}: expected step__name=value")
         key, value = item.split("=", 1)
@@ -86,23 +81,14 @@ def _config(args) -> TrainingConfig:
     from . import DepthNoise
 
     return DEFAULTS.replace(
-        azimuth_step=args.azimuth_step,
-        elevation_step=args.elevation_step,
-        mirror=args.mirror,
+        azimuth_step=args.azimuth_step, elevation_step=args.elevation_step, mirror=args.mirror,
         noise=(DEFAULTS.noise or DepthNoise()) if args.noise else None,
         view_sets=None if args.view_sets == "none" else args.view_sets,
-        occluded_copies=args.occluded_copies,
-        views=args.views,
-        n_views=args.n_views,
-        focal_jitter=args.focal_jitter,
-        label_band=args.label_band,
-        pipeline_params=_pipeline_params(args),
-    )
+        occluded_copies=args.occluded_copies, views=args.views, n_views=args.n_views,
+        focal_jitter=args.focal_jitter, label_band=args.label_band,
+        pipeline_params=_pipeline_params(args))
 
 
-# ---------------------------------------------------------------------------
-# the commands
-# ---------------------------------------------------------------------------
 def cmd_train(args) -> int:
     from .datasets import load_meshes
     from .training import save_library, train_library
@@ -119,48 +105,54 @@ def cmd_train(args) -> int:
     return 0
 
 
-def _print_record(r: dict, as_json: bool) -> None:
+def _print_record(frame: str, r: dict, as_json: bool) -> None:
     occluded = {None: "?", True: "yes", False: "no"}[r["occluded"]]
     if as_json:
-        print(json.dumps(r))
+        print(json.dumps({"frame": frame, **r}))
     elif r["error"] is not None:
-        print(f"{r['id']}\t-\t0.000\toccluded={occluded}\t-\t-\t({r['error']})")
+        print(f"{frame}\t{r['id']}\t-\t0.000\toccluded={occluded}\t-\t-\t({r['error']})")
     else:
-        print(f"{r['id']}\t{r['object']}\t{r['probability']:.3f}\toccluded={occluded}\t"
-              f"slices={r['n_slices']}\tview_sets={','.join(r['view_sets'])}")
+        print(f"{frame}\t{r['id']}\t{r['object']}\t{r['probability']:.3f}\t"
+              f"occluded={occluded}\tslices={r['n_slices']}\t"
+              f"view_sets={','.join(r['view_sets'])}")
 
 
-def _read_image(path, kind):
-    from .datasets import read_png
+def _frames(args):
+    """``(name, depth, labels, ignore)`` of every frame asked for, one at a time."""
+    from .datasets import read_ocid, read_png
 
-    path = Path(path)
-    if not path.is_file():
-        raise CLIError(f"{kind} image {str(path)!r} does not exist")
-    return read_png(path, kind)
+    if args.frames is not None:
+        root = Path(args.frames)
+        for f in read_ocid(root, annotations=False):
+            yield (f.sequence / f.stem).relative_to(root).as_posix(), f.depth, f.labels, f.ignore
+        return
+    depths, labels = args.depth or [], args.labels or []
+    if not depths or len(depths) != len(labels):
+        raise CLIError(f"give --frames ROOT, or as many --labels as --depth images (got "
+                       f"{len(depths)} depth and {len(labels)} label images)")
+    for d, lab in zip(depths, labels):
+        depth, ids = read_png(d, "depth"), read_png(lab, "label")
+        if depth.shape != ids.shape:
+            raise CLIError(f"depth image {d} ({depth.shape[1]}x{depth.shape[0]}) and label "
+                           f"image {lab} ({ids.shape[1]}x{ids.shape[0]}) differ in size")
+        yield str(d), depth, ids, TABLE_IGNORE
 
 
 def cmd_recognize(args) -> int:
-    from .evaluation import recognise_frame
+    from .evaluation import frame_clouds, recognise_clouds
     from .training import load_library
 
     lib = load_library(args.library, trusted=args.trusted)
-    depth = _read_image(args.depth, "depth")
-    labels = _read_image(args.labels, "label")
-    if depth.shape != labels.shape:
-        raise CLIError(
-            f"depth image {depth.shape[1]}x{depth.shape[0]} and label image "
-            f"{labels.shape[1]}x{labels.shape[0]} differ in size"
-        )
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        results = recognise_frame(lib.pipeline, depth, labels, args.intrinsics,
-                                  ignore=args.ignore)
-    for w in caught:
-        _say(args, f"note: {str(w.message).splitlines()[0]}")
-    for r in results:
-        _print_record(r, args.json)
-    if not results:
-        _say(args, "no object instances found in the label image")
+    found = 0
+    for name, depth, labels, ignore in _frames(args):
+        clouds, notes = frame_clouds(depth, labels, args.intrinsics, args.ignore or ignore)
+        for note in notes:
+            _say(args, f"note: {name}: {note}")
+        for r in recognise_clouds(lib.pipeline, list(clouds.values())):
+            found += 1
+            _print_record(name, r, args.json)
+    if not found:
+        _say(args, "no object instances found in the label images")
     return 0
 
 
@@ -179,7 +171,13 @@ def cmd_evaluate_ocid(args) -> int:
 def cmd_demo(args) -> int:
     from . import DepthNoise
     from .datasets import load_meshes, make_cluttered_scenes
-    from .evaluation import percent, scene_figure, scene_scores, score_scenes, write_tsv
+    from .evaluation import (
+        format_scene_scores,
+        scene_figure,
+        scene_scores,
+        score_scenes,
+        write_tsv,
+    )
     from .training import train_library
 
     t0 = time.perf_counter()
@@ -202,14 +200,7 @@ def cmd_demo(args) -> int:
     elapsed = time.perf_counter() - t0
     s = scene_scores(rows, list(meshes))
     print(f"demo: {len(meshes)} objects, {len(scenes)} scenes, {s['overall']['n']} objects "
-          "recognised")
-    print(f"{'object':<24} correct  accuracy")
-    table = [*s["per_object"].items(), ("overall", s["overall"]),
-             ("occluded (>10% hidden)", s["occluded"]), ("not occluded", s["not_occluded"])]
-    for label, c in table:
-        print(f"{label:<24} {c['correct']:3d}/{c['n']:<3d} {percent(c['accuracy'])}")
-    if s["not_extracted"]:
-        print(f"{s['not_extracted']} visible object(s) too small to extract (not counted)")
+          f"recognised\n{format_scene_scores(s)}")
     out = Path(args.out)
     count = [sum(r["extracted"] for r in rows if r["scene"] == i) for i in range(len(scenes))]
     best = max(range(len(scenes)), key=lambda i: (count[i], -i))
@@ -221,9 +212,7 @@ def cmd_demo(args) -> int:
     return 0
 
 
-# ---------------------------------------------------------------------------
-# argument parsing (every option's help ends with its real default)
-# ---------------------------------------------------------------------------
+# -- argument parsing: every option's help shows its real default ------------------------------
 def _add_common(p) -> None:
     p.add_argument("--n-jobs", type=int, default=-1, metavar="N",
                    help="processes for rendering and fitting (-1: all cores)")
@@ -257,10 +246,8 @@ def _add_training(p) -> None:
                    default=d.view_sets or "none", help="view set of each training view")
     g.add_argument("--occluded-copies", type=int, default=d.occluded_copies, metavar="N",
                    help="occluded copies of every training view")
-    for flag, key in (("--thickness", "slice__thickness"),
-                      ("--column-width", "persistence__column_width"),
-                      ("--pixel-size", "image__pixel_size")):
-        g.add_argument(flag, type=float, default=None, metavar="M",
+    for opt, key in DESCRIPTOR_OPTIONS.items():
+        g.add_argument("--" + opt.replace("_", "-"), type=float, default=None, metavar="M",
                        help=f"{key} in metres (default: the pipeline's)")
     g.add_argument("--param", action="append", metavar="STEP__NAME=VALUE",
                    help="any slicing_pipeline parameter, e.g. library__area_tolerance=0.3 "
@@ -273,11 +260,11 @@ def _add_camera(p) -> None:
 
 
 class _Help(argparse.ArgumentDefaultsHelpFormatter):
-    """Shows each option's default, unless it is None (its help says what None means)."""
+    """Shows each option's default, unless it is None or a flag's False."""
 
     def _get_help_string(self, action):
-        if action.default is None or action.required or isinstance(action.default, bool) and (
-                action.nargs == 0 and not isinstance(action, argparse.BooleanOptionalAction)):
+        flag = action.nargs == 0 and not isinstance(action, argparse.BooleanOptionalAction)
+        if action.default is None or action.required or flag:
             return action.help
         return super()._get_help_string(action)
 
@@ -291,7 +278,6 @@ def _subparser(sub, name, func, help, description, **kw):
 def build_parser() -> argparse.ArgumentParser:
     """The command's argument parser."""
     from . import __version__
-    from .evaluation import UNMESHED_OBJECTS
 
     parser = argparse.ArgumentParser(
         prog="skslice",
@@ -328,37 +314,49 @@ def build_parser() -> argparse.ArgumentParser:
     _add_training(p)
     _add_common(p)
 
+    _add_recognize(sub)
+    _add_evaluate(sub)
+    return parser
+
+
+def _add_recognize(sub) -> None:
     p = _subparser(sub, "recognize", cmd_recognize, "recognise the objects of depth frames",
                    "Extract one cloud per instance of labelled depth frames (16-bit PNGs: depth "
                    "in millimetres, instance labels) and recognise each with a library. Prints "
-                   "one line per instance: id, object, probability, occluded, slice count, view "
-                   "sets consulted (tab-separated); --json: one JSON object per line (keys id, "
-                   "object, probability, occluded, n_slices, observed_slices, view_set, "
-                   "view_sets, error).", aliases=["recognise"])
+                   "one line per instance: frame, id, object, probability, occluded, slice "
+                   "count, view sets consulted (tab-separated); --json: one JSON object per line "
+                   "(keys frame, id, object, probability, occluded, n_slices, observed_slices, "
+                   "view_set, view_sets, error).", aliases=["recognise"])
     p.add_argument("--library", required=True, metavar="LIBRARY.skops")
     p.add_argument("--trusted", action="store_true", help="also load a library holding types "
                    "skslice's do not, or an older skslice's joblib library: both can run any "
                    "code, so only for a file from a source you trust")
-    p.add_argument("--depth", required=True, metavar="D.png", help="16-bit depth, millimetres")
-    p.add_argument("--labels", required=True, metavar="L.png", help="16-bit instance labels")
+    p.add_argument("--frames", metavar="ROOT", help="every frame of a folder in OCID's layout "
+                   "(sequences holding depth/ and label/)")
+    p.add_argument("--depth", nargs="+", metavar="D.png", help="16-bit depth, millimetres")
+    p.add_argument("--labels", nargs="+", metavar="L.png", help="16-bit instance labels, one "
+                   "per --depth image")
     _add_camera(p)
-    p.add_argument("--ignore", type=int, nargs="+", default=list(TABLE_IGNORE), metavar="ID",
-                   help="label ids that are not objects (OCID's table scenes)")
+    p.add_argument("--ignore", type=int, nargs="+", metavar="ID", help="label ids that are not "
+                   f"objects (default: {' '.join(map(str, TABLE_IGNORE))}, OCID's table scenes; "
+                   "with --frames, each sequence's own)")
     p.add_argument("--json", action="store_true", help="one JSON object per instance")
     _add_common(p)
 
+
+
+def _add_evaluate(sub) -> None:
+    from .evaluation import UNMESHED_OBJECTS
+
     p = _subparser(sub, "evaluate-ocid", cmd_evaluate_ocid, "the paper's evaluation on frames "
                    "in OCID's layout", "For each sequence under ROOT (a folder holding depth/ "
-                   "and label/), train a library on the annotated objects of that sequence that "
-                   "have a mesh, recognise every annotated instance, and report per sequence and "
-                   "overall (skslice.evaluation.evaluate_ocid). --json prints one JSON object: "
-                   "{sequences: [{path, n, correct, accuracy, skipped, ...}], overall: {...}, "
-                   "per_object: {...}, by_occlusion: {...}, config: {...}}.")
+                   "and label/), train a library on its annotated objects that have a mesh, "
+                   "recognise every annotated instance, and report per sequence and overall "
+                   "(skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict()).")
     p.add_argument("root", metavar="ROOT", help="OCID folder (or any folder inside it)")
-    p.add_argument("--annotations", metavar="TSV", help="TSV with columns frame, label_id, "
-                   "object (default: ROOT/annotations.tsv)")
-    p.add_argument("--meshes", metavar="DIR", help="folder of mesh files (default: the "
-                   "bundled YCB meshes)")
+    p.add_argument("--annotations", metavar="TSV", help="TSV of frame, label_id, object "
+                   "(default: ROOT/annotations.tsv)")
+    p.add_argument("--meshes", metavar="DIR", help="folder of mesh files (default: bundled)")
     p.add_argument("--protocol", choices=["sequence", "all"], default="sequence",
                    help="sequence: a library per sequence of its objects (the paper's); all: one "
                    "library of every mesh")
@@ -370,13 +368,11 @@ def build_parser() -> argparse.ArgumentParser:
                    "and every instance (ocid_<protocol>_instances.tsv) there")
     _add_training(p)
     _add_common(p)
-    return parser
 
 
 def _one_line(exc: BaseException) -> str:
     text = " ".join(str(exc).strip().split())
-    # a KeyError's text is the repr of its key
-    if isinstance(exc, KeyError) and len(text) > 1 and text[0] == text[-1] and text[0] in "'\"":
+    if isinstance(exc, KeyError) and text[:1] == text[-1:] == "'":  # the repr of the key
         text = text[1:-1]
     return text or type(exc).__name__
 
@@ -398,8 +394,7 @@ def main(argv: list[str] | None = None) -> int:
     Examples
     --------
     >>> from skslice.cli import main
-    >>> main(["recognize", "--library", "no-such.skops", "--depth", "d.png",
-    ...       "--labels", "l.png"])
+    >>> main(["recognize", "--library", "none.skops", "--depth", "d.png", "--labels", "l.png"])
     1
     """
     parser = build_parser()

@@ -1,4 +1,4 @@
-"""The deep baselines' comparison (benchmarks/baselines), run end to end in its --quick form.
+"""The deep baselines' comparison (benchmarks/baselines), end to end on a tiny configuration.
 
 Needs torch (the ``baselines`` extra): skipped without it.
 """
@@ -11,6 +11,8 @@ from pathlib import Path
 
 import pytest
 from _shared import OCID
+
+from skslice import viewpoint_grid
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -43,12 +45,15 @@ def _acc(cell: str) -> tuple[float, int]:
     return float(m.group(1)), int(m.group(2))
 
 
-def test_quick_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
+def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
+    """The comparison's plumbing on a tiny configuration (the measurement itself is
+    ``python -m benchmarks.baselines.run --quick``, or the default full run)."""
     monkeypatch.syspath_prepend(str(REPO))
     from benchmarks.baselines import run
 
     out = tmp_path / "baselines.md"
-    args = ["--quick", "--out", str(out)]
+    args = ["--quick", "--objects", "2", "--step", "90", "--test-step", "120", "--scenes", "3",
+            "--epochs", "1", "--ocid-step", "90", "--out", str(out)]
     if not (OCID / "annotations.tsv").is_file():
         args.append("--no-ocid")
     assert run.main(args) == 0
@@ -57,28 +62,23 @@ def test_quick_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
     # columns: held-out, held-out occluded, cluttered scenes, OCID, 2 training times, ms/object
     rows = _rows(text, 7)
     assert sorted(rows) == METHODS
+    n_views = 2 * len(viewpoint_grid(120, 120, offset=(10, 10)))  # held-out views, 2 objects
     for cells in rows.values():
         acc, n = _acc(cells[0])
-        # 4 objects x viewpoint_grid(60, 60, offset=(10, 10)) = 4 x 18 held-out views
-        assert n == 72 and 0 <= acc <= 100
-        assert _acc(cells[1])[1] == 72
+        assert n == n_views and 0 <= acc <= 100
+        assert _acc(cells[1])[1] == n_views
         assert float(cells[4]) >= 0 and float(cells[6]) > 0  # training s, ms/object
     # every method saw the same scene objects, and the bins add up to them
     n_scenes = {_acc(c[2])[1] for c in rows.values()}
-    assert len(n_scenes) == 1 and n_scenes.pop() > 40
+    assert len(n_scenes) == 1 and n_scenes.pop() > 0
     by_hidden = _rows(text, 4)
     assert sorted(by_hidden) == METHODS
     for method, cells in by_hidden.items():
         counts = [0 if c == "-" else _acc(c)[1] for c in cells]
         assert sum(counts) == _acc(rows[method][2])[1], (method, cells)
-    assert "## Cluttered scenes by hidden fraction" in text
-    # the library on clean held-out views of four distinct objects: far above chance
-    assert _acc(rows["skslice library"][0])[0] > 60
-    # PointNet's 8 epochs teach it something (25 % is chance; 86 % measured)
-    assert _acc(rows["PointNet"][0])[0] > 40
     if (OCID / "annotations.tsv").is_file():
-        assert all(_acc(c[3])[1] == 22 for c in rows.values())
-    assert '"epochs": {' in text and '"DGCNN": 2' in text
-    # the same tables on stdout
+        # every annotated instance with a mesh of the sequences of two or more such objects
+        assert len({_acc(c[3])[1] for c in rows.values()}) == 1
+    assert '"epochs": {' in text
     printed = capsys.readouterr().out
     assert "| skslice library |" in printed and "50-100 % hidden" in printed

@@ -171,15 +171,46 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
         assert 1 <= r["n_slices"] <= pipe[-1].n_slices_
         assert r["view_set"] in r["view_sets"]
         assert set(r["view_sets"]) <= set(pipe[-1].view_sets_)
+    assert all(r.pop("frame") == str(depth) for r in results)
     assert recognise_clouds(pipe, clouds) == results
 
     code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
                         "--labels", labels, "-q")
     assert code == 0
     rows = [line.split("\t") for line in text.splitlines()]
-    assert [int(r[0]) for r in rows] == [r["id"] for r in results]
-    assert [r[1] for r in rows] == [r["object"] for r in results]
-    assert all(len(r) == 6 and r[3].startswith("occluded=") for r in rows)
+    assert {r[0] for r in rows} == {str(depth)}
+    assert [int(r[1]) for r in rows] == [r["id"] for r in results]
+    assert [r[2] for r in rows] == [r["object"] for r in results]
+    assert all(len(r) == 7 and r[4].startswith("occluded=") for r in rows)
+
+
+def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
+    write_ocid(scenes, tmp_path / "ocid")
+    frames = list(read_ocid(tmp_path / "ocid"))
+    pipe = load_library(library).pipeline
+    expected = [(f"{f.sequence.relative_to(tmp_path / 'ocid').as_posix()}/{f.stem}", r)
+                for f in frames
+                for r in recognise_clouds(pipe, extract_objects(f.depth, f.labels))]
+    code, out, _ = run(capsys, "recognize", "--library", library, "--frames", tmp_path / "ocid",
+                       "--json", "-q")
+    assert code == 0
+    got = [json.loads(line) for line in out.splitlines()]
+    assert [(g.pop("frame"), g) for g in got] == expected
+    assert len({name for name, _ in expected}) == len(frames) == 2
+    # the same frames as depth/label pairs
+    depths = [f.sequence / "depth" / f"{f.stem}.png" for f in frames]
+    labels = [f.sequence / "label" / f"{f.stem}.png" for f in frames]
+    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", *depths,
+                        "--labels", *labels, "-q")
+    assert code == 0
+    rows = [line.split("\t") for line in text.splitlines()]
+    assert [(r[1], r[2]) for r in rows] == [(str(r["id"]), r["object"]) for _, r in expected]
+    assert [r[0] for r in rows] == [str(depths[0])] * sum(
+        n.endswith(frames[0].stem) for n, _ in expected) + [str(depths[1])] * sum(
+        n.endswith(frames[1].stem) for n, _ in expected)
+    code, _, err = run(capsys, "recognize", "--library", library, "--depth", *depths,
+                       "--labels", labels[0])
+    assert_one_line_error(code, err, "2 depth and 1 label")
 
 
 def test_recognize_errors(library, scenes, tmp_path, capsys):
@@ -191,6 +222,9 @@ def test_recognize_errors(library, scenes, tmp_path, capsys):
 
     code, _, err = run(capsys, *base[:4], tmp_path / "missing.png", *base[5:])
     assert_one_line_error(code, err, "missing.png")
+
+    code, _, err = run(capsys, *base[:3])
+    assert_one_line_error(code, err, "--frames")
 
     eight = tmp_path / "depth8.png"
     Image.fromarray((np.asarray(Image.open(depth)) // 256).astype(np.uint8)).save(eight)

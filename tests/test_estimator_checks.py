@@ -15,7 +15,14 @@ from sklearn.utils import get_tags
 from sklearn.utils._param_validation import InvalidParameterError
 from sklearn.utils.validation import check_is_fitted
 
-from skslice import ObjectCloud, PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
+from skslice import (
+    ObjectCloud,
+    ObjectUnityLibrary,
+    PersistenceImager,
+    SlicePersistence,
+    Slicer,
+    ViewNormalizer,
+)
 
 ESTIMATORS = [ViewNormalizer, Slicer, SlicePersistence, PersistenceImager]
 
@@ -191,6 +198,13 @@ def test_n_jobs_gives_identical_results(cls):
     ref = cls().fit(X).transform(X)
     par = cls(n_jobs=2).fit(X).transform(X)
     _same_output(ref, par)
+
+
+@pytest.mark.parametrize("cls", [*ESTIMATORS, ObjectUnityLibrary], ids=lambda c: c.__name__)
+def test_n_jobs_accepts_numpy_integers(cls):
+    cls(n_jobs=np.int64(2))._validate_params()
+    with pytest.raises(InvalidParameterError, match="n_jobs"):
+        cls(n_jobs=2.5)._validate_params()
 
 
 def test_gudhi_method_in_parallel_matches_exact():

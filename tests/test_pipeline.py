@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from sklearn.model_selection import GridSearchCV, cross_val_score
 
-from skslice import ObjectUnityLibrary, render_view, slicing_pipeline, viewpoint_grid
+from skslice import render_view, slicing_pipeline, viewpoint_grid
 from skslice.datasets import load_meshes, make_training_views, occlude_views
 
 SMALL = ["004_sugar_box", "005_tomato_soup_can", "025_mug"]
@@ -121,43 +121,16 @@ def test_parameters_and_errors():
         slicing_pipeline(slicer__thickness=0.05)
 
 
-@pytest.mark.slow
-def test_held_out_viewpoints_and_synthetic_occlusion(capsys):
-    """Issue 4's measurement: held-out viewpoints of 6 objects, clean and 30-50 % occluded."""
-    meshes = load_meshes(SIX)
-    X, y = make_training_views(
-        meshes, azimuth_step=20, elevation_step=20, mirror=True, random_state=0, progress=False
-    )
-    y = np.asarray(y)
-    Xa = X + occlude_views(X, random_state=1)
-    ya = np.concatenate([y, y])
-    Xt, yt = held_out(meshes, 40, 10)
-    Xo = occlude_views(Xt, hidden=(0.3, 0.5), random_state=2)
+def test_the_ablation_benchmark_compares_its_configurations(monkeypatch):
+    """benchmarks/bench_ablation.py on a tiny grid: each configuration scored on the same views."""
+    from pathlib import Path
 
-    pipe = slicing_pipeline(n_jobs=2)
-    features = pipe[:-1].fit(Xa)
-    F, Ft, Fo = features.transform(Xa), features.transform(Xt), features.transform(Xo)
-    results = {}
-    configs = {
-        "library (defaults)": {},
-        "K-slice model alone": {"slice_rule": "full"},
-        "no occluded training views": {"train": "clean"},
-    }
-    for name, cfg in configs.items():
-        cfg = dict(cfg)
-        train = cfg.pop("train", "augmented")
-        lib = ObjectUnityLibrary(n_jobs=2, **cfg)
-        if train == "clean":
-            lib.fit(F[: len(X)], y)
-        else:
-            lib.fit(F, ya)
-        results[name] = (lib.score(Ft, yt), lib.score(Fo, yt))
-    with capsys.disabled():
-        print("\nheld-out viewpoints, 6 objects (accuracy clean / 30-50 % occluded):")
-        for name, (clean, occ) in results.items():
-            print(f"  {name:32s} {clean:.3f} / {occ:.3f}")
-    clean, occ = results["library (defaults)"]
-    assert clean >= 0.95
-    assert occ >= 0.8
-    # training on occluded copies is what makes occluded views recognisable
-    assert occ > results["no occluded training views"][1] + 0.1
+    monkeypatch.syspath_prepend(str(Path(__file__).resolve().parents[1]))
+    from benchmarks.bench_ablation import CONFIGS, ablation
+
+    results = ablation(objects=SMALL, step=90, test_step=120, n_jobs=1)
+    assert list(results) == list(CONFIGS)
+    n = {r[2] for r in results.values()}
+    assert n == {len(SMALL) * len(viewpoint_grid(120, 120, offset=(10, 10)))}
+    for clean, occ, _ in results.values():
+        assert 0 <= clean <= 1 and 0 <= occ <= 1

@@ -279,6 +279,234 @@ def _n_range(n_objects: Any) -> tuple[int, int]:
     return lo, hi
 
 
+@dataclass(frozen=True, eq=False)
+class _Solid:
+    """A mesh ready for placing: vertices, triangles, convex-hull vertices, resting poses."""
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    hull: np.ndarray
+    poses: list
+
+
+@dataclass(frozen=True, eq=False)
+class _Placed:
+    """An object on the table: its rotation, footprint and mesh-to-table translation."""
+
+    name: str
+    rotation: np.ndarray
+    position: np.ndarray  # (x, y, 0): the footprint's centre on the table
+    footprint: np.ndarray  # the convex footprint polygon on the table
+    radius: float
+    translation: np.ndarray
+
+    def vertices(self, solid: _Solid) -> np.ndarray:
+        """The mesh's vertices in the table frame, float32."""
+        return (solid.vertices @ self.rotation.T + self.translation).astype(np.float32)
+
+
+@dataclass(frozen=True, eq=False)
+class _Raycast:
+    """What the camera sees: hit distance, geometry id and normal per pixel."""
+
+    t_hit: np.ndarray
+    geometry: np.ndarray
+    normals: np.ndarray
+    directions: np.ndarray
+    object_vertices: list
+
+
+def _solids(meshes: dict, names: list) -> dict:
+    out = {}
+    for nm in names:
+        v, t = _mesh_arrays(meshes[nm], nm)
+        out[nm] = _Solid(v, t.astype(np.uint32), v[ConvexHull(v).vertices],
+                         resting_poses(meshes[nm], name=nm))
+    return out
+
+
+def _find_spot(rng, placed: list, footprint: np.ndarray, radius: float, min_gap: float):
+    """The feasible spot nearest the cluster's centre among random spots near placed objects."""
+    centre = np.mean([p.position[:2] for p in placed], axis=0)
+    for attempt in range(20):
+        j = rng.randint(len(placed))
+        ang = rng.uniform(0, 2 * np.pi, 64)
+        reach = (placed[j].radius + radius) * rng.uniform(0.3, 1.0, 64) * (1 + 0.25 * attempt)
+        cand = placed[j].position[:2] + reach[:, None] * np.stack(
+            [np.cos(ang), np.sin(ang)], axis=1)
+        order = np.argsort(np.linalg.norm(cand - centre, axis=1))
+        for c in cand[order]:
+            if all(_separated(footprint + c, p.footprint, min_gap) for p in placed):
+                return c
+    return None
+
+
+def _place_objects(rng, chosen: list, solids: dict, min_gap: float) -> list[_Placed]:
+    """Each object in a random resting pose and yaw, packed around those already placed."""
+    placed: list[_Placed] = []
+    for nm in chosen:
+        solid = solids[nm]
+        k = rng.choice(len(solid.poses), p=[wt for _, wt in solid.poses])
+        yaw = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix()
+        R = yaw @ solid.poses[k][0]
+        hv = solid.hull @ R.T
+        base = np.array([*(hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2,
+                         hv[:, 2].min()])
+        poly0 = _polygon(hv[:, :2] - base[:2])
+        radius = float(np.linalg.norm(poly0, axis=1).max())
+        if not placed:
+            pos = rng.uniform(-0.02, 0.02, 2)
+        else:
+            pos = _find_spot(rng, placed, poly0, radius, min_gap)
+            if pos is None:
+                continue
+        position = np.array([pos[0], pos[1], 0.0])
+        placed.append(_Placed(str(nm), R, position, poly0 + pos, radius, position - base))
+    return placed
+
+
+def _camera(rng, placed: list, camera_height, camera_tilt) -> tuple[np.ndarray, np.ndarray]:
+    """The cluster's centre and a camera pose looking at it (camera frame to table frame)."""
+    cluster = np.mean([p.position for p in placed], axis=0)
+    target = cluster + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
+    tilt = np.radians(rng.uniform(*camera_tilt))
+    height = rng.uniform(*camera_height)
+    az = rng.uniform(0, 2 * np.pi)
+    roll = np.radians(rng.uniform(-5, 5))
+    fwd = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), -np.cos(tilt)])
+    cam = target - fwd * height / np.cos(tilt)
+    return cluster, _look_at(cam, fwd, roll)
+
+
+def _raycast(rng, placed, solids, cluster, cam_pose, rays_cam, shape) -> _Raycast:
+    """One raycasting scene of the objects, a finite table and the floor, seen by the camera."""
+    import open3d as o3d
+
+    scene = o3d.t.geometry.RaycastingScene()
+    obj_v = []
+    for p in placed:
+        vw = p.vertices(solids[p.name])
+        obj_v.append(vw)
+        scene.add_triangles(o3d.core.Tensor(vw), o3d.core.Tensor(solids[p.name].triangles))
+    tw, td = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.0)
+    tc = cluster[:2] + rng.uniform(-0.1, 0.1, 2)
+    tyaw = rng.uniform(0, np.pi)
+    ex = np.array([np.cos(tyaw), np.sin(tyaw)]) * tw / 2
+    ey = np.array([-np.sin(tyaw), np.cos(tyaw)]) * td / 2
+    corners = np.array([tc - ex - ey, tc + ex - ey, tc + ex + ey, tc - ex + ey])
+    quad = o3d.core.Tensor(np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32))
+    scene.add_triangles(o3d.core.Tensor(np.c_[corners, np.zeros(4)].astype(np.float32)), quad)
+    fl = np.array([[-10, -10, -0.75], [10, -10, -0.75], [10, 10, -0.75], [-10, 10, -0.75]])
+    scene.add_triangles(o3d.core.Tensor((fl + np.r_[cluster[:2], 0]).astype(np.float32)), quad)
+    Rwc, cpos = cam_pose[:3, :3], cam_pose[:3, 3]
+    dirs = rays_cam @ Rwc.T
+    rays = np.concatenate([np.broadcast_to(cpos, dirs.shape), dirs], axis=1)
+    hit = scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
+    h, w = shape
+    return _Raycast(
+        t_hit=hit["t_hit"].numpy().reshape(h, w).astype(np.float64),
+        geometry=hit["geometry_ids"].numpy().reshape(h, w).astype(np.int64),
+        normals=hit["primitive_normals"].numpy().reshape(h, w, 3),
+        directions=dirs.reshape(h, w, 3),
+        object_vertices=obj_v,
+    )
+
+
+def _depth_and_labels(rng, cast: _Raycast, n_obj: int, noise, cam_pose, K):
+    """Depth (uint16 mm), labels, the clean labels, and the pixels with a reading."""
+    th = cast.t_hit
+    ok = np.isfinite(th) & (th > 0) & (th < 60.0)
+    lut = np.r_[np.arange(FIRST_OBJECT_LABEL, FIRST_OBJECT_LABEL + n_obj),
+                TABLE_LABEL, BACKGROUND_LABEL]
+    labels = np.zeros(th.shape, dtype=np.uint16)
+    labels[ok] = lut[cast.geometry[ok]]
+    clean_labels = labels
+    if noise is not None:
+        normals_cam = cast.normals @ cam_pose[:3, :3]
+        th, ok = noise(np.where(ok, th, 0.0), ok, normals=normals_cam, intrinsics=K,
+                       random_state=int(rng.randint(2**31 - 1)))
+        labels = np.where(ok, labels, 0).astype(np.uint16)
+    depth = np.zeros(th.shape, dtype=np.uint16)
+    depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
+    labels[ok & (depth == 0)] = 0
+    return depth, labels, clean_labels, ok
+
+
+def _shade(cast: _Raycast, labels: np.ndarray, ok: np.ndarray) -> np.ndarray:
+    """Flat-coloured Lambertian shading, one colour per label."""
+    d = cast.directions / np.linalg.norm(cast.directions, axis=2, keepdims=True)
+    shade = np.where(ok, 0.3 + 0.7 * np.abs((cast.normals * d).sum(axis=2)), 0.0)
+    palette = np.array([[0, 0, 0], [90, 90, 110], [170, 150, 120]]
+                       + [[(53 * i) % 200 + 55, (97 * i) % 200 + 55, (151 * i) % 200 + 55]
+                          for i in range(3, 256)], dtype=np.float64)
+    return (palette[np.minimum(labels, 255)] * shade[:, :, None]).astype(np.uint8)
+
+
+def _full_pixels(vertices, triangles, cam_pose, Kp: Intrinsics, rays_pad) -> int:
+    """Pixels an object covers alone, on the padded image."""
+    import open3d as o3d
+
+    Rwc, cpos = cam_pose[:3, :3], cam_pose[:3, 3]
+    pc = (vertices - cpos) @ Rwc  # camera frame
+    if not np.all(pc[:, 2] > 1e-3):
+        return 0
+    uv = Kp.project(pc)
+    u0, v0 = np.floor(uv.min(axis=0)).astype(int) - 1
+    u1, v1 = np.ceil(uv.max(axis=0)).astype(int) + 1
+    u0, v0 = max(u0, 0), max(v0, 0)
+    u1, v1 = min(u1, Kp.width - 1), min(v1, Kp.height - 1)
+    if u1 < u0 or v1 < v0:
+        return 0
+    idx = (np.arange(v0, v1 + 1)[:, None] * Kp.width + np.arange(u0, u1 + 1)[None, :]).ravel()
+    d = rays_pad[idx] @ Rwc.T
+    alone = o3d.t.geometry.RaycastingScene()
+    alone.add_triangles(o3d.core.Tensor(vertices), o3d.core.Tensor(triangles))
+    r = np.concatenate([np.broadcast_to(cpos, d.shape), d], axis=1)
+    ta = alone.cast_rays(o3d.core.Tensor(r.astype(np.float32)))["t_hit"].numpy()
+    return int(np.isfinite(ta).sum())
+
+
+def _ground_truth(placed, solids, cast, clean_labels, cam_pose, Kp, rays_pad) -> tuple:
+    """One SceneObject per placed object: pose, hidden fraction, visible and full pixels."""
+    Tcw = np.linalg.inv(cam_pose)
+    objs = []
+    for k, p in enumerate(placed):
+        lid = FIRST_OBJECT_LABEL + k
+        visible = int((clean_labels == lid).sum())
+        full = _full_pixels(cast.object_vertices[k], solids[p.name].triangles, cam_pose, Kp,
+                            rays_pad)
+        full = max(full, visible)
+        hidden = 1.0 - visible / full if full > 0 else 1.0
+        Two = np.eye(4)
+        Two[:3, :3], Two[:3, 3] = p.rotation, p.translation
+        objs.append(SceneObject(label_id=lid, name=p.name, pose=Tcw @ Two,
+                                hidden_fraction=float(hidden), visible_pixels=visible,
+                                full_pixels=full))
+    return tuple(objs)
+
+
+def _check_scene_args(meshes, n_scenes, noise, intrinsics, camera_height, camera_tilt):
+    from .._noise import DepthNoise
+
+    if noise is not None and not isinstance(noise, DepthNoise):
+        raise TypeError(f"noise must be a skslice.DepthNoise or None, got {noise!r}")
+    if not isinstance(meshes, dict) or not meshes:
+        raise TypeError("meshes must be a non-empty dict of name -> open3d TriangleMesh")
+    if int(n_scenes) != n_scenes or n_scenes < 0:
+        raise ValueError(f"n_scenes must be a non-negative integer, got {n_scenes!r}")
+    if intrinsics is None:
+        intrinsics = Intrinsics.ocid()
+    if not isinstance(intrinsics, Intrinsics):
+        raise TypeError(f"intrinsics must be a skslice.Intrinsics or None, got {intrinsics!r}")
+    for nm, rng_ in (("camera_height", camera_height), ("camera_tilt", camera_tilt)):
+        a, b = rng_
+        if not (0 <= a <= b):
+            raise ValueError(f"{nm} must be a (min, max) range of non-negative numbers")
+    if not camera_tilt[1] < 80:
+        raise ValueError("camera_tilt must stay below 80 degrees to see the table")
+    return intrinsics
+
+
 def make_cluttered_scenes(
     meshes: dict,
     n_scenes: int,
@@ -358,172 +586,26 @@ def make_cluttered_scenes(
     >>> 0.9 < scene.camera_height < 1.15
     True
     """
-    import open3d as o3d
-
-    from .._noise import DepthNoise
-
-    if noise is not None and not isinstance(noise, DepthNoise):
-        raise TypeError(f"noise must be a skslice.DepthNoise or None, got {noise!r}")
-    if not isinstance(meshes, dict) or not meshes:
-        raise TypeError("meshes must be a non-empty dict of name -> open3d TriangleMesh")
-    if int(n_scenes) != n_scenes or n_scenes < 0:
-        raise ValueError(f"n_scenes must be a non-negative integer, got {n_scenes!r}")
+    K = _check_scene_args(meshes, n_scenes, noise, intrinsics, camera_height, camera_tilt)
     lo, hi = _n_range(n_objects)
-    if intrinsics is None:
-        intrinsics = Intrinsics.ocid()
-    if not isinstance(intrinsics, Intrinsics):
-        raise TypeError(f"intrinsics must be a skslice.Intrinsics or None, got {intrinsics!r}")
-    for nm, rng_ in (("camera_height", camera_height), ("camera_tilt", camera_tilt)):
-        a, b = rng_
-        if not (0 <= a <= b):
-            raise ValueError(f"{nm} must be a (min, max) range of non-negative numbers")
-    if not camera_tilt[1] < 80:
-        raise ValueError("camera_tilt must stay below 80 degrees to see the table")
     rng = check_random_state(random_state)
     names = sorted(meshes)
-    info = {}
-    for nm in names:
-        v, t = _mesh_arrays(meshes[nm], nm)
-        hull_v = v[ConvexHull(v).vertices]
-        info[nm] = (v, t.astype(np.uint32), hull_v, resting_poses(meshes[nm], name=nm))
-    K = intrinsics
-    h, w = K.height, K.width
+    solids = _solids(meshes, names)
     rays_cam = K.pixel_rays().reshape(-1, 3)
     Kp = Intrinsics(fx=K.fx, fy=K.fy, cx=K.cx + pad, cy=K.cy + pad,
-                    width=w + 2 * pad, height=h + 2 * pad)
+                    width=K.width + 2 * pad, height=K.height + 2 * pad)
     rays_pad = Kp.pixel_rays().reshape(-1, 3)
     scenes = []
     for _ in range(int(n_scenes)):
         n = int(rng.randint(lo, hi + 1))
         chosen = list(rng.choice(names, n, replace=n > len(names)))
-        placed = []  # (name, R, t, polygon, radius)
-        for nm in chosen:
-            v, _, hull_v, poses = info[nm]
-            k = rng.choice(len(poses), p=[wt for _, wt in poses])
-            yaw = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix()
-            R = yaw @ poses[k][0]
-            hv = hull_v @ R.T
-            base = np.array([*(hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2,
-                             hv[:, 2].min()])
-            poly0 = _polygon(hv[:, :2] - base[:2])
-            radius = float(np.linalg.norm(poly0, axis=1).max())
-            if not placed:
-                pos = rng.uniform(-0.02, 0.02, 2)
-            else:
-                centre = np.mean([p[2][:2] for p in placed], axis=0)
-                pos = None
-                for attempt in range(20):
-                    j = rng.randint(len(placed))
-                    ang = rng.uniform(0, 2 * np.pi, 64)
-                    reach = (placed[j][4] + radius) * rng.uniform(0.3, 1.0, 64) * (
-                        1 + 0.25 * attempt)
-                    cand = placed[j][2][:2] + reach[:, None] * np.stack(
-                        [np.cos(ang), np.sin(ang)], axis=1)
-                    order = np.argsort(np.linalg.norm(cand - centre, axis=1))
-                    for c in cand[order]:
-                        if all(_separated(poly0 + c, p[3], min_gap) for p in placed):
-                            pos = c
-                            break
-                    if pos is not None:
-                        break
-                if pos is None:
-                    continue
-            t = np.array([pos[0], pos[1], 0.0]) - base
-            placed.append((nm, R, np.array([pos[0], pos[1], 0.0]), poly0 + pos, radius, t))
-        # -- camera
-        cluster = np.mean([p[2] for p in placed], axis=0)
-        target = cluster + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
-        tilt = np.radians(rng.uniform(*camera_tilt))
-        height = rng.uniform(*camera_height)
-        az = rng.uniform(0, 2 * np.pi)
-        roll = np.radians(rng.uniform(-5, 5))
-        fwd = np.array([np.sin(tilt) * np.cos(az), np.sin(tilt) * np.sin(az), -np.cos(tilt)])
-        cam = target - fwd * height / np.cos(tilt)
-        cam_pose = _look_at(cam, fwd, roll)
-        Rwc, cpos = cam_pose[:3, :3], cam_pose[:3, 3]
-        # -- the scene: objects, table, floor
-        scene = o3d.t.geometry.RaycastingScene()
-        obj_v = []
-        for nm, R, _, _, _, t in placed:
-            v, tri, _, _ = info[nm]
-            vw = (v @ R.T + t).astype(np.float32)
-            obj_v.append(vw)
-            scene.add_triangles(o3d.core.Tensor(vw), o3d.core.Tensor(tri))
-        tw, td = rng.uniform(1.0, 1.4), rng.uniform(0.8, 1.0)
-        tc = cluster[:2] + rng.uniform(-0.1, 0.1, 2)
-        tyaw = rng.uniform(0, np.pi)
-        ex = np.array([np.cos(tyaw), np.sin(tyaw)]) * tw / 2
-        ey = np.array([-np.sin(tyaw), np.cos(tyaw)]) * td / 2
-        corners = np.array([tc - ex - ey, tc + ex - ey, tc + ex + ey, tc - ex + ey])
-        quad = np.array([[0, 1, 2], [0, 2, 3]], dtype=np.uint32)
-        scene.add_triangles(
-            o3d.core.Tensor(np.c_[corners, np.zeros(4)].astype(np.float32)),
-            o3d.core.Tensor(quad))
-        fl = np.array([[-10, -10, -0.75], [10, -10, -0.75], [10, 10, -0.75], [-10, 10, -0.75]])
-        scene.add_triangles(o3d.core.Tensor((fl + np.r_[cluster[:2], 0]).astype(np.float32)),
-                            o3d.core.Tensor(quad))
-        n_obj = len(placed)
-        dirs = rays_cam @ Rwc.T
-        rays = np.concatenate([np.broadcast_to(cpos, dirs.shape), dirs], axis=1)
-        hit = scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))
-        th = hit["t_hit"].numpy().reshape(h, w).astype(np.float64)
-        gid = hit["geometry_ids"].numpy().reshape(h, w).astype(np.int64)
-        ok = np.isfinite(th) & (th > 0) & (th < 60.0)
-        lut = np.r_[np.arange(FIRST_OBJECT_LABEL, FIRST_OBJECT_LABEL + n_obj),
-                    TABLE_LABEL, BACKGROUND_LABEL]
-        labels = np.zeros((h, w), dtype=np.uint16)
-        labels[ok] = lut[gid[ok]]
-        clean_labels = labels
-        if noise is not None:
-            nrm_c = hit["primitive_normals"].numpy().reshape(h, w, 3) @ Rwc
-            th, ok = noise(np.where(ok, th, 0.0), ok, normals=nrm_c, intrinsics=K,
-                           random_state=int(rng.randint(2**31 - 1)))
-            labels = np.where(ok, labels, 0).astype(np.uint16)
-        depth = np.zeros((h, w), dtype=np.uint16)
-        depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
-        labels[ok & (depth == 0)] = 0
-        image = None
-        if rgb:
-            nrm = hit["primitive_normals"].numpy().reshape(h, w, 3)
-            d = dirs.reshape(h, w, 3)
-            d = d / np.linalg.norm(d, axis=2, keepdims=True)
-            shade = np.where(ok, 0.3 + 0.7 * np.abs((nrm * d).sum(axis=2)), 0.0)
-            palette = np.array([[0, 0, 0], [90, 90, 110], [170, 150, 120]]
-                               + [[(53 * i) % 200 + 55, (97 * i) % 200 + 55,
-                                   (151 * i) % 200 + 55] for i in range(3, 256)],
-                               dtype=np.float64)
-            image = (palette[np.minimum(labels, 255)] * shade[:, :, None]).astype(np.uint8)
-        # -- ground truth: each object alone, on the padded image
-        Tcw = np.linalg.inv(cam_pose)
-        objs = []
-        for k, (nm, R, _, _, _, t) in enumerate(placed):
-            lid = FIRST_OBJECT_LABEL + k
-            visible = int((clean_labels == lid).sum())
-            pc = (obj_v[k] - cpos) @ Rwc  # camera frame
-            full = 0
-            if np.all(pc[:, 2] > 1e-3):
-                uv = Kp.project(pc)
-                u0, v0 = np.floor(uv.min(axis=0)).astype(int) - 1
-                u1, v1 = np.ceil(uv.max(axis=0)).astype(int) + 1
-                u0, v0 = max(u0, 0), max(v0, 0)
-                u1, v1 = min(u1, Kp.width - 1), min(v1, Kp.height - 1)
-                if u1 >= u0 and v1 >= v0:
-                    idx = (np.arange(v0, v1 + 1)[:, None] * Kp.width
-                           + np.arange(u0, u1 + 1)[None, :]).ravel()
-                    d = rays_pad[idx] @ Rwc.T
-                    alone = o3d.t.geometry.RaycastingScene()
-                    alone.add_triangles(o3d.core.Tensor(obj_v[k]),
-                                        o3d.core.Tensor(info[nm][1]))
-                    r = np.concatenate([np.broadcast_to(cpos, d.shape), d], axis=1)
-                    ta = alone.cast_rays(o3d.core.Tensor(r.astype(np.float32)))["t_hit"].numpy()
-                    full = int(np.isfinite(ta).sum())
-            full = max(full, visible)
-            hidden = 1.0 - visible / full if full > 0 else 1.0
-            Two = np.eye(4)
-            Two[:3, :3], Two[:3, 3] = R, t
-            objs.append(SceneObject(label_id=lid, name=str(nm), pose=Tcw @ Two,
-                                    hidden_fraction=float(hidden), visible_pixels=visible,
-                                    full_pixels=full))
+        placed = _place_objects(rng, chosen, solids, min_gap)
+        cluster, cam_pose = _camera(rng, placed, camera_height, camera_tilt)
+        cast = _raycast(rng, placed, solids, cluster, cam_pose, rays_cam, (K.height, K.width))
+        depth, labels, clean_labels, ok = _depth_and_labels(rng, cast, len(placed), noise,
+                                                            cam_pose, K)
+        image = _shade(cast, labels, ok) if rgb else None
+        objects = _ground_truth(placed, solids, cast, clean_labels, cam_pose, Kp, rays_pad)
         scenes.append(Scene(depth=depth, labels=labels, rgb=image, intrinsics=K,
-                            objects=tuple(objs), camera_pose=cam_pose))
+                            objects=objects, camera_pose=cam_pose))
     return scenes

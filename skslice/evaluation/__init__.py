@@ -14,6 +14,7 @@ from ._report import accuracy, percent, write_tsv
 from ._scenes import (
     SceneInstance,
     extraction_scores,
+    format_scene_scores,
     scene_instances,
     scene_scores,
     score_scenes,
@@ -26,6 +27,7 @@ __all__: list[str] = [
     "accuracy",
     "evaluate_ocid",
     "extraction_scores",
+    "format_scene_scores",
     "frame_clouds",
     "frame_intrinsics",
     "ocid_sequences",

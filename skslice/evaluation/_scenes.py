@@ -7,9 +7,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from ._recognise import frame_clouds, recognise_clouds
-from ._report import accuracy
+from ._report import accuracy, percent
 
-__all__ = ["SceneInstance", "extraction_scores", "scene_instances", "scene_scores", "score_scenes"]
+__all__ = [
+    "SceneInstance",
+    "extraction_scores",
+    "format_scene_scores",
+    "scene_instances",
+    "scene_scores",
+    "score_scenes",
+]
 
 
 @dataclass(frozen=True, eq=False)
@@ -149,6 +156,32 @@ def scene_scores(rows: list[dict], objects: list | None = None) -> dict:
         "not_occluded": score([r for r in rec if r["occluded"] is False]),
         "not_extracted": len(rows) - len(rec),
     }
+
+
+def format_scene_scores(scores: dict, occluded_above: float = 0.1) -> str:
+    """:func:`scene_scores` as the table ``skslice demo`` prints.
+
+    Examples
+    --------
+    >>> from skslice.evaluation import format_scene_scores, scene_scores
+    >>> rows = [{"object": "a", "predicted": "a", "occluded": True, "extracted": True}]
+    >>> print(format_scene_scores(scene_scores(rows)))  # doctest: +NORMALIZE_WHITESPACE
+    object                   correct  accuracy
+    a                          1/1   100.0%
+    overall                    1/1   100.0%
+    occluded (>10% hidden)     1/1   100.0%
+    not occluded               0/0      -
+    """
+    table = [*scores["per_object"].items(), ("overall", scores["overall"]),
+             (f"occluded (>{100 * occluded_above:.0f}% hidden)", scores["occluded"]),
+             ("not occluded", scores["not_occluded"])]
+    lines = [f"{'object':<24} correct  accuracy"]
+    for label, c in table:
+        lines.append(f"{label:<24} {c['correct']:3d}/{c['n']:<3d} {percent(c['accuracy'])}")
+    if scores["not_extracted"]:
+        lines.append(f"{scores['not_extracted']} visible object(s) too small to extract "
+                     "(not counted)")
+    return "\n".join(lines)
 
 
 def extraction_scores(scenes: list, min_visible: float = 0.3, occluded_above: float = 0.1,

@@ -127,6 +127,72 @@ def _main_depth_cluster(zvals: np.ndarray, depth_gap: float) -> np.ndarray:
     return keep
 
 
+def _check_counts(**values) -> None:
+    for name, value in values.items():
+        if int(value) != value or value < 0:
+            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
+
+
+def _check_amounts(**values) -> None:
+    for name, value in values.items():
+        if not np.isfinite(value) or value < 0:
+            raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+
+
+def _clean(zc, m, depth_jump, min_component, depth_gap) -> np.ndarray:
+    """The instance's pixels without flying pixels, small components and stray depths."""
+    keep = m & ~_flying_pixels(zc, m, depth_jump)
+    if min_component > 1 and keep.any():
+        comp, n_comp = ndimage.label(keep, structure=np.ones((3, 3), dtype=bool))
+        sizes = np.bincount(comp.ravel(), minlength=n_comp + 1)
+        small = sizes < min_component
+        small[0] = False
+        keep &= ~small[comp]
+    if keep.any():
+        in_cluster = _main_depth_cluster(zc[keep], depth_gap)
+        idx = np.nonzero(keep)
+        keep[idx[0][~in_cluster], idx[1][~in_cluster]] = False
+    return keep
+
+
+def _occluders(zc, lc, m, cand, occlusion_margin) -> np.ndarray:
+    """The candidate ring pixels of other instances that lie in front of this one."""
+    occluding = np.zeros_like(cand)
+    if cand.any():
+        _, (ir, ic) = ndimage.distance_transform_edt(~m, return_indices=True)
+        diff = zc[ir, ic] - zc  # > 0 where the neighbour is closer than the instance
+        closer = cand & (diff > occlusion_margin)
+        for other in np.unique(lc[cand]):
+            shared = cand & (lc == other)
+            if np.median(diff[shared]) > occlusion_margin:
+                occluding |= shared & closer
+    return occluding
+
+
+def _occlusion(m_lab, m, vc, occluding, window, shape, struct, min_boundary_fraction,
+               min_occluder_pixels) -> tuple[np.ndarray, bool]:
+    """The boundary pixels of an instance (next to an occluder or the image edge) and its flag."""
+    (r0, r1, c0, c1), (h, w) = window, shape
+    r = struct.shape[0] // 2
+    n_occ = int(occluding.sum())
+    gr = np.arange(r0, r1)[:, None]
+    gc = np.arange(c0, c1)[None, :]
+    near_edge = (gr < r) | (gr >= h - r) | (gc < r) | (gc >= w - r)
+    on_edge = m_lab & ((gr == 0) | (gr == h - 1) | (gc == 0) | (gc == w - 1))
+    boundary_px = m_lab & near_edge if on_edge.any() else np.zeros_like(m)
+    if n_occ > 0:
+        boundary_px |= m_lab & ndimage.binary_dilation(occluding, structure=struct)
+    # the share of the mask's contour that borders an occluder or the image edge
+    contour = m_lab & ~ndimage.binary_erosion(m_lab, structure=_CROSS, border_value=0)
+    # no-depth pixels (sensor shadow) next to an occluder do not separate it from the mask
+    bridged = occluding | (~vc & ~m_lab & ndimage.binary_dilation(occluding, structure=struct))
+    cut = on_edge | ndimage.binary_dilation(bridged, structure=_SQUARE)
+    share = float((contour & cut).sum()) / max(int(contour.sum()), 1)
+    occluded = share >= min_boundary_fraction and (n_occ >= min_occluder_pixels
+                                                   or bool(on_edge.any()))
+    return boundary_px, bool(occluded)
+
+
 def extract_objects(
     depth: Any,
     labels: Any,
@@ -235,16 +301,11 @@ def extract_objects(
     """
     z, lab, K = check_frame(depth, labels, intrinsics, depth_scale)
     ignore = {int(i) for i in ignore}
-    for name, value in (("min_points", min_points), ("min_component", min_component),
-                        ("boundary_width", boundary_width),
-                        ("min_occluder_pixels", min_occluder_pixels)):
-        if int(value) != value or value < 0:
-            raise ValueError(f"{name} must be a non-negative integer, got {value!r}")
-    for name, value in (("depth_jump", depth_jump), ("depth_gap", depth_gap),
-                        ("occlusion_margin", occlusion_margin),
-                        ("min_boundary_fraction", min_boundary_fraction)):
-        if not np.isfinite(value) or value < 0:
-            raise ValueError(f"{name} must be a non-negative number, got {value!r}")
+    _check_counts(min_points=min_points, min_component=min_component,
+                  boundary_width=boundary_width, min_occluder_pixels=min_occluder_pixels)
+    _check_amounts(depth_jump=depth_jump, depth_gap=depth_gap,
+                   occlusion_margin=occlusion_margin,
+                   min_boundary_fraction=min_boundary_fraction)
     h, w = z.shape
     valid = z > 0
     is_object = ~np.isin(lab, list(ignore)) if ignore else np.ones(lab.shape, dtype=bool)
@@ -268,18 +329,7 @@ def extract_objects(
                 stacklevel=2,
             )
             continue
-        # -- cleaning ---------------------------------------------------------
-        keep = m & ~_flying_pixels(zc, m, depth_jump)
-        if min_component > 1 and keep.any():
-            comp, n_comp = ndimage.label(keep, structure=np.ones((3, 3), dtype=bool))
-            sizes = np.bincount(comp.ravel(), minlength=n_comp + 1)
-            small = sizes < min_component
-            small[0] = False
-            keep &= ~small[comp]
-        if keep.any():
-            in_cluster = _main_depth_cluster(zc[keep], depth_gap)
-            idx = np.nonzero(keep)
-            keep[idx[0][~in_cluster], idx[1][~in_cluster]] = False
+        keep = _clean(zc, m, depth_jump, min_component, depth_gap)
         n_keep = int(keep.sum())
         if n_keep < max(min_points, 1):
             warnings.warn(
@@ -289,35 +339,13 @@ def extract_objects(
                 stacklevel=2,
             )
             continue
-        # -- occlusion --------------------------------------------------------
-        ring = ndimage.binary_dilation(m_lab, structure=struct) & ~m_lab
-        cand = ring & vc & is_object[r0:r1, c0:c1] & (lc != iid)
-        n_occ = 0
-        occluding = np.zeros_like(cand)
-        if cand.any():
-            _, (ir, ic) = ndimage.distance_transform_edt(~m, return_indices=True)
-            diff = zc[ir, ic] - zc  # > 0 where the neighbour is closer than the instance
-            closer = cand & (diff > occlusion_margin)
-            for other in np.unique(lc[cand]):
-                shared = cand & (lc == other)
-                if np.median(diff[shared]) > occlusion_margin:
-                    occluding |= shared & closer
-            n_occ = int(occluding.sum())
-        gr = np.arange(r0, r1)[:, None]
-        gc = np.arange(c0, c1)[None, :]
-        near_edge = (gr < r) | (gr >= h - r) | (gc < r) | (gc >= w - r)
-        on_edge = m_lab & ((gr == 0) | (gr == h - 1) | (gc == 0) | (gc == w - 1))
-        boundary_px = m_lab & near_edge if on_edge.any() else np.zeros_like(m)
-        if n_occ > 0:
-            boundary_px |= m_lab & ndimage.binary_dilation(occluding, structure=struct)
-        # the share of the mask's contour that borders an occluder or the image edge
-        contour = m_lab & ~ndimage.binary_erosion(m_lab, structure=_CROSS, border_value=0)
-        # no-depth pixels (sensor shadow) next to an occluder do not separate it from the mask
-        bridged = occluding | (~vc & ~m_lab & ndimage.binary_dilation(occluding, structure=struct))
-        cut = on_edge | ndimage.binary_dilation(bridged, structure=_SQUARE)
-        share = float((contour & cut).sum()) / max(int(contour.sum()), 1)
-        occluded = share >= min_boundary_fraction and (n_occ >= min_occluder_pixels
-                                                       or on_edge.any())
+        cand = (ndimage.binary_dilation(m_lab, structure=struct) & ~m_lab & vc
+                & is_object[r0:r1, c0:c1] & (lc != iid))
+        occluding = _occluders(zc, lc, m, cand, occlusion_margin)
+        boundary_px, occluded = _occlusion(
+            m_lab, m, vc, occluding, (r0, r1, c0, c1), (h, w), struct,
+            min_boundary_fraction, min_occluder_pixels,
+        )
         full = np.zeros((h, w), dtype=bool)
         full[r0:r1, c0:c1] = keep
         bfull = np.zeros((h, w), dtype=bool)
