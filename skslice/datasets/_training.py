@@ -67,6 +67,37 @@ def _render_chunk(
     return clouds
 
 
+def _run(tasks: list, n_workers: int, n_jobs, progress: bool, total: int) -> list:
+    """The clouds of the render tasks, in order, in this process or on joblib's workers."""
+    from joblib import Parallel
+    from tqdm.auto import tqdm
+
+    bar = tqdm(total=total, disable=not progress, desc="rendering views", unit="view")
+    clouds: list = []
+    try:
+        if n_workers == 0:
+            for n, (func, args, kwargs) in tasks:
+                clouds.extend(func(*args, **kwargs))
+                bar.update(n)
+        else:
+            parallel = Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")
+            for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
+                clouds.extend(chunk)
+                bar.update(n)
+    finally:
+        bar.close()
+    return clouds
+
+
+def _viewpoint_labels(grid: np.ndarray) -> list:
+    """The view set of each viewpoint: a name, or a tuple of names where sets overlap."""
+    labels = []
+    for row in view_set_masks(grid[:, 0], grid[:, 1]):
+        sets = tuple(n for n, keep in zip(VIEW_SET_NAMES, row) if keep)
+        labels.append(sets[0] if len(sets) == 1 else sets)
+    return labels
+
+
 def make_training_views(
     meshes: Mapping | list,
     *,
@@ -144,8 +175,7 @@ def make_training_views(
     >>> len(X), str(y[0]), X[0].view_set, X[1].mirror
     (48, 'box', 'top', 1)
     """
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+    from joblib import delayed
 
     if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
         from ._meshes import load_meshes
@@ -188,29 +218,9 @@ def make_training_views(
                     nthreads, view_sets == "geometric",
                 ))
             )
-    total = len(views) * len(arrays)
-    bar = tqdm(total=total, disable=not progress, desc="rendering views", unit="view")
-    clouds: list = []
-    try:
-        if n_workers == 0:
-            for n, (func, args, kwargs) in tasks:
-                clouds.extend(func(*args, **kwargs))
-                bar.update(n)
-        else:
-            parallel = Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")
-            for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
-                clouds.extend(chunk)
-                bar.update(n)
-    finally:
-        bar.close()
-
+    clouds = _run(tasks, n_workers, n_jobs, progress, len(views) * len(arrays))
     if view_sets == "viewpoint":
-        masks = view_set_masks(grid[:, 0], grid[:, 1])
-        labels = []
-        for row in masks:
-            sets = tuple(n for n, keep in zip(VIEW_SET_NAMES, row) if keep)
-            labels.append(sets[0] if len(sets) == 1 else sets)
-        labels = labels * len(arrays)
+        labels = _viewpoint_labels(grid) * len(arrays)
         clouds = [c._evolve(view_set=s) for c, s in zip(clouds, labels)]
 
     names = np.repeat(np.array([str(n) for n in arrays]), len(views))
