@@ -31,6 +31,7 @@ import numpy as np
 
 from skslice import slicing_pipeline
 from skslice.datasets import (
+    TABLE_IGNORE,
     load_meshes,
     make_cluttered_scenes,
     make_training_views,
@@ -51,7 +52,7 @@ print(f"{len(X)} training views (half of them occluded copies), "
       f"fitted in {time.perf_counter() - t0:.1f} s")
 
 
-def recognise(depth, labels, intrinsics=None, ignore=(0, 1, 2)):
+def recognise(depth, labels, intrinsics=None, ignore=TABLE_IGNORE):
     """Object clouds of a frame, with the predicted name and its probability."""
     clouds = extract_objects(depth, labels, intrinsics, ignore=ignore)
     proba = pipe.predict_proba(clouds)
@@ -59,7 +60,7 @@ def recognise(depth, labels, intrinsics=None, ignore=(0, 1, 2)):
     return [(c, classes[np.argmax(p)], float(p.max())) for c, p in zip(clouds, proba)]
 
 
-def show(image, labels, results, truth, title, ignore=(0, 1, 2)):
+def show(image, labels, results, truth, title, ignore=TABLE_IGNORE):
     """The image around the objects, each with its predicted name and probability.
 
     Green: right; red: wrong, with the true name below.

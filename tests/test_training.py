@@ -218,6 +218,17 @@ def test_writes_are_atomic(pipe, saved, tmp_path, monkeypatch):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["lib.skops"]  # no temporary left
 
 
+def test_a_library_file_has_the_usual_permissions(pipe, tmp_path):
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        path = save_library(pipe, tmp_path / "lib.skops")
+    finally:
+        os.umask(umask)
+    assert path.stat().st_mode & 0o777 == 0o644
+
+
 def test_save_library_needs_a_fitted_pipeline(tmp_path):
     with pytest.raises(ValueError, match="fitted"):
         save_library(skslice.slicing_pipeline(), tmp_path / "x.skops")

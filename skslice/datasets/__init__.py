@@ -1,5 +1,6 @@
 """Data for skslice: bundled meshes, training views, the OCID reader, synthetic scenes."""
 
+from .._labels import FLOOR_IGNORE, TABLE_IGNORE
 from ._meshes import BUNDLED_MESHES, load_meshes, mesh_names
 from ._occlusion import occlude_views
 from ._ocid import OCIDFrame, read_ocid, read_png, write_ocid
@@ -9,9 +10,11 @@ from ._training import make_training_views
 
 __all__: list[str] = [
     "BUNDLED_MESHES",
+    "FLOOR_IGNORE",
     "OCIDFrame",
     "Scene",
     "SceneObject",
+    "TABLE_IGNORE",
     "load_meshes",
     "make_cluttered_scenes",
     "make_table_views",

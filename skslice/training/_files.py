@@ -92,7 +92,10 @@ def _atomic_write(path: Path, data: bytes) -> None:
     """Write ``data`` to a temporary file next to ``path``, then rename it over ``path``."""
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    umask = os.umask(0)
+    os.umask(umask)
     try:
+        os.chmod(tmp, 0o666 & ~umask)  # as open() would create it, not mkstemp's 0600
         with os.fdopen(fd, "wb") as fh:
             fh.write(data)
             fh.flush()
@@ -203,8 +206,9 @@ def _load_skops(path: Path, trusted: bool) -> tuple[dict, Any]:
     except (zipfile.BadZipFile, json.JSONDecodeError, UnicodeDecodeError) as exc:
         raise _unreadable(path, exc) from None
     meta = _check_metadata(path, meta)
+    data = path.read_bytes()  # read once: skops reads a file's members one open at a time
     try:
-        untrusted = sio.get_untrusted_types(file=path)
+        untrusted = sio.get_untrusted_types(data=data)
     except Exception as exc:  # noqa: BLE001 - any unreadable file is the same user error
         raise _unreadable(path, exc) from None
     unexpected = sorted(t for t in untrusted if t not in LIBRARY_TYPES)
@@ -217,7 +221,7 @@ def _load_skops(path: Path, trusted: bool) -> tuple[dict, Any]:
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            pipeline = sio.load(path, trusted=untrusted)
+            pipeline = sio.loads(data, trusted=untrusted)
     except Exception as exc:  # noqa: BLE001
         raise _unreadable(path, exc) from None
     return meta, pipeline
