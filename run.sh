@@ -5,7 +5,7 @@
 #
 #   bash run.sh test [pytest args...]   ruff check + the test suite (tests/ and doctests of skslice/);
 #                                       SKSLICE_EXTRAS=baselines also installs torch, so that the
-#                                       deep baselines' --quick comparison runs too (CI does this)
+#                                       deep baselines' comparison is tested too (CI does this)
 #   bash run.sh demo [args...]          skslice demo [args...]: the main job on bundled data
 #   bash run.sh docs                    build the documentation site (warnings are errors)
 #   bash run.sh baselines [args...]     PointNet, DGCNN and SimpleView against the library
