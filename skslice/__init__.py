@@ -4,7 +4,10 @@ The method of Samani & Banerjee, *Topologically Persistent Features-based Object
 Recognition in Cluttered Indoor Environments*, as scikit-learn estimators:
 :class:`ViewNormalizer` → :class:`Slicer` → :class:`SlicePersistence` →
 :class:`PersistenceImager` → :class:`ObjectUnityLibrary`, or all of them at once
-with :func:`slicing_pipeline`.
+with :func:`slicing_pipeline`. :mod:`skslice.datasets` holds the data (meshes,
+training views, OCID frames, synthetic scenes), :mod:`skslice.scene` turns a
+frame into object clouds, :mod:`skslice.training` trains and saves libraries,
+and :mod:`skslice.evaluation` recognises frames and scores the answers.
 """
 
 from ._camera import Intrinsics
