@@ -54,8 +54,7 @@ def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
     out = tmp_path / "baselines.md"
     args = ["--quick", "--objects", "2", "--step", "90", "--test-step", "120", "--scenes", "3",
             "--epochs", "1", "--ocid-step", "90", "--out", str(out)]
-    if not (OCID / "annotations.tsv").is_file():
-        args.append("--no-ocid")
+    args += ["--ocid-root", str(OCID)] if (OCID / "annotations.tsv").is_file() else ["--no-ocid"]
     assert run.main(args) == 0
     text = out.read_text()
     assert "(quick configuration)" in text and '"preset": "quick"' in text

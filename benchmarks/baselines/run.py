@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import platform
 import sys
 import time
@@ -438,7 +439,8 @@ def main(argv=None) -> int:
                          "optical axis")
     ap.add_argument("--threads", type=int, default=2, help="torch threads")
     ap.add_argument("--ocid-root", default=None,
-                    help="OCID-layout folder with annotations.tsv (default ../shared/data/ocid)")
+                    help="OCID-layout folder with annotations.tsv (default: "
+                    "$SKSLICE_SHARED_DATA/ocid, else ../shared/data/ocid)")
     ap.add_argument("--no-ocid", action="store_true")
     ap.add_argument("--out", default="benchmarks/results/baselines.md")
     args = ap.parse_args(argv)
@@ -462,7 +464,8 @@ def main(argv=None) -> int:
         ap.error(f"--objects must be between 2 and {len(OBJECTS)}")
     cfg.update(n_points=cfg.pop("points"), seed=0, lr=1e-3, batch_size=32, threads=args.threads)
     repo = Path(__file__).resolve().parents[2]
-    root = Path(args.ocid_root) if args.ocid_root else repo.parent / "shared" / "data" / "ocid"
+    shared = Path(os.environ.get("SKSLICE_SHARED_DATA") or repo.parent / "shared" / "data")
+    root = Path(args.ocid_root) if args.ocid_root else shared / "ocid"
 
     t_start = time.perf_counter()
     results: dict = {}
