@@ -55,8 +55,6 @@ class OCIDFrame:
     Examples
     --------
     >>> import numpy as np
-
-from .._labels import FLOOR_IGNORE, TABLE_IGNORE
     >>> from pathlib import Path
     >>> from skslice.datasets import OCIDFrame
     >>> labels = np.array([[0, 2, 3], [2, 3, 4]], dtype=np.uint16)
