@@ -58,6 +58,8 @@ CONFIGS = {
     "grid+sensor": {"views": "grid", "noise": SENSOR},
     "table+sensor": {"views": "table", "noise": SENSOR, "label_band": BAND},
     "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR, "label_band": BAND},
+    "table+occluders+noise": {"views": "table+occluders", "noise": DepthNoise(),
+                              "label_band": BAND},
     "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
                                      "label_band": BAND, "focal_jitter": 0.03},
 }
