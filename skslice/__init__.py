@@ -10,6 +10,13 @@ frame into object clouds, :mod:`skslice.training` trains and saves libraries,
 and :mod:`skslice.evaluation` recognises frames and scores the answers.
 """
 
+from ._calibration import (
+    accuracy_at_coverage,
+    brier_score,
+    calibration_summary,
+    expected_calibration_error,
+    reliability_bins,
+)
 from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 from ._descriptor import DescriptorBatch
@@ -39,13 +46,18 @@ __all__ = [
     "Slicer",
     "ViewNormalizer",
     "__version__",
+    "accuracy_at_coverage",
+    "brier_score",
+    "calibration_summary",
     "candidate_view_sets",
     "default_estimator",
     "exact_diagrams",
+    "expected_calibration_error",
     "fit_in_chunks",
     "geometric_view_set",
     "gudhi_diagram",
     "published_estimator",
+    "reliability_bins",
     "render_view",
     "slicing_pipeline",
     "transform_in_chunks",

@@ -31,7 +31,9 @@ from sklearn.utils.validation import (
     validate_data,
 )
 
+from ._calibration import TemperatureScaling
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
+from ._size import SizeModel
 from ._view_sets import candidate_view_sets
 
 __all__ = [
@@ -141,6 +143,95 @@ class _Constant:
         return np.ones((np.asarray(X).shape[0], 1))
 
 
+class _Tempered:
+    """A fitted classifier whose probabilities go through temperature scaling."""
+
+    def __init__(self, estimator, scaling: TemperatureScaling):
+        self.estimator = estimator
+        self.scaling = scaling
+        self.classes_ = estimator.classes_
+
+    @property
+    def temperature_(self) -> float:
+        return self.scaling.temperature_
+
+    @property
+    def n_features_in_(self) -> int:
+        return self.estimator.n_features_in_
+
+    def predict_proba(self, X):
+        return self.scaling.transform(self.estimator.predict_proba(X))
+
+
+def _calibrate_one(estimator, method: str, X, y):
+    """``estimator`` (fitted) calibrated on the held-out ``X, y`` by ``method``."""
+    if isinstance(estimator, _Constant):
+        return estimator
+    if method == "temperature":
+        index = {label: j for j, label in enumerate(estimator.classes_)}
+        keep = np.array([label in index for label in y], dtype=bool)
+        if not keep.any():
+            return estimator
+        scaling = TemperatureScaling().fit(
+            estimator.predict_proba(X[keep]), [index[label] for label in y[keep]]
+        )
+        return _Tempered(estimator, scaling)
+    from sklearn.frozen import FrozenEstimator
+
+    return CalibratedClassifierCV(FrozenEstimator(estimator), method=method).fit(X, y)
+
+
+def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.ndarray:
+    """Which samples to hold out for calibration: a ``fraction`` of each class's groups.
+
+    Whole groups are held out (a view, its mirrorings and its occluded copies
+    are near-copies and must stay on one side). A class with fewer than five
+    groups is not held out at all; when fewer than two classes would be held
+    out, nothing is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._library import calibration_split
+    >>> y = np.repeat(["a", "b"], 20)
+    >>> held = calibration_split(y, np.arange(40) // 2, 0.2)
+    >>> int(held.sum()), bool(held[0] == held[1])
+    (8, True)
+    """
+    y = np.asarray(y)
+    groups = np.asarray(groups)
+    held = np.zeros(y.size, dtype=bool)
+    rng = np.random.default_rng(random_state)
+    classes_held = 0
+    for c in np.unique(y):
+        rows = y == c
+        ids = np.unique(groups[rows])
+        if ids.size < 5:
+            continue
+        n_out = max(1, int(round(fraction * ids.size)))
+        out = rng.permutation(ids)[:n_out]
+        held |= rows & np.isin(groups, out)
+        classes_held += 1
+    if classes_held < 2:
+        held[:] = False
+    return held
+
+
+def default_groups(batch: DescriptorBatch, y) -> np.ndarray:
+    """Calibration groups when none are given: one label and one measured box per group.
+
+    Mirrorings of a view share its box, so they fall into one group; samples
+    without a measured box are groups of their own.
+    """
+    keys = {}
+    out = np.empty(len(batch), dtype=np.int64)
+    for i in range(len(batch)):
+        fa = batch.face_areas[i]
+        key = (y[i], tuple(fa.tolist())) if np.isfinite(fa).all() else ("#", i)
+        out[i] = keys.setdefault(key, len(keys))
+    return out
+
+
 class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     """A library of classifiers, one per view set and slice count ("object unity").
 
@@ -191,6 +282,28 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         images as they are (the published method).
     max_pca_samples : int, default=20000
         At most this many slice images (evenly spaced) fit the slice PCA.
+    calibration : {"temperature", "sigmoid", "isotonic"} or None, default="temperature"
+        How each model's probabilities are calibrated: on held-out training
+        views (``calibration_fraction`` of the viewpoints of every object,
+        whole groups, see :meth:`fit`), by temperature scaling or by
+        :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid or
+        isotonic) on the frozen model. The models are fitted on the rest.
+        None: no calibration, the models fitted on all views.
+    calibration_fraction : float, default=0.2
+        Share of each object's view groups held out for calibration.
+    size_check : float or None, default=0.01
+        Level of the size check: a candidate class whose training views make
+        the observed size less plausible than this (:class:`SizeModel`
+        p-value) gets probability 0. None: no size check.
+    size_tolerance : float, default=0.1
+        Relative error allowed in the size check (kernel width in log units).
+    unknown_threshold : float or None, default=None
+        When set, :meth:`predict` answers ``unknown_label`` for a sample whose
+        best candidate's combined probability is below it, or whose every
+        candidate the size check rejects. None: always one of the classes.
+    unknown_label : str, int or None, default=None
+        The answer for unknown objects; None: ``"unknown"`` for string
+        classes, ``-1`` for numeric ones.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -208,6 +321,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The per-slice projection (``slice_components`` set), else None.
     n_features_in_ : int
         Features per sample.
+    temperatures_ : dict
+        With ``calibration="temperature"``: the temperature of every model
+        calibrated, keyed as ``estimators_`` (empty when too few views were
+        held out to calibrate).
+    size_model_ : SizeModel or None
+        The size distributions of the classes' unoccluded training views.
 
     Notes
     -----
@@ -265,6 +384,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "pad_value": [Real],
         "slice_components": [None, Interval(Integral, 1, None, closed="left")],
         "max_pca_samples": [Interval(Integral, 1, None, closed="left")],
+        "calibration": [StrOptions({"temperature", "sigmoid", "isotonic"}), None],
+        "calibration_fraction": [Interval(Real, 0, 1, closed="neither")],
+        "size_check": [Interval(Real, 0, 1, closed="left"), None],
+        "size_tolerance": [Interval(Real, 0, None, closed="neither")],
+        "unknown_threshold": [Interval(Real, 0, 1, closed="both"), None],
+        "unknown_label": [None, str, Integral],
         "n_jobs": [None, Integral],
     }
 
@@ -278,6 +403,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         pad_value: float = 1.0,
         slice_components: int | None = 16,
         max_pca_samples: int = 20000,
+        calibration: str | None = "temperature",
+        calibration_fraction: float = 0.2,
+        size_check: float | None = 0.01,
+        size_tolerance: float = 0.1,
+        unknown_threshold: float | None = None,
+        unknown_label=None,
         n_jobs: int | None = None,
     ):
         self.estimator = estimator
@@ -288,6 +419,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.pad_value = pad_value
         self.slice_components = slice_components
         self.max_pca_samples = max_pca_samples
+        self.calibration = calibration
+        self.calibration_fraction = calibration_fraction
+        self.size_check = size_check
+        self.size_tolerance = size_tolerance
+        self.unknown_threshold = unknown_threshold
+        self.unknown_label = unknown_label
         self.n_jobs = n_jobs
 
     def __getstate__(self):
@@ -356,8 +493,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     # -- fit --------------------------------------------------------------------
     @_fit_context(prefer_skip_nested_validation=False)
-    def fit(self, X, y):
-        """Fit one model per view set and slice count.
+    def fit(self, X, y, groups=None):
+        """Fit one model per view set and slice count, calibrate them, learn the sizes.
 
         Parameters
         ----------
@@ -365,6 +502,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             Descriptors of the training views (from :class:`PersistenceImager`).
         y : array-like of shape (n_samples,)
             Object labels.
+        groups : array-like of shape (n_samples,), default=None
+            Views that are near-copies of each other (a viewpoint, its
+            mirrorings, its occluded copies) share a group and stay on one
+            side of the calibration split. None: samples of one label with
+            the same measured box form a group (mirrorings share their box).
 
         Returns
         -------
@@ -378,6 +520,16 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             raise ValueError(
                 f"ObjectUnityLibrary needs at least two classes; got 1 class: {self.classes_!r}"
             )
+        if groups is None:
+            groups = default_groups(batch, y)
+        groups = np.asarray(groups)
+        if groups.shape != (len(batch),):
+            raise ValueError(f"groups must have shape ({len(batch)},), got {groups.shape}")
+        held = (
+            np.zeros(len(batch), dtype=bool)
+            if self.calibration is None
+            else calibration_split(y, groups, float(self.calibration_fraction))
+        )
         self.n_slices_ = batch.n_slices
         self.slice_pca_ = self._fit_slice_pca(batch)
         features, width = self._reduce(batch)
@@ -391,19 +543,35 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             if not mask.any():
                 continue
             members[s] = int(mask.sum())
+            fit_rows = mask & ~held
             for k in range(1, self.n_slices_ + 1):
-                jobs.append(((s, k), features[mask, : k * width], y[mask]))
+                jobs.append(((s, k), features[fit_rows, : k * width], y[fit_rows], mask & held))
         if not jobs:
             raise ValueError(
                 f"no training sample belongs to any of the view sets {sets!r}; "
                 "set view_set on the training clouds or use view_sets=None"
             )
         fitted = Parallel(n_jobs=self.n_jobs)(
-            delayed(_fit_one)(estimator, Xk, yk) for _, Xk, yk in jobs
+            delayed(_fit_one)(estimator, Xk, yk) for _, Xk, yk, _ in jobs
         )
-        self.estimators_ = {key: est for (key, _, _), est in zip(jobs, fitted)}
+        self.estimators_ = {}
+        self.temperatures_ = {}
+        for (key, _, _, cal), est in zip(jobs, fitted):
+            if cal.any() and np.unique(y[cal]).size >= 2:
+                est = _calibrate_one(est, self.calibration, features[cal, : key[1] * width],
+                                     y[cal])
+                if isinstance(est, _Tempered):
+                    self.temperatures_[key] = est.temperature_
+            self.estimators_[key] = est
         self.view_sets_ = tuple(members)
         self.view_set_counts_ = members
+        self.size_model_ = (
+            None
+            if self.size_check is None
+            else SizeModel(self.size_tolerance).fit(
+                batch.face_areas, batch.occluded, y, self.classes_
+            )
+        )
         return self
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
@@ -479,10 +647,54 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         probs = [[results[(i, key)] for key in plan] for i, plan in enumerate(plans)]
         # the most confident model wins (first in plan order on a tie)
         best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
-        return plans, probs, best
+        return plans, probs, best, batch
+
+    def _decide(self, X) -> dict:
+        """Consult the models, apply the size check, decide known or unknown."""
+        plans, probs, best, batch = self._consult(X)
+        p = np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
+        if self.size_model_ is not None and self.size_check is not None:
+            size_p = self.size_model_.pvalues(
+                batch.face_areas, batch.occluded, self.size_tolerance
+            )
+            combined = p * (size_p >= self.size_check)
+        else:
+            size_p = np.ones_like(p)
+            combined = p
+        total = combined.sum(axis=1, keepdims=True)
+        rejected_all = total[:, 0] <= 0
+        proba = np.where(rejected_all[:, None], p, combined / np.where(total > 0, total, 1.0))
+        top = np.argmax(proba, axis=1)
+        confidence = np.where(rejected_all, 0.0, combined.max(axis=1))
+        unknown = np.zeros(len(p), dtype=bool)
+        if self.unknown_threshold is not None:
+            unknown = rejected_all | (confidence < self.unknown_threshold)
+        return {
+            "plans": plans, "probs": probs, "best": best, "proba": proba, "top": top,
+            "confidence": confidence, "size_pvalues": size_p, "rejected_all": rejected_all,
+            "unknown": unknown,
+        }
+
+    def _unknown_label(self):
+        if self.unknown_label is not None:
+            label = self.unknown_label
+        elif self.classes_.dtype.kind in "USO":
+            label = "unknown"
+        else:
+            label = -1
+        if label in self.classes_.tolist():
+            raise ValueError(
+                f"unknown_label {label!r} is one of the classes; set another unknown_label"
+            )
+        return label
 
     def predict_proba(self, X) -> np.ndarray:
-        """Class probabilities from the most confident model consulted.
+        """Class probabilities: the most confident model's, combined with the size check.
+
+        The probabilities of the classes the size check rejects are set to 0
+        and the rest renormalised; when it rejects every class, the model's
+        probabilities are returned unchanged (and :meth:`predict` answers
+        unknown when ``unknown_threshold`` is set).
 
         Parameters
         ----------
@@ -493,11 +705,28 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         proba : ndarray of shape (n_samples, n_classes)
         """
-        _, probs, best = self._consult(X)
-        return np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
+        return self._decide(X)["proba"]
+
+    def predict_confidence(self, X) -> np.ndarray:
+        """The combined probability of each sample's best candidate (before renormalising).
+
+        The calibrated probability of the best class the size check keeps; 0
+        when it keeps none. This is the value compared with
+        ``unknown_threshold``, and the probability reported with an answer.
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors.
+
+        Returns
+        -------
+        confidence : ndarray of shape (n_samples,)
+        """
+        return self._decide(X)["confidence"]
 
     def predict(self, X) -> np.ndarray:
-        """The class of each sample.
+        """The class of each sample, or ``unknown_label`` where the library abstains.
 
         Parameters
         ----------
@@ -508,11 +737,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         y : ndarray of shape (n_samples,)
         """
-        proba = self.predict_proba(X)
-        return self.classes_[np.argmax(proba, axis=1)]
+        d = self._decide(X)
+        answers = self.classes_[d["top"]]
+        if not d["unknown"].any():
+            return answers
+        label = self._unknown_label()
+        return np.asarray([label if u else a for a, u in zip(answers.tolist(), d["unknown"])])
 
     def explain(self, X) -> list[list[dict]]:
-        """Which models each sample consulted, and what they answered.
+        """Which models each sample consulted, what they answered, and what was decided.
 
         Parameters
         ----------
@@ -525,11 +758,19 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             Per sample, one dict per model consulted, with keys ``view_set``,
             ``n_slices``, ``prediction``, ``probability`` (of that prediction),
             ``probabilities`` (dict class -> probability) and ``chosen`` (True
-            for the model whose answer was taken).
+            for the model whose answer was taken). Every dict of a sample also
+            holds the decision: ``answer`` (a class or ``unknown_label``),
+            ``confidence`` (see :meth:`predict_confidence`), ``size_pvalues``
+            (dict class -> plausibility of the observed size, 1 without a
+            size check), ``size_rejected`` (classes the size check rejects)
+            and ``reason`` (why the answer is unknown, or why the size check
+            changed it; "" otherwise).
         """
-        plans, probs, best = self._consult(X)
+        d = self._decide(X)
+        names = self.classes_.tolist()
         out = []
-        for plan, ps, b in zip(plans, probs, best):
+        for i, (plan, ps, b) in enumerate(zip(d["plans"], d["probs"], d["best"])):
+            decision = self._decision(d, i, ps[b], names)
             entries = []
             for j, (key, p) in enumerate(zip(plan, ps)):
                 top = int(np.argmax(p))
@@ -539,9 +780,39 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                         "n_slices": key[1],
                         "prediction": self.classes_[top],
                         "probability": float(p[top]),
-                        "probabilities": dict(zip(self.classes_.tolist(), p.tolist())),
+                        "probabilities": dict(zip(names, p.tolist())),
                         "chosen": j == b,
+                        **decision,
                     }
                 )
             out.append(entries)
         return out
+
+    def _decision(self, d: dict, i: int, p: np.ndarray, names: list) -> dict:
+        """The decision fields of :meth:`explain` for sample ``i``."""
+        size_p = d["size_pvalues"][i]
+        rejected = (
+            [n for n, q in zip(names, size_p) if q < self.size_check]
+            if self.size_model_ is not None and self.size_check is not None
+            else []
+        )
+        top = names[int(d["top"][i])]
+        conf = float(d["confidence"][i])
+        if d["rejected_all"][i]:
+            reason = "the size check rejects every class"
+        elif d["unknown"][i]:
+            reason = (
+                f"probability {conf:.3f} of {top} is below the unknown threshold "
+                f"{self.unknown_threshold:g}"
+            )
+        elif names[int(np.argmax(p))] != top:
+            reason = f"the size check rejects {names[int(np.argmax(p))]}"
+        else:
+            reason = ""
+        return {
+            "answer": self._unknown_label() if d["unknown"][i] else self.classes_[d["top"][i]],
+            "confidence": conf,
+            "size_pvalues": dict(zip(names, size_p.tolist())),
+            "size_rejected": rejected,
+            "reason": reason,
+        }

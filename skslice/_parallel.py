@@ -263,7 +263,7 @@ def _diagrams_in_chunks(featurizer, X: Iterable, n_jobs, chunk_size: int):
 
 def fit_in_chunks(
     pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256,
-    verbose: bool = False,
+    verbose: bool = False, groups=None,
 ):
     """Fit a :func:`~skslice.slicing_pipeline` on many clouds without holding their descriptors.
 
@@ -295,6 +295,9 @@ def fit_in_chunks(
         Views described together (one task on a worker).
     verbose : bool, default=False
         Report the time of the diagrams and of the library on stderr.
+    groups : array-like of shape (n_samples,), default=None
+        The library's calibration groups (:meth:`ObjectUnityLibrary.fit
+        <skslice.ObjectUnityLibrary.fit>`).
 
     Returns
     -------
@@ -335,7 +338,7 @@ def fit_in_chunks(
     t0 = time.perf_counter()
     imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
     imager.fit(diagrams)
-    library.fit(imager.transform_deferred(diagrams), y)
+    library.fit(imager.transform_deferred(diagrams), y, groups=groups)
     if verbose:
         print(f"[fit_in_chunks] images and library: {time.perf_counter() - t0:.1f} s",
               file=sys.stderr)

@@ -8,7 +8,7 @@ pipeline's parameters); :func:`train_library` renders them and fits
 
 from ._config import TrainingConfig
 from ._files import LIBRARY_FORMAT, LibraryFile, load_library, save_library
-from ._train import train_library, training_set
+from ._train import train_library, training_groups, training_set
 
 __all__: list[str] = [
     "LIBRARY_FORMAT",
@@ -17,5 +17,6 @@ __all__: list[str] = [
     "load_library",
     "save_library",
     "train_library",
+    "training_groups",
     "training_set",
 ]

@@ -10,7 +10,7 @@ from .._parallel import drained, fit_in_chunks
 from .._pipeline import slicing_pipeline
 from ._config import TrainingConfig
 
-__all__ = ["train_library", "training_set"]
+__all__ = ["train_library", "training_groups", "training_set"]
 
 
 def _check_config(config: TrainingConfig | None) -> TrainingConfig:
@@ -83,6 +83,40 @@ def training_set(
     return list(X) + [c for part in copies for c in part], np.tile(labels, 1 + len(copies))
 
 
+def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.ndarray:
+    """Group ids of the views :func:`training_set` returns: one per rendered viewpoint.
+
+    A viewpoint's mirrorings and its occluded copies share its group (they are
+    near-copies), so that the library's calibration split
+    (:meth:`skslice.ObjectUnityLibrary.fit`, ``groups``) keeps them together.
+
+    Parameters
+    ----------
+    n_views : int
+        ``len(X)`` of :func:`training_set` for ``config``.
+    config : TrainingConfig, default=None
+        None: ``TrainingConfig()``.
+
+    Returns
+    -------
+    groups : ndarray of int of shape (n_views,)
+
+    Examples
+    --------
+    >>> from skslice.training import TrainingConfig, training_groups
+    >>> training_groups(16, TrainingConfig(occluded_copies=1, mirror=True)).tolist()
+    [0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1]
+    """
+    config = _check_config(config)
+    copies = 1 + int(config.occluded_copies)
+    per_view = 4 if config.mirror else 1
+    if n_views % (copies * per_view):
+        raise ValueError(
+            f"{n_views} views are not {copies} copies of whole sets of {per_view} mirrorings"
+        )
+    return np.tile(np.arange(n_views // copies) // per_view, copies)
+
+
 def train_library(
     meshes: Mapping,
     config: TrainingConfig | None = None,
@@ -139,10 +173,11 @@ def train_library(
         raise ValueError(f"a library needs at least two objects, got {names!r}")
     pipe = slicing_pipeline(n_jobs=n_jobs, **config.pipeline_params)
     X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
+    groups = training_groups(len(X), config)
     try:
         # chunk by chunk: each view is dropped once turned into diagrams, and the
         # images are made when the library reads them (the same fit as pipe.fit)
-        fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose)
+        fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose, groups=groups)
     except ValueError as exc:
         if "cross-validation" not in str(exc):
             raise

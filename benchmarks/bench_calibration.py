@@ -1,0 +1,208 @@
+"""Calibration of the library's probabilities, its size check and unknown objects.
+
+Libraries of the 10 objects of ``bench_library.py`` (default training views: 20° grid, ×4
+mirrors, one occluded copy of each view), one per calibration method (none, i.e. the models fitted
+on all views; temperature scaling; sigmoid; isotonic, each on 20 % of the viewpoints of every
+object held out, a viewpoint with its mirrorings and occluded copies on one side), each with and
+without the size check. Measured on
+
+- held-out views: a 30° grid offset by 10°, each view clean and with 20-60 % hidden;
+- synthetic cluttered scenes (with depth noise) of the 10 objects and of 4 objects the library
+  does not know (``UNKNOWN``), object clouds cut out by ``skslice.scene.extract_objects``;
+- the real dev frames in ../shared/data/ocid, a library per sequence of its annotated objects
+  with a mesh (the ``evaluate-ocid`` protocol); instances of objects without a mesh are unknowns.
+
+Reports expected calibration error (10 bins), Brier score, accuracy at coverage, wrong answers
+with probability >= 0.9, and for unknown-object thresholds the share of unknowns answered
+unknown and of known objects rejected.
+
+Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from skslice import (
+    DepthNoise,
+    ObjectUnityLibrary,
+    calibration_summary,
+    render_view,
+    slicing_pipeline,
+    viewpoint_grid,
+)
+from skslice._train import training_config, training_groups, training_set
+from skslice.datasets import load_meshes, make_cluttered_scenes, occlude_views, read_ocid
+from skslice.scene import extract_objects
+
+OBJECTS = [
+    "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
+    "008_pudding_box", "009_gelatin_box", "025_mug", "036_wood_block",
+    "071_nine_hole_peg_test", "077_rubiks_cube",
+]
+UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
+METHODS = [None, "temperature", "sigmoid", "isotonic"]
+THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+ROOT = Path(__file__).resolve().parents[1]
+DATA = ROOT.parent / "shared" / "data"
+
+
+def fit_libraries(meshes, step, n_jobs):
+    """The feature steps (fitted) and one library per calibration method."""
+    cfg = training_config(azimuth_step=step, elevation_step=step)
+    X, y = training_set(meshes, cfg, n_jobs=n_jobs)
+    groups = training_groups(len(X), cfg)
+    features = slicing_pipeline(n_jobs=n_jobs)[:-1]
+    F = features.fit_transform(X)
+    libs = {}
+    for m in METHODS:
+        t0 = time.perf_counter()
+        libs[m] = ObjectUnityLibrary(calibration=m, n_jobs=n_jobs).fit(F, y, groups=groups)
+        print(f"  fit {m}: {time.perf_counter() - t0:.0f} s ({len(X)} views)", flush=True)
+    return features, libs
+
+
+def answers(lib, F, size: bool) -> dict:
+    lib.set_params(size_check=0.01 if size else None)
+    proba = lib.predict_proba(F)
+    conf = lib.predict_confidence(F)
+    return {"pred": lib.classes_[np.argmax(proba, axis=1)], "conf": conf, "proba": proba}
+
+
+def held_out_views(meshes):
+    X, y = [], []
+    for name, mesh in meshes.items():
+        for az, el in viewpoint_grid(30, 30, offset=(10, 10)):
+            X.append(render_view(mesh, az, el))
+            y.append(name)
+    return X + occlude_views(X, random_state=2), np.array(y * 2)
+
+
+def scene_clouds(meshes, n_scenes, seed):
+    scenes = make_cluttered_scenes(meshes, n_scenes, n_objects=(4, 8), random_state=seed,
+                                   noise=DepthNoise())
+    X, y = [], []
+    for sc in scenes:
+        names = {o.label_id: o.name for o in sc.objects}
+        for c in extract_objects(sc.depth, sc.labels, sc.intrinsics, ignore=sc.ignore):
+            X.append(c)
+            y.append(names[c.instance_id])
+    return X, np.array(y)
+
+
+def real_sets():
+    """Per sequence: (meshed object names, clouds, labels)."""
+    from skslice import Intrinsics
+
+    seqs = {}
+    for f in read_ocid(DATA / "ocid"):
+        seqs.setdefault(f.sequence, []).append(f)
+    meshed = set(load_meshes_names())
+    out = []
+    for seq, frames in seqs.items():
+        names = sorted({n for f in frames for n in f.objects.values() if n in meshed})
+        X, y = [], []
+        for f in frames:
+            if not f.objects:
+                continue
+            for c in extract_objects(f.depth, f.labels, Intrinsics.ocid(), ignore=f.ignore):
+                if c.instance_id in f.objects:
+                    X.append(c)
+                    y.append(f.objects[c.instance_id])
+        out.append((seq.name, names, X, np.array(y)))
+    return out
+
+
+def load_meshes_names():
+    return [p.stem for p in (DATA / "ycb").glob("*.ply")]
+
+
+def summarise(name, y, a, known):
+    k = np.isin(y, known)
+    s = calibration_summary(y[k], a["pred"][k], a["conf"][k], a["proba"][k], known)
+    row = {"set": name, **{key: s[key] for key in ("n", "accuracy", "ece", "brier",
+                                                    "wrong_confident")}}
+    row["acc@90"] = s["accuracy_at"][0.9]
+    row["acc@80"] = s["accuracy_at"][0.8]
+    unk = ~k
+    for t in THRESHOLDS:
+        row[f"cov@{t}"] = float(np.mean(a["conf"][k] >= t))
+        row[f"acc@{t}"] = (float(np.mean((a["pred"][k] == y[k])[a["conf"][k] >= t]))
+                           if np.any(a["conf"][k] >= t) else None)
+        row[f"unk_rej@{t}"] = float(np.mean(a["conf"][unk] < t)) if unk.any() else None
+    row["n_unknown"] = int(unk.sum())
+    return row
+
+
+def fmt(v):
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3f}"
+    return str(v)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--step", type=float, default=20.0)
+    ap.add_argument("--scenes", type=int, default=60)
+    ap.add_argument("--objects", type=int, default=len(OBJECTS))
+    ap.add_argument("--n-jobs", type=int, default=2)
+    ap.add_argument("--no-real", action="store_true")
+    ap.add_argument("--out", default=None)
+    args = ap.parse_args()
+    warnings.filterwarnings("ignore")
+    t_start = time.perf_counter()
+    names = OBJECTS[: args.objects]
+    meshes = load_meshes(names)
+    print(f"library of {len(names)} objects, {args.step:g} deg grid", flush=True)
+    features, libs = fit_libraries(meshes, args.step, args.n_jobs)
+    Xv, yv = held_out_views(meshes)
+    Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
+    tests = {"held-out views": (features.transform(Xv), yv),
+             "scenes": (features.transform(Xs), ys)}
+    rows = []
+    for m, lib in libs.items():
+        for size in (False, True):
+            for tname, (F, y) in tests.items():
+                row = summarise(tname, y, answers(lib, F, size), lib.classes_)
+                rows.append({"calibration": str(m), "size_check": size, **row})
+    if not args.no_real and (DATA / "ocid").is_dir():
+        for seq, seq_names, X, y in real_sets():
+            smeshes = load_meshes(seq_names, path=DATA / "ycb")
+            print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
+            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs)
+            F = f_seq.transform(X)
+            for m, lib in l_seq.items():
+                for size in (False, True):
+                    a = answers(lib, F, size)
+                    row = summarise(f"real {seq}", y, a, lib.classes_)
+                    row["instances"] = [
+                        [str(t), str(p), round(float(c), 3)]
+                        for t, p, c in zip(y, a["pred"], a["conf"])
+                    ]
+                    rows.append({"calibration": str(m), "size_check": size, **row})
+    cols = ["calibration", "size_check", "set", "n", "accuracy", "ece", "brier", "acc@80",
+            "acc@90", "wrong_confident", "n_unknown"]
+    print("| " + " | ".join(cols) + " |")
+    print("|" + " --- |" * len(cols))
+    for r in rows:
+        print("| " + " | ".join(fmt(r.get(c)) for c in cols) + " |")
+    print("\nthreshold sweep (coverage of known objects, their accuracy, unknowns rejected):")
+    for r in rows:
+        print(f"{r['calibration']:>11s} size={r['size_check']!s:5s} {r['set']:<15s} " + "  ".join(
+            f"{t}: {fmt(r[f'cov@{t}'])}/{fmt(r[f'acc@{t}'])}/{fmt(r[f'unk_rej@{t}'])}"
+            for t in THRESHOLDS))
+    print(f"total {time.perf_counter() - t_start:.0f} s")
+    if args.out:
+        Path(args.out).write_text(json.dumps(rows, indent=1) + "\n")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,201 @@
+"""Calibration measures, temperature scaling, the size check and unknown objects."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from sklearn.linear_model import LogisticRegression
+from sklearn.metrics import brier_score_loss
+
+from skslice import (
+    DescriptorBatch,
+    ObjectUnityLibrary,
+    accuracy_at_coverage,
+    brier_score,
+    calibration_summary,
+    expected_calibration_error,
+    reliability_bins,
+)
+from skslice._calibration import TemperatureScaling
+from skslice._library import calibration_split
+from skslice._size import SizeModel, sorted_extents
+
+
+def _ece_reference(correct, conf, n_bins=10):
+    """ECE by an explicit loop over bins (lower edge open, first bin closed)."""
+    total = 0.0
+    for b in range(n_bins):
+        lo, hi = b / n_bins, (b + 1) / n_bins
+        sel = [(c, p) for c, p in zip(correct, conf) if (lo < p <= hi) or (b == 0 and p == 0)]
+        if sel:
+            acc = np.mean([c for c, _ in sel])
+            mean_p = np.mean([p for _, p in sel])
+            total += len(sel) * abs(acc - mean_p)
+    return total / len(conf)
+
+
+def test_ece_matches_a_loop_reference():
+    rng = np.random.default_rng(0)
+    conf = rng.uniform(size=500)
+    conf[:5] = [0.0, 0.1, 0.2, 1.0, 0.55]  # bin edges
+    correct = rng.uniform(size=500) < conf**2
+    assert expected_calibration_error(correct, conf) == pytest.approx(
+        _ece_reference(correct, conf), abs=1e-12
+    )
+    b = reliability_bins(correct, conf)
+    assert b["count"].sum() == 500 and b["edges"][-1] == 1.0
+    # perfectly calibrated in expectation: small ECE
+    conf = rng.uniform(size=20000)
+    assert expected_calibration_error(rng.uniform(size=20000) < conf, conf) < 0.02
+
+
+def test_brier_and_coverage():
+    rng = np.random.default_rng(1)
+    p1 = rng.uniform(size=200)
+    y = (rng.uniform(size=200) < p1).astype(int)
+    # two classes: the multi-class score is twice scikit-learn's binary one
+    ours = brier_score(y, np.column_stack([1 - p1, p1]), [0, 1])
+    assert ours == pytest.approx(2 * brier_score_loss(y, p1))
+    # an unknown true label: the target vector is zero
+    assert brier_score(["z"], [[0.6, 0.4]], ["a", "b"]) == pytest.approx(0.52)
+    correct = [True, False, True, False, True]
+    conf = [0.9, 0.8, 0.7, 0.6, 0.5]
+    assert [accuracy_at_coverage(correct, conf, c) for c in (0.2, 0.4, 0.6, 1.0)] == [
+        1.0, 0.5, pytest.approx(2 / 3), 0.6
+    ]
+    s = calibration_summary(["a"] * 5, ["a", "b", "a", "b", "a"], conf)
+    assert s["wrong_confident"] == 0 and s["accuracy"] == 0.6
+    with pytest.raises(ValueError, match="same length"):
+        expected_calibration_error([True], [0.5, 0.5])
+    with pytest.raises(ValueError, match=r"\[0, 1\]"):
+        expected_calibration_error([True], [1.5])
+
+
+def test_temperature_scaling_recovers_the_temperature():
+    rng = np.random.default_rng(2)
+    z = rng.normal(scale=3.0, size=(20000, 4))
+    true_p = np.exp(z / 2.5)
+    true_p /= true_p.sum(axis=1, keepdims=True)
+    y = np.array([rng.choice(4, p=p) for p in true_p])
+    P = np.exp(z) / np.exp(z).sum(axis=1, keepdims=True)  # overconfident by T = 2.5
+    ts = TemperatureScaling().fit(P, y)
+    assert ts.temperature_ == pytest.approx(2.5, rel=0.05)
+    Q = ts.transform(P)
+    np.testing.assert_allclose(Q.sum(axis=1), 1.0)
+    assert (Q.argmax(axis=1) == P.argmax(axis=1)).all()
+    np.testing.assert_allclose(Q, true_p, atol=0.05)
+
+
+def test_calibration_split_keeps_groups_together():
+    y = np.repeat(["a", "b", "c"], 40)
+    groups = np.arange(120) // 4  # four mirrorings per view
+    held = calibration_split(y, groups, 0.2)
+    for g in np.unique(groups):
+        assert len(set(held[groups == g])) == 1
+    # 20 % of each class's 10 groups
+    assert [int(held[y == c].sum()) for c in "abc"] == [8, 8, 8]
+    # too few groups per class: nothing held out
+    assert not calibration_split(y[:8], np.arange(8), 0.2).any()
+
+
+def test_sorted_extents_and_size_model():
+    ext = np.array([[0.1, 0.05, 0.02]])
+    areas = np.array([[0.05 * 0.02, 0.1 * 0.02, 0.1 * 0.05]])
+    np.testing.assert_allclose(sorted_extents(areas), ext)
+    assert np.isnan(sorted_extents([[0.0, 1.0, 1.0]])).all()
+    rng = np.random.default_rng(3)
+
+    def areas_of(e):
+        return np.column_stack([e[:, 1] * e[:, 2], e[:, 0] * e[:, 2], e[:, 0] * e[:, 1]])
+
+    train = np.array([0.10, 0.05, 0.02]) * np.exp(rng.normal(scale=0.03, size=(200, 3)))
+    model = SizeModel(0.1).fit(areas_of(train), [False] * 200, ["box"] * 200, ["box"])
+    probe = np.array([[0.10, 0.05, 0.02], [0.20, 0.10, 0.04], [0.05, 0.025, 0.01]])
+    p_whole = model.pvalues(areas_of(probe), [False] * 3)[:, 0]
+    p_occl = model.pvalues(areas_of(probe), [True] * 3)[:, 0]
+    assert p_whole[0] > 0.5 and p_whole[1] < 1e-4 and p_whole[2] < 1e-4
+    # an occluded view is only an upper bound: smaller is fine, larger is not
+    assert p_occl[2] == 1.0 and p_occl[1] < 1e-4
+    # occluded training views do not enter the distribution
+    m2 = SizeModel(0.1).fit(areas_of(np.vstack([train, probe[1:2]])), [False] * 200 + [True],
+                            ["box"] * 201, ["box"])
+    assert m2.log_extents_[0].shape == (200, 3)
+
+
+def _boxes(n_per_class=40, seed=0, scale=1.0, occluded=None):
+    """Two classes told apart by their features; boxes of sizes 0.1 and 0.2 m."""
+    rng = np.random.default_rng(seed)
+    y = np.repeat(np.array(["small", "large"]), n_per_class)
+    code = (y == "large").astype(float)
+    feats = rng.normal(scale=0.8, size=(y.size, 8)) + 1.5 * code[:, None]
+    size = (0.1 + 0.1 * code) * scale
+    ext = size[:, None] * np.array([1.0, 0.6, 0.3]) * np.exp(
+        rng.normal(scale=0.03, size=(y.size, 3))
+    )
+    areas = np.column_stack([ext[:, 1] * ext[:, 2], ext[:, 0] * ext[:, 2], ext[:, 0] * ext[:, 1]])
+    batch = DescriptorBatch(feats, [2] * y.size, (2, 2), occluded=occluded, face_areas=areas,
+                            viewed_face=[2] * y.size)
+    return batch, y
+
+
+def test_library_calibrates_and_abstains():
+    X, y = _boxes(200)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    assert set(lib.temperatures_) == {("all", 1), ("all", 2)}
+    Xt, yt = _boxes(50, seed=1)
+    proba = lib.predict_proba(Xt)
+    assert proba.shape == (100, 2)
+    np.testing.assert_allclose(proba.sum(axis=1), 1.0)
+    # no threshold: always a class; with one: "unknown" below it, classes otherwise
+    assert set(lib.predict(Xt)) <= {"small", "large"}
+    conf = lib.predict_confidence(Xt)
+    lib.set_params(unknown_threshold=0.9)
+    pred = lib.predict(Xt)
+    assert ((pred == "unknown") == (conf < 0.9)).all() and (pred == "unknown").any()
+    np.testing.assert_array_equal(lib.predict_proba(Xt), proba)
+    why = lib.explain(Xt)
+    i = int(np.flatnonzero(pred == "unknown")[0])
+    assert why[i][0]["answer"] == "unknown" and "below the unknown threshold" in why[i][0]["reason"]
+    # integer classes: -1; an explicit label
+    lib_int = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
+                                 unknown_threshold=0.9).fit(X, (y == "large").astype(int))
+    assert set(lib_int.predict(Xt)) <= {-1, 0, 1} and -1 in lib_int.predict(Xt)
+    lib.set_params(unknown_label="?")
+    assert "?" in set(lib.predict(Xt))
+    lib.set_params(unknown_label="small")
+    with pytest.raises(ValueError, match="is one of the classes"):
+        lib.predict(Xt)
+
+
+def test_size_check_rejects_objects_of_no_known_size():
+    X, y = _boxes(200)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
+                             unknown_threshold=0.5).fit(X, y)
+    huge, _ = _boxes(20, seed=4, scale=3.0)  # three times larger than anything trained
+    assert (lib.predict(huge) == "unknown").all()
+    why = lib.explain(huge)
+    assert why[0][0]["reason"] == "the size check rejects every class"
+    assert set(why[0][0]["size_rejected"]) == {"small", "large"}
+    # predict_proba keeps the model's probabilities when every class is rejected
+    lib.set_params(size_check=None)
+    np.testing.assert_allclose(lib.predict_proba(huge), lib.set_params(size_check=0.01)
+                               .predict_proba(huge))
+    # the same views occluded are only upper bounds: smaller ones pass
+    tiny, _ = _boxes(20, seed=5, scale=0.3, occluded=[True] * 40)
+    assert (lib.predict_confidence(tiny) > 0).all()
+    tiny_whole, _ = _boxes(20, seed=5, scale=0.3)
+    assert (lib.predict(tiny_whole) == "unknown").all()
+
+
+def test_size_check_picks_the_class_of_the_right_size():
+    X, y = _boxes(200)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    # features of "large", size of "small": the size check overrules the features
+    Xl, _ = _boxes(20, seed=6)
+    Xs, _ = _boxes(20, seed=6, scale=0.5)
+    mixed = DescriptorBatch(Xl.features[20:], [2] * 20, (2, 2), face_areas=Xs.face_areas[20:],
+                            viewed_face=[2] * 20)
+    assert (lib.predict(mixed) == "small").all()
+    assert lib.explain(mixed)[0][0]["reason"] == "the size check rejects large"
+    lib.set_params(size_check=None)
+    assert (lib.predict(mixed) == "large").mean() > 0.8
