@@ -49,8 +49,11 @@ OBJECTS = [
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
 METHODS = [None, "temperature", "sigmoid", "isotonic"]
 THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
+SIZE_TOLERANCES = [0.05, 0.1, 0.2]
+SIZE_LEVELS = [0.001, 0.01, 0.05]
 ROOT = Path(__file__).resolve().parents[1]
-DATA = ROOT.parent / "shared" / "data"
+DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+             if p.is_dir()), ROOT.parent / "shared" / "data")
 
 
 def fit_libraries(meshes, step, n_jobs):
@@ -140,6 +143,28 @@ def summarise(name, y, a, known):
     return row
 
 
+def size_sweep(lib, F, y, label):
+    """Size-check settings at prediction time (no refit): accuracy, unknowns rejected."""
+    out = []
+    k = np.isin(y, lib.classes_)
+    for tol in SIZE_TOLERANCES:
+        for alpha in SIZE_LEVELS:
+            lib.set_params(size_check=alpha, size_tolerance=tol)
+            pred = lib.predict(F)
+            conf = lib.predict_confidence(F)
+            row = {"set": label, "tolerance": tol, "level": alpha,
+                   "accuracy": float(np.mean(pred[k] == y[k])),
+                   "size_rejects_known": float(np.mean(conf[k] == 0)),
+                   "size_rejects_unknown": float(np.mean(conf[~k] == 0)) if (~k).any() else None}
+            for t in THRESHOLDS:
+                row[f"false_rejects@{t}"] = float(np.mean(conf[k] < t))
+                row[f"unknown_rejected@{t}"] = (float(np.mean(conf[~k] < t))
+                                                if (~k).any() else None)
+            out.append(row)
+    lib.set_params(size_check=0.01, size_tolerance=0.1)
+    return out
+
+
 def fmt(v):
     if v is None:
         return "-"
@@ -155,6 +180,7 @@ def main() -> None:
     ap.add_argument("--objects", type=int, default=len(OBJECTS))
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--no-real", action="store_true")
+    ap.add_argument("--no-synthetic", action="store_true")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
@@ -162,23 +188,30 @@ def main() -> None:
     names = OBJECTS[: args.objects]
     meshes = load_meshes(names)
     print(f"library of {len(names)} objects, {args.step:g} deg grid", flush=True)
-    features, libs = fit_libraries(meshes, args.step, args.n_jobs)
-    Xv, yv = held_out_views(meshes)
-    Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
-    tests = {"held-out views": (features.transform(Xv), yv),
-             "scenes": (features.transform(Xs), ys)}
     rows = []
+    libs, tests = {}, {}
+    if not args.no_synthetic:
+        features, libs = fit_libraries(meshes, args.step, args.n_jobs)
+        Xv, yv = held_out_views(meshes)
+        Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
+        tests = {"held-out views": (features.transform(Xv), yv),
+                 "scenes": (features.transform(Xs), ys)}
+    sweeps = []
     for m, lib in libs.items():
         for size in (False, True):
             for tname, (F, y) in tests.items():
                 row = summarise(tname, y, answers(lib, F, size), lib.classes_)
                 rows.append({"calibration": str(m), "size_check": size, **row})
+    if "temperature" in libs:
+        for tname, (F, y) in tests.items():
+            sweeps += size_sweep(libs["temperature"], F, y, tname)
     if not args.no_real and (DATA / "ocid").is_dir():
         for seq, seq_names, X, y in real_sets():
             smeshes = load_meshes(seq_names, path=DATA / "ycb")
             print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
             f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs)
             F = f_seq.transform(X)
+            sweeps += size_sweep(l_seq["temperature"], F, y, f"real {seq}")
             for m, lib in l_seq.items():
                 for size in (False, True):
                     a = answers(lib, F, size)
@@ -199,9 +232,17 @@ def main() -> None:
         print(f"{r['calibration']:>11s} size={r['size_check']!s:5s} {r['set']:<15s} " + "  ".join(
             f"{t}: {fmt(r[f'cov@{t}'])}/{fmt(r[f'acc@{t}'])}/{fmt(r[f'unk_rej@{t}'])}"
             for t in THRESHOLDS))
+    print("\nsize check settings (temperature scaling): accuracy, share rejected by size "
+          "(known / unknown), false rejects / unknowns rejected at thresholds 0.5 and 0.7:")
+    for r in sweeps:
+        print(f"{r['set']:<15s} tol {r['tolerance']:<5} level {r['level']:<6} "
+              f"acc {fmt(r['accuracy'])} size-rejected {fmt(r['size_rejects_known'])}/"
+              f"{fmt(r['size_rejects_unknown'])}  @0.5 {fmt(r['false_rejects@0.5'])}/"
+              f"{fmt(r['unknown_rejected@0.5'])}  @0.7 {fmt(r['false_rejects@0.7'])}/"
+              f"{fmt(r['unknown_rejected@0.7'])}")
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:
-        Path(args.out).write_text(json.dumps(rows, indent=1) + "\n")
+        Path(args.out).write_text(json.dumps({"rows": rows, "size": sweeps}, indent=1) + "\n")
 
 
 if __name__ == "__main__":

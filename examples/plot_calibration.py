@@ -47,9 +47,9 @@ libraries = {}
 for label, method in (("uncalibrated", None), ("temperature scaling", "temperature")):
     pipe = slicing_pipeline(library__calibration=method)
     libraries[label] = pipe.fit(X, y, library__groups=groups)
-temps = libraries["temperature scaling"]["library"].temperatures_
+models = libraries["temperature scaling"]["library"].estimators_
 print(f"{len(X)} training views; temperatures of the models (k: T): "
-      + ", ".join(f"{k[1]}: {t:.2f}" for k, t in sorted(temps.items())))
+      + ", ".join(f"{k[1]}: {m.temperature_:.2f}" for k, m in sorted(models.items())))
 
 # %%
 # Held-out views, whole and hidden in part
@@ -74,8 +74,9 @@ for label, pipe in libraries.items():
     axes[0].plot(centres[keep], b["accuracy"][keep], "o-", label=f"{label} (ECE {ece:.3f})")
     cov = np.linspace(0.05, 1.0, 40)
     axes[1].plot(cov, [accuracy_at_coverage(correct, conf, c) for c in cov], label=label)
+    at90 = accuracy_at_coverage(correct, conf, 0.9)
     print(f"{label}: accuracy {correct.mean():.3f}, mean probability {conf.mean():.3f}, "
-          f"ECE {ece:.3f}, accuracy at 90 % coverage {accuracy_at_coverage(correct, conf, 0.9):.3f}")
+          f"ECE {ece:.3f}, accuracy at 90 % coverage {at90:.3f}")
 axes[0].plot([0, 1], [0, 1], "k:", lw=1)
 axes[0].set(xlabel="probability of the answer (bin centre)", ylabel="accuracy in the bin",
             title="reliability diagram", xlim=(0, 1), ylim=(0, 1.02))

@@ -251,6 +251,19 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     highest calibrated probability wins. :meth:`explain` shows every model
     consulted with its probabilities.
 
+    Knowing when it does not know. Each model's probabilities are calibrated
+    on viewpoints held out of its training (``calibration``). The library
+    also learns, per class, the distribution of the box its unoccluded
+    training views measure (:class:`~skslice.ViewNormalizer`'s extents), and
+    at prediction combines the two: a class whose training views make the
+    observed box implausible (p-value below ``size_check``; for an occluded
+    sample, only a box too large counts) gets probability 0, the others keep
+    their calibrated probability. The *combined probability* of a sample's
+    answer is that of its best class kept (:meth:`predict_confidence`);
+    :meth:`predict_proba` renormalises the kept classes. With
+    ``unknown_threshold``, :meth:`predict` answers ``unknown_label`` when the
+    combined probability is below it or the size check keeps no class.
+
     Parameters
     ----------
     estimator : estimator object, default=None
@@ -321,10 +334,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The per-slice projection (``slice_components`` set), else None.
     n_features_in_ : int
         Features per sample.
-    temperatures_ : dict
-        With ``calibration="temperature"``: the temperature of every model
-        calibrated, keyed as ``estimators_`` (empty when too few views were
-        held out to calibrate).
+    calibrated_ : bool
+        Whether the models were calibrated (False without ``calibration`` or
+        when too few views could be held out); with temperature scaling each
+        model of ``estimators_`` then has a ``temperature_``.
     size_model_ : SizeModel or None
         The size distributions of the classes' unoccluded training views.
 
@@ -555,13 +568,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             delayed(_fit_one)(estimator, Xk, yk) for _, Xk, yk, _ in jobs
         )
         self.estimators_ = {}
-        self.temperatures_ = {}
+        self.calibrated_ = False
         for (key, _, _, cal), est in zip(jobs, fitted):
             if cal.any() and np.unique(y[cal]).size >= 2:
                 est = _calibrate_one(est, self.calibration, features[cal, : key[1] * width],
                                      y[cal])
-                if isinstance(est, _Tempered):
-                    self.temperatures_[key] = est.temperature_
+                self.calibrated_ = True
             self.estimators_[key] = est
         self.view_sets_ = tuple(members)
         self.view_set_counts_ = members
@@ -760,7 +772,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             ``probabilities`` (dict class -> probability) and ``chosen`` (True
             for the model whose answer was taken). Every dict of a sample also
             holds the decision: ``answer`` (a class or ``unknown_label``),
-            ``confidence`` (see :meth:`predict_confidence`), ``size_pvalues``
+            ``confidence`` (see :meth:`predict_confidence`), ``candidates``
+            (every class with its combined probability, the model's
+            probability or 0 where the size check rejects it, most probable
+            first), ``size_pvalues``
             (dict class -> plausibility of the observed size, 1 without a
             size check), ``size_rejected`` (classes the size check rejects)
             and ``reason`` (why the answer is unknown, or why the size check
@@ -809,9 +824,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             reason = f"the size check rejects {names[int(np.argmax(p))]}"
         else:
             reason = ""
+        combined = p * (size_p >= self.size_check) if rejected else p
+        order = np.argsort(-combined, kind="stable")
         return {
             "answer": self._unknown_label() if d["unknown"][i] else self.classes_[d["top"][i]],
             "confidence": conf,
+            "candidates": [(names[j], float(combined[j])) for j in order],
             "size_pvalues": dict(zip(names, size_p.tolist())),
             "size_rejected": rejected,
             "reason": reason,

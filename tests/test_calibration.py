@@ -141,7 +141,8 @@ def _boxes(n_per_class=40, seed=0, scale=1.0, occluded=None):
 def test_library_calibrates_and_abstains():
     X, y = _boxes(200)
     lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
-    assert set(lib.temperatures_) == {("all", 1), ("all", 2)}
+    assert lib.calibrated_
+    assert all(lib.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
     Xt, yt = _boxes(50, seed=1)
     proba = lib.predict_proba(Xt)
     assert proba.shape == (100, 2)
@@ -155,7 +156,8 @@ def test_library_calibrates_and_abstains():
     np.testing.assert_array_equal(lib.predict_proba(Xt), proba)
     why = lib.explain(Xt)
     i = int(np.flatnonzero(pred == "unknown")[0])
-    assert why[i][0]["answer"] == "unknown" and "below the unknown threshold" in why[i][0]["reason"]
+    assert why[i][0]["answer"] == "unknown"
+    assert "below the unknown threshold" in why[i][0]["reason"]
     # integer classes: -1; an explicit label
     lib_int = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
                                  unknown_threshold=0.9).fit(X, (y == "large").astype(int))
@@ -199,3 +201,15 @@ def test_size_check_picks_the_class_of_the_right_size():
     assert lib.explain(mixed)[0][0]["reason"] == "the size check rejects large"
     lib.set_params(size_check=None)
     assert (lib.predict(mixed) == "large").mean() > 0.8
+
+
+def test_explain_lists_candidates_best_first():
+    X, y = _boxes(100)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    Xt, _ = _boxes(10, seed=7)
+    conf = lib.predict_confidence(Xt)
+    for entries, c in zip(lib.explain(Xt), conf):
+        cands = entries[0]["candidates"]
+        assert [n for n, _ in cands] and cands[0][1] == pytest.approx(c)
+        assert all(a[1] >= b[1] for a, b in zip(cands, cands[1:]))
+        assert cands[0][0] == entries[0]["answer"]
