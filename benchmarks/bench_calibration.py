@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import time
 import warnings
 from pathlib import Path
@@ -52,8 +53,9 @@ THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 SIZE_TOLERANCES = [0.05, 0.1, 0.2]
 SIZE_LEVELS = [0.001, 0.01, 0.05]
 ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
+DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
+    (p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+     if p.is_dir()), ROOT.parent / "shared" / "data"))
 
 
 def fit_libraries(meshes, step, n_jobs):
