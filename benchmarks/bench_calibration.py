@@ -34,13 +34,14 @@ from skslice import (
     DepthNoise,
     ObjectUnityLibrary,
     calibration_summary,
+    expected_calibration_error,
     render_view,
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice._train import training_config, training_groups, training_set
 from skslice.datasets import load_meshes, make_cluttered_scenes, occlude_views, read_ocid
 from skslice.scene import extract_objects
+from skslice.training import TrainingConfig, training_groups, training_set
 
 OBJECTS = [
     "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
@@ -50,7 +51,7 @@ OBJECTS = [
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
 METHODS = [None, "temperature", "sigmoid", "isotonic"]
 THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
-SIZE_TOLERANCES = [0.05, 0.1, 0.2]
+SIZE_TOLERANCES = [0.1, 0.2, 0.3]
 SIZE_LEVELS = [0.001, 0.01, 0.05]
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
@@ -58,15 +59,15 @@ DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
      if p.is_dir()), ROOT.parent / "shared" / "data"))
 
 
-def fit_libraries(meshes, step, n_jobs):
+def fit_libraries(meshes, step, n_jobs, methods=METHODS):
     """The feature steps (fitted) and one library per calibration method."""
-    cfg = training_config(azimuth_step=step, elevation_step=step)
+    cfg = TrainingConfig(azimuth_step=step, elevation_step=step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
     groups = training_groups(len(X), cfg)
     features = slicing_pipeline(n_jobs=n_jobs)[:-1]
     F = features.fit_transform(X)
     libs = {}
-    for m in METHODS:
+    for m in methods:
         t0 = time.perf_counter()
         libs[m] = ObjectUnityLibrary(calibration=m, n_jobs=n_jobs).fit(F, y, groups=groups)
         print(f"  fit {m}: {time.perf_counter() - t0:.0f} s ({len(X)} views)", flush=True)
@@ -74,7 +75,7 @@ def fit_libraries(meshes, step, n_jobs):
 
 
 def answers(lib, F, size: bool) -> dict:
-    lib.set_params(size_check=0.01 if size else None)
+    lib.set_params(size_check=0.01 if size else None, size_tolerance=0.2)
     proba = lib.predict_proba(F)
     conf = lib.predict_confidence(F)
     return {"pred": lib.classes_[np.argmax(proba, axis=1)], "conf": conf, "proba": proba}
@@ -133,6 +134,9 @@ def summarise(name, y, a, known):
     s = calibration_summary(y[k], a["pred"][k], a["conf"][k], a["proba"][k], known)
     row = {"set": name, **{key: s[key] for key in ("n", "accuracy", "ece", "brier",
                                                     "wrong_confident")}}
+    # the same with the renormalised probability (predict_proba) as the answer's
+    row["ece_renormalised"] = expected_calibration_error(
+        a["pred"][k] == y[k], a["proba"][k].max(axis=1))
     row["acc@90"] = s["accuracy_at"][0.9]
     row["acc@80"] = s["accuracy_at"][0.8]
     unk = ~k
@@ -163,7 +167,7 @@ def size_sweep(lib, F, y, label):
                 row[f"unknown_rejected@{t}"] = (float(np.mean(conf[~k] < t))
                                                 if (~k).any() else None)
             out.append(row)
-    lib.set_params(size_check=0.01, size_tolerance=0.1)
+    lib.set_params(size_check=0.01, size_tolerance=0.2)
     return out
 
 
@@ -184,7 +188,10 @@ def main() -> None:
     ap.add_argument("--no-real", action="store_true")
     ap.add_argument("--no-synthetic", action="store_true")
     ap.add_argument("--out", default=None)
+    ap.add_argument("--methods", nargs="+", default=[str(m) for m in METHODS],
+                    help="calibrations to compare (None: uncalibrated)")
     args = ap.parse_args()
+    methods = [None if m == "None" else m for m in args.methods]
     warnings.filterwarnings("ignore")
     t_start = time.perf_counter()
     names = OBJECTS[: args.objects]
@@ -193,7 +200,7 @@ def main() -> None:
     rows = []
     libs, tests = {}, {}
     if not args.no_synthetic:
-        features, libs = fit_libraries(meshes, args.step, args.n_jobs)
+        features, libs = fit_libraries(meshes, args.step, args.n_jobs, methods)
         Xv, yv = held_out_views(meshes)
         Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
         tests = {"held-out views": (features.transform(Xv), yv),
@@ -211,7 +218,7 @@ def main() -> None:
         for seq, seq_names, X, y in real_sets():
             smeshes = load_meshes(seq_names, path=DATA / "ycb")
             print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
-            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs)
+            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs, methods)
             F = f_seq.transform(X)
             sweeps += size_sweep(l_seq["temperature"], F, y, f"real {seq}")
             for m, lib in l_seq.items():
@@ -223,7 +230,8 @@ def main() -> None:
                         for t, p, c in zip(y, a["pred"], a["conf"])
                     ]
                     rows.append({"calibration": str(m), "size_check": size, **row})
-    cols = ["calibration", "size_check", "set", "n", "accuracy", "ece", "brier", "acc@80",
+    cols = ["calibration", "size_check", "set", "n", "accuracy", "ece", "ece_renormalised",
+            "brier", "acc@80",
             "acc@90", "wrong_confident", "n_unknown"]
     print("| " + " | ".join(cols) + " |")
     print("|" + " --- |" * len(cols))

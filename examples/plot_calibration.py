@@ -34,12 +34,12 @@ from skslice import (
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice._train import training_config, training_groups, training_set
 from skslice.datasets import load_meshes, occlude_views
+from skslice.training import TrainingConfig, training_groups, training_set
 
 names = ["003_cracker_box", "006_mustard_bottle", "025_mug", "077_rubiks_cube"]
 meshes = load_meshes(names)
-cfg = training_config(azimuth_step=40, elevation_step=40)
+cfg = TrainingConfig(azimuth_step=40, elevation_step=40)
 X, y = training_set(meshes, cfg)
 groups = training_groups(len(X), cfg)
 

@@ -88,6 +88,11 @@ def published_estimator():
     )
 
 
+#: The ``unknown_threshold`` the command line uses when ``--unknown-threshold``
+#: is given without a value (chosen on synthetic cluttered scenes, see
+#: :doc:`/calibration`).
+UNKNOWN_THRESHOLD = 0.6
+
 #: Batches up to this many samples are predicted with one OpenMP thread.
 SMALL_BATCH = 1000
 
@@ -308,8 +313,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Level of the size check: a candidate class whose training views make
         the observed size less plausible than this (:class:`SizeModel`
         p-value) gets probability 0. None: no size check.
-    size_tolerance : float, default=0.1
-        Relative error allowed in the size check (kernel width in log units).
+    size_tolerance : float, default=0.2
+        Relative error allowed in the size check (kernel width in log units):
+        real masks stop short of the table and shrink a thin object by more
+        than 10 % (see Notes).
     unknown_threshold : float or None, default=None
         When set, :meth:`predict` answers ``unknown_label`` for a sample whose
         best candidate's combined probability is below it, or whose every
@@ -419,7 +426,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         calibration: str | None = "temperature",
         calibration_fraction: float = 0.2,
         size_check: float | None = 0.01,
-        size_tolerance: float = 0.1,
+        size_tolerance: float = 0.2,
         unknown_threshold: float | None = None,
         unknown_label=None,
         n_jobs: int | None = None,
@@ -686,6 +693,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "confidence": confidence, "size_pvalues": size_p, "rejected_all": rejected_all,
             "unknown": unknown,
         }
+
+    @property
+    def unknown_label_(self):
+        """The answer for an unknown object: ``unknown_label``, or its default for the classes."""
+        return self._unknown_label()
 
     def _unknown_label(self):
         if self.unknown_label is not None:

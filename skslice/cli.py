@@ -110,11 +110,13 @@ def _print_record(frame: str, r: dict, as_json: bool) -> None:
     if as_json:
         print(json.dumps({"frame": frame, **r}))
     elif r["error"] is not None:
-        print(f"{frame}\t{r['id']}\t-\t0.000\toccluded={occluded}\t-\t-\t({r['error']})")
+        print(f"{frame}\t{r['id']}\t-\t0.000\toccluded={occluded}\t-\t-\t-\t({r['error']})")
     else:
+        cands = ",".join(f"{n}:{p:.3f}" for n, p in r["candidates"])
+        why = f"\t({r['reason']})" if r["unknown"] and r["reason"] else ""
         print(f"{frame}\t{r['id']}\t{r['object']}\t{r['probability']:.3f}\t"
               f"occluded={occluded}\tslices={r['n_slices']}\t"
-              f"view_sets={','.join(r['view_sets'])}")
+              f"view_sets={','.join(r['view_sets'])}\tcandidates={cands}{why}")
 
 
 def _frames(args):
@@ -148,7 +150,8 @@ def cmd_recognize(args) -> int:
         clouds, notes = frame_clouds(depth, labels, args.intrinsics, args.ignore or ignore)
         for note in notes:
             _say(args, f"note: {name}: {note}")
-        for r in recognise_clouds(lib.pipeline, list(clouds.values())):
+        for r in recognise_clouds(lib.pipeline, list(clouds.values()),
+                                  unknown_threshold=args.unknown_threshold):
             found += 1
             _print_record(name, r, args.json)
     if not found:
@@ -157,11 +160,17 @@ def cmd_recognize(args) -> int:
 
 
 def cmd_evaluate_ocid(args) -> int:
+    from ._library import UNKNOWN_THRESHOLD
     from .evaluation import evaluate_ocid
 
+    threshold = args.unknown_threshold
+    if args.include_unknown and threshold is None:
+        threshold = UNKNOWN_THRESHOLD
     report = evaluate_ocid(args.root, args.annotations, args.meshes, protocol=args.protocol,
                            config=_config(args), skip_objects=_names(args.skip_objects) or (),
-                           intrinsics=args.intrinsics, n_jobs=args.n_jobs, verbose=not args.quiet)
+                           intrinsics=args.intrinsics, unknown_threshold=threshold,
+                           include_unknown=args.include_unknown, n_jobs=args.n_jobs,
+                           verbose=not args.quiet)
     if args.out:
         report.write(args.out)
     print(report.to_json() if args.json else report.format())
@@ -254,6 +263,16 @@ def _add_training(p) -> None:
                    "(repeatable)")
 
 
+def _add_unknown(p) -> None:
+    from ._library import UNKNOWN_THRESHOLD
+
+    p.add_argument("--unknown-threshold", type=float, nargs="?", const=UNKNOWN_THRESHOLD,
+                   default=None, metavar="P",
+                   help="answer 'unknown' where the best candidate's probability is below P or "
+                   "the object's size fits none of the library's (the option alone: "
+                   f"P = {UNKNOWN_THRESHOLD:g}; default: always name an object)")
+
+
 def _add_camera(p) -> None:
     p.add_argument("--intrinsics", type=float, nargs=4, metavar=("FX", "FY", "CX", "CY"),
                    help="camera intrinsics in pixels (default: OCID's 570.3 570.3 319.5 239.5)")
@@ -323,10 +342,12 @@ def _add_recognize(sub) -> None:
     p = _subparser(sub, "recognize", cmd_recognize, "recognise the objects of depth frames",
                    "Extract one cloud per instance of labelled depth frames (16-bit PNGs: depth "
                    "in millimetres, instance labels) and recognise each with a library. Prints "
-                   "one line per instance: frame, id, object, probability, occluded, slice "
-                   "count, view sets consulted (tab-separated); --json: one JSON object per line "
-                   "(keys frame, id, object, probability, occluded, n_slices, observed_slices, "
-                   "view_set, view_sets, error).", aliases=["recognise"])
+                   "one line per instance: frame, id, object (or 'unknown'), probability, "
+                   "occluded, slice count, view sets consulted, the three best candidates with "
+                   "their probabilities (tab-separated); --json: one JSON object per line (keys "
+                   "frame, id, object, probability, candidates, unknown, reason, occluded, "
+                   "n_slices, observed_slices, view_set, view_sets, error).",
+                   aliases=["recognise"])
     p.add_argument("--library", required=True, metavar="LIBRARY.skops")
     p.add_argument("--trusted", action="store_true", help="also load a library holding types "
                    "skslice's do not, or an older skslice's joblib library: both can run any "
@@ -340,6 +361,7 @@ def _add_recognize(sub) -> None:
     p.add_argument("--ignore", type=int, nargs="+", metavar="ID", help="label ids that are not "
                    f"objects (default: {' '.join(map(str, TABLE_IGNORE))}, OCID's table scenes; "
                    "with --frames, each sequence's own)")
+    _add_unknown(p)
     p.add_argument("--json", action="store_true", help="one JSON object per instance")
     _add_common(p)
 
@@ -352,7 +374,9 @@ def _add_evaluate(sub) -> None:
                    "in OCID's layout", "For each sequence under ROOT (a folder holding depth/ "
                    "and label/), train a library on its annotated objects that have a mesh, "
                    "recognise every annotated instance, and report per sequence and overall "
-                   "(skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict()).")
+                   "(skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict(): overall "
+                   "also holds ece, wrong_confident, abstained; with --include-unknown, unknown: "
+                   "{n, rejected, false_rejects}).")
     p.add_argument("root", metavar="ROOT", help="OCID folder (or any folder inside it)")
     p.add_argument("--annotations", metavar="TSV", help="TSV of frame, label_id, object "
                    "(default: ROOT/annotations.tsv)")
@@ -362,6 +386,10 @@ def _add_evaluate(sub) -> None:
                    "library of every mesh")
     p.add_argument("--skip-objects", nargs="+", metavar="NAME", help="objects known to lack a "
                    f"mesh, counted as skipped (besides {', '.join(UNMESHED_OBJECTS)})")
+    _add_unknown(p)
+    p.add_argument("--include-unknown", action="store_true", help="also recognise the "
+                   "instances of objects without a mesh, right when answered unknown (with the "
+                   "default --unknown-threshold unless one is given)")
     _add_camera(p)
     p.add_argument("--json", action="store_true", help="print the report as one JSON object")
     p.add_argument("--out", metavar="DIR", help="also write the report (ocid_<protocol>.json) "

@@ -41,7 +41,14 @@ def check_schema(report):
         if s["n"]:
             assert s["accuracy"] == pytest.approx(s["correct"] / s["n"], abs=1e-4)
     o = report["overall"]
-    assert set(o) >= {"n", "correct", "accuracy"}
+    assert set(o) >= {"n", "correct", "accuracy", "ece", "wrong_confident", "abstained"}
+    assert o["ece"] is None or 0 <= o["ece"] <= 1
+    assert 0 <= o["wrong_confident"] <= o["n"] - o["correct"]
+    assert 0 <= o["abstained"] <= o["n"]
+    if "unknown" in report:
+        u = report["unknown"]
+        assert set(u) == {"n", "rejected", "false_rejects"}
+        assert 0 <= u["rejected"] <= u["n"] and u["false_rejects"] <= o["abstained"]
     assert o["n"] == sum(s["n"] for s in report["sequences"])
     assert o["correct"] == sum(s["correct"] for s in report["sequences"])
     assert o["accuracy"] == pytest.approx(o["correct"] / o["n"], abs=1e-4)

@@ -171,7 +171,7 @@ def test_library_calibrates_and_abstains():
 
 def test_size_check_rejects_objects_of_no_known_size():
     X, y = _boxes(200)
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_tolerance=0.1,
                              unknown_threshold=0.5).fit(X, y)
     huge, _ = _boxes(20, seed=4, scale=3.0)  # three times larger than anything trained
     assert (lib.predict(huge) == "unknown").all()
@@ -191,7 +191,8 @@ def test_size_check_rejects_objects_of_no_known_size():
 
 def test_size_check_picks_the_class_of_the_right_size():
     X, y = _boxes(200)
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
+                             size_tolerance=0.1).fit(X, y)
     # features of "large", size of "small": the size check overrules the features
     Xl, _ = _boxes(20, seed=6)
     Xs, _ = _boxes(20, seed=6, scale=0.5)

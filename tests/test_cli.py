@@ -166,7 +166,7 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     for r in results:
         assert set(r) >= {"id", "object", "probability", "occluded", "n_slices", "view_sets"}
         assert r["object"] in OBJECTS
-        assert 0 < r["probability"] <= 1
+        assert 0 <= r["probability"] <= 1
         assert isinstance(r["occluded"], bool)
         assert 1 <= r["n_slices"] <= pipe[-1].n_slices_
         assert r["view_set"] in r["view_sets"]
@@ -181,7 +181,22 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     assert {r[0] for r in rows} == {str(depth)}
     assert [int(r[1]) for r in rows] == [r["id"] for r in results]
     assert [r[2] for r in rows] == [r["object"] for r in results]
-    assert all(len(r) == 7 and r[4].startswith("occluded=") for r in rows)
+    assert all(len(r) == 8 and r[4].startswith("occluded=") for r in rows)
+    # the three best candidates, the answer first
+    for row, r in zip(rows, results):
+        names = [c.split(":")[0] for c in row[7].removeprefix("candidates=").split(",")]
+        assert names == [n for n, _ in r["candidates"]] and names[0] == r["object"]
+        assert len(names) == 3
+    # threshold 1: every answer not certain is unknown, with the reason
+    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
+                        "--labels", labels, "-q", "--unknown-threshold", "1.0", "--json")
+    unknown = [json.loads(line) for line in text.splitlines()]
+    assert code == 0 and any(u["unknown"] for u in unknown)
+    assert all((u["object"] == "unknown") == u["unknown"] for u in unknown)
+    assert all(u["unknown"] or u["probability"] >= 1.0 for u in unknown)
+    assert [u["candidates"] for u in unknown] == [r["candidates"] for r in results]
+    assert all("threshold" in u["reason"] or "size" in u["reason"]
+               for u in unknown if u["unknown"])
 
 
 def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):

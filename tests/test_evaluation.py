@@ -62,8 +62,11 @@ def test_recognise_frame_is_the_pipeline_on_the_extracted_clouds(pipe, scenes):
     clouds = extract_objects(scene.depth, scene.labels, scene.intrinsics)
     assert [r["id"] for r in records] == [c.instance_id for c in clouds]
     assert [r["object"] for r in records] == [str(p) for p in pipe.predict(clouds)]
-    proba = pipe.predict_proba(clouds).max(axis=1)
-    assert [r["probability"] for r in records] == [round(float(p), 4) for p in proba]
+    # the probability of the answer: the combined one (the size check taken into account)
+    conf = pipe[-1].predict_confidence(pipe[:-1].transform(clouds))
+    assert [r["probability"] for r in records] == [round(float(p), 4) for p in conf]
+    proba = pipe.predict_proba(clouds)
+    assert [r["candidates"][0][0] for r in records] == list(pipe.classes_[proba.argmax(axis=1)])
     assert records == recognise_clouds(pipe, clouds)
     for r in records:
         assert r["error"] is None and r["view_set"] in r["view_sets"]
@@ -152,6 +155,35 @@ def test_evaluate_ocid_counts(scenes, tmp_path):
     text = report.format()
     assert text.startswith("protocol: sequence") and "per object:" in text
     assert f"{report.overall['n']:9d}  {report.overall['correct']:7d}" in text
+
+
+def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
+    root = tmp_path / "ocid"
+    present = [[o.label_id for o in s.objects if (s.labels == o.label_id).any()] for s in scenes]
+    timer = present[1][0]
+    tsv = synthetic_ocid(scenes, root, rename=(1, timer, "076_timer"))
+    plain = evaluate_ocid(root, tsv, config=CONFIG)
+    assert plain.unknown is None and "unknown" not in plain.to_dict()
+    assert plain.overall["abstained"] == 0
+    # threshold 1: every answer not certain is unknown; the timer is right when unknown
+    report = evaluate_ocid(root, tsv, config=CONFIG, unknown_threshold=1.0,
+                           include_unknown=True)
+    check_schema(report.to_dict())
+    n_known = plain.overall["n"]
+    assert report.overall["n"] == n_known + 1 and report.overall["skipped"] == 0
+    rows = report.instances
+    (timer_row,) = [r for r in rows if not r["known"]]
+    assert timer_row["correct"] == timer_row["abstained"] == (timer_row["predicted"] == "unknown")
+    assert report.unknown == {
+        "n": 1, "rejected": int(timer_row["abstained"]),
+        "false_rejects": sum(r["abstained"] for r in rows if r["known"])}
+    assert report.overall["abstained"] == sum(r["abstained"] for r in rows) > 0
+    assert all(r["probability"] < 1.0 or not r["abstained"] for r in rows if r["known"])
+    assert report.per_object["076_timer"]["correct"] == int(timer_row["abstained"])
+    # the probabilities, and so their calibration error, do not depend on the threshold
+    assert report.overall["ece"] == plain.overall["ece"]
+    assert "answered unknown" in report.format()
+    assert report.config["unknown_threshold"] == 1.0
 
 
 def test_evaluate_ocid_the_same_objects_share_a_library(scenes, tmp_path):

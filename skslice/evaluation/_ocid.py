@@ -25,6 +25,9 @@ UNMESHED_OBJECTS = ("001_chips_can", "076_timer")
 
 PROTOCOLS = ("sequence", "all")
 
+#: A wrong answer at least this probable counts in ``overall.wrong_confident``.
+WRONG_CONFIDENT = 0.9
+
 
 def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> dict:
     """The frames under ``root`` by sequence folder: ``{Path: [OCIDFrame, ...]}``.
@@ -59,7 +62,12 @@ class OCIDReport:
         counted wrong), ``absent`` (annotated but not in the label image),
         ``objects`` (of its library).
     overall : dict
-        The same counts over all sequences, and ``mean_sequence_accuracy``.
+        The same counts over all sequences, ``mean_sequence_accuracy``, and
+        how far the answers' probabilities can be trusted: ``ece`` (expected
+        calibration error, 10 bins, of the best candidate of every instance of
+        an object with a mesh and its probability), ``wrong_confident``
+        (wrong answers with probability at least 0.9) and ``abstained``
+        (instances answered unknown).
     per_object : dict
         Per annotated object: ``n``, ``correct``, ``accuracy``, ``skipped``.
     by_occlusion : dict
@@ -69,6 +77,11 @@ class OCIDReport:
         What was run: protocol, paths, training configuration, seconds.
     instances : list of dict
         One record per instance recognised.
+    unknown : dict or None
+        With ``include_unknown``: ``n`` (instances of objects without a
+        mesh), ``rejected`` (of those, answered unknown) and
+        ``false_rejects`` (instances of objects with a mesh answered
+        unknown); else None.
     """
 
     sequences: list
@@ -77,16 +90,20 @@ class OCIDReport:
     by_occlusion: dict
     config: dict
     instances: list = field(repr=False)
+    unknown: dict | None = None
 
     def to_dict(self) -> dict:
         """The report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
-        return {
+        out = {
             "sequences": self.sequences,
             "overall": self.overall,
             "per_object": self.per_object,
             "by_occlusion": self.by_occlusion,
             "config": self.config,
         }
+        if self.unknown is not None:
+            out["unknown"] = self.unknown
+        return out
 
     def to_json(self, indent: int | None = 2) -> str:
         """:meth:`to_dict` as a JSON string."""
@@ -123,6 +140,12 @@ class OCIDReport:
         if o["absent"]:
             lines.append(f"{o['absent']} annotated id(s) absent from their label image "
                          "(not counted)")
+        lines.append(f"probabilities: ECE {o['ece']}, {o['wrong_confident']} wrong answer(s) "
+                     f"with probability >= {WRONG_CONFIDENT}, {o['abstained']} answered unknown")
+        if self.unknown is not None:
+            u = self.unknown
+            lines.append(f"objects without a mesh: {u['rejected']}/{u['n']} answered unknown; "
+                         f"{u['false_rejects']} known object(s) answered unknown")
         flag = self.by_occlusion["flag"]
         lines.append("by occlusion flag: " + ", ".join(
             f"{k.replace('_', ' ')} {v['correct']}/{v['n']} ({percent(v['accuracy']).strip()})"
@@ -196,25 +219,37 @@ class _Libraries:
         return None
 
 
-def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances):
+def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
+                 unknowns: dict):
+    """Recognise the annotated instances of one frame and record every answer.
+
+    ``unknowns``: ``unknown_threshold`` and ``include`` (also the instances of
+    objects without a mesh, right when answered unknown).
+    """
     present = set(frame.instance_ids)
     counts["absent"] += sum(i not in present for i in frame.objects)
     here = {i: o for i, o in frame.objects.items() if i in present}
-    wanted = {i: o for i, o in here.items() if o in available}
+    known = {i: o for i, o in here.items() if o in available}
+    can_abstain = pipe is not None and not isinstance(pipe, _OneObject)
+    include = unknowns["include"] and can_abstain
+    wanted = here if include else known
     counts["skipped"] += len(here) - len(wanted)
     for o in here.values():
-        if o not in available:
+        if o not in available and not include:
             per_object[o]["skipped"] += 1
-    if not wanted:
+    if not wanted or pipe is None:
         return
     clouds, _ = frame_clouds(frame.depth, frame.labels, intrinsics, frame.ignore)
     found = {r["id"]: r for r in recognise_clouds(
-        pipe, [c for i, c in clouds.items() if i in wanted])}
+        pipe, [c for i, c in clouds.items() if i in wanted],
+        unknown_threshold=unknowns["threshold"] if can_abstain else None)}
     occl = {int(r["label_id"]): r.get("occlusion") for r in frame.annotations}
     for i, truth in sorted(wanted.items()):
         r = found.get(i)
         pred = None if r is None else r["object"]
-        ok = pred == truth
+        is_known = truth in available
+        abstained = r is not None and r["unknown"]
+        ok = pred == truth if is_known else abstained
         counts["n"] += 1
         counts["correct"] += ok
         counts["missed"] += r is None
@@ -225,9 +260,12 @@ def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, in
             "frame": frame.stem,
             "label_id": int(i),
             "object": truth,
+            "known": is_known,
             "predicted": pred,
             "correct": bool(ok),
             "probability": None if r is None else r["probability"],
+            "candidates": [] if r is None else r["candidates"],
+            "abstained": abstained,
             "occluded": None if r is None else r["occluded"],
             "occlusion": occl.get(int(i)),
             "n_slices": None if r is None else r["n_slices"],
@@ -247,6 +285,7 @@ def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, d
         "missed": sum(s["missed"] for s in seq_rows),
         "absent": sum(s["absent"] for s in seq_rows),
         "mean_sequence_accuracy": round(float(np.mean(accs)), 4) if accs else None,
+        **_confidence_summary(instances),
     }
     split = {}
     for key, flag in (("occluded", True), ("not_occluded", False)):
@@ -272,6 +311,36 @@ def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, d
     return overall, objects, by_occlusion
 
 
+def _confidence_summary(instances: list) -> dict:
+    """``ece``, ``wrong_confident`` and ``abstained`` over the recorded answers."""
+    from .._calibration import expected_calibration_error
+
+    # calibration of the best candidate of every instance of a known object
+    rated = [r for r in instances if r["known"] and r["candidates"]]
+    ece = expected_calibration_error(
+        [r["candidates"][0][0] == r["object"] for r in rated],
+        [r["probability"] for r in rated],
+    ) if rated else None
+    return {
+        "ece": None if ece is None else round(ece, 4),
+        "wrong_confident": sum(
+            1 for r in instances
+            if r["predicted"] is not None and not r["correct"] and not r["abstained"]
+            and r["probability"] >= WRONG_CONFIDENT
+        ),
+        "abstained": sum(1 for r in instances if r["abstained"]),
+    }
+
+
+def _unknown_summary(instances: list) -> dict:
+    strangers = [r for r in instances if not r["known"]]
+    return {
+        "n": len(strangers),
+        "rejected": sum(1 for r in strangers if r["abstained"]),
+        "false_rejects": sum(1 for r in instances if r["known"] and r["abstained"]),
+    }
+
+
 def evaluate_ocid(
     root: str | os.PathLike,
     annotations: str | os.PathLike | None = None,
@@ -281,6 +350,8 @@ def evaluate_ocid(
     config: TrainingConfig | None = None,
     skip_objects: Iterable[str] = (),
     intrinsics: Sequence[float] | None = None,
+    unknown_threshold: float | None = None,
+    include_unknown: bool = False,
     n_jobs: int | None = None,
     verbose: bool = False,
 ) -> OCIDReport:
@@ -310,6 +381,15 @@ def evaluate_ocid(
         :data:`UNMESHED_OBJECTS`); any other object without a mesh is an error.
     intrinsics : (fx, fy, cx, cy), default=None
         The camera; None: OCID's (:func:`frame_intrinsics`).
+    unknown_threshold : float, default=None
+        The libraries' ``unknown_threshold``
+        (:class:`~skslice.ObjectUnityLibrary`): an instance whose best
+        candidate is less probable, or whose size fits no object, is answered
+        unknown (wrong for an object with a mesh). None: always an object.
+    include_unknown : bool, default=False
+        Also recognise the instances of annotated objects without a mesh,
+        right when answered unknown (they are no longer skipped), and report
+        ``unknown``.
     n_jobs : int, default=None
         Processes for training.
     verbose : bool, default=False
@@ -370,7 +450,8 @@ def evaluate_ocid(
         counts = Counter(n=0, correct=0, skipped=0, missed=0, absent=0)
         annotated = [f for f in frames if f.objects]
         for frame in _progress(annotated, verbose, f"recognising {rel}"):
-            _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances)
+            _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
+                         {"threshold": unknown_threshold, "include": include_unknown})
         seq_rows.append({
             "path": rel, "n": counts["n"], "correct": int(counts["correct"]),
             "accuracy": accuracy(counts["correct"], counts["n"]),
@@ -386,11 +467,14 @@ def evaluate_ocid(
         "annotations": str(ann_path),
         "meshes": str(meshes) if meshes else "bundled",
         "intrinsics": list(intrinsics) if intrinsics is not None else "ocid",
+        "unknown_threshold": unknown_threshold,
+        "include_unknown": bool(include_unknown),
         "training": training if libraries.any_trained else None,
         "pipeline_params": {k: repr(v) for k, v in config.pipeline_params.items()},
         "seconds": round(time.perf_counter() - t0, 1),
     }
-    return OCIDReport(seq_rows, overall, objects, by_occlusion, run, instances)
+    return OCIDReport(seq_rows, overall, objects, by_occlusion, run, instances,
+                      _unknown_summary(instances) if include_unknown else None)
 
 
 def _progress(items: list, verbose: bool, desc: str):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import warnings
 from collections.abc import Iterable, Sequence
 from typing import Any
@@ -92,10 +93,28 @@ def _record(cloud, i: int, **fields: Any) -> dict:
         "observed_slices": None,
         "view_set": None,
         "view_sets": [],
+        "candidates": [],
+        "unknown": False,
+        "reason": "",
         "error": None,
     }
     out.update(fields)
     return out
+
+
+@contextlib.contextmanager
+def _threshold(pipeline, unknown_threshold):
+    """The library of ``pipeline`` with ``unknown_threshold`` set for a while (when given)."""
+    lib = pipeline[-1]
+    if unknown_threshold is None:
+        yield
+        return
+    before = lib.unknown_threshold
+    lib.set_params(unknown_threshold=unknown_threshold)
+    try:
+        yield
+    finally:
+        lib.set_params(unknown_threshold=before)
 
 
 class _OneObject:
@@ -105,7 +124,9 @@ class _OneObject:
         self.classes_ = np.array([name])
 
 
-def recognise_clouds(pipeline, clouds: list) -> list[dict]:
+def recognise_clouds(
+    pipeline, clouds: list, *, unknown_threshold: float | None = None, n_candidates: int = 3
+) -> list[dict]:
     """Recognise object clouds with a fitted pipeline: one record per cloud, same order.
 
     Parameters
@@ -114,44 +135,63 @@ def recognise_clouds(pipeline, clouds: list) -> list[dict]:
         A fitted :func:`~skslice.slicing_pipeline`.
     clouds : list of ObjectCloud
         Camera-frame object clouds (:func:`skslice.scene.extract_objects`).
+    unknown_threshold : float, default=None
+        When given, the library's ``unknown_threshold`` for this call: a cloud
+        whose best candidate is less probable, or whose size fits no object,
+        is answered with the library's unknown label. None: the library's own.
+    n_candidates : int, default=3
+        Candidates listed per cloud.
 
     Returns
     -------
     records : list of dict
-        Keys ``id`` (the instance id, else the position), ``object``,
-        ``probability``, ``occluded``, ``n_slices`` (the slice count of the
-        model whose answer was taken), ``observed_slices``, ``view_set`` (of
-        that model), ``view_sets`` (all consulted) and ``error`` (None, or why
-        the cloud could not be described; ``object`` is then None).
+        Keys ``id`` (the instance id, else the position), ``object`` (the
+        answer: a class, or the unknown label), ``probability`` (the
+        combined probability of the best candidate,
+        :meth:`~skslice.ObjectUnityLibrary.predict_confidence`),
+        ``candidates`` (the ``n_candidates`` most probable ``[class,
+        probability]``), ``unknown`` (True where the library abstains),
+        ``reason`` (why, or why the size check changed the answer),
+        ``occluded``, ``n_slices`` (the slice count of the model whose answer
+        was taken), ``observed_slices``, ``view_set`` (of that model),
+        ``view_sets`` (all consulted) and ``error`` (None, or why the cloud
+        could not be described; ``object`` is then None).
     """
     if not clouds:
         return []
     if isinstance(pipeline, _OneObject):
         name = str(pipeline.classes_[0])
-        return [_record(c, i, object=name, probability=1.0) for i, c in enumerate(clouds)]
+        return [_record(c, i, object=name, probability=1.0, candidates=[[name, 1.0]])
+                for i, c in enumerate(clouds)]
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _threshold(pipeline, unknown_threshold):
             warnings.simplefilter("ignore")
             batch = pipeline[:-1].transform(clouds)
             consulted = pipeline[-1].explain(batch)
+            unknown_label = pipeline[-1].unknown_label_
     except ValueError:
         if len(clouds) == 1:
             raise
         out = []
         for c in clouds:
             try:
-                out.extend(recognise_clouds(pipeline, [c]))
+                out.extend(recognise_clouds(pipeline, [c], unknown_threshold=unknown_threshold,
+                                            n_candidates=n_candidates))
             except ValueError as exc:
                 out.append(_record(c, len(out), error=str(exc).splitlines()[0]))
         return out
     out = []
     for i, (cloud, entries) in enumerate(zip(clouds, consulted)):
         best = next(e for e in entries if e["chosen"])
+        answer = best["answer"]
         out.append(
             _record(
                 cloud, i,
-                object=str(best["prediction"]),
-                probability=round(float(best["probability"]), 4),
+                object=str(answer),
+                probability=round(float(best["confidence"]), 4),
+                candidates=[[str(n), round(p, 4)] for n, p in best["candidates"][:n_candidates]],
+                unknown=bool(answer == unknown_label),
+                reason=best["reason"],
                 n_slices=int(best["n_slices"]),
                 observed_slices=int(batch.n_observed_slices[i]),
                 view_set=str(best["view_set"]),
@@ -168,6 +208,7 @@ def recognise_frame(
     intrinsics: Intrinsics | Sequence[float] | None = None,
     *,
     ignore: Iterable[int] = TABLE_IGNORE,
+    unknown_threshold: float | None = None,
 ) -> list[dict]:
     """Extract the objects of a labelled depth frame and recognise each.
 
@@ -183,6 +224,8 @@ def recognise_frame(
         The camera (:func:`frame_intrinsics`).
     ignore : iterable of int, default=(0, 1, 2)
         Label ids that are not objects (OCID's table-top scenes).
+    unknown_threshold : float, default=None
+        As for :func:`recognise_clouds`.
 
     Returns
     -------
@@ -210,4 +253,4 @@ def recognise_frame(
     depth = np.asarray(depth)
     K = frame_intrinsics(depth.shape, intrinsics)
     clouds = extract_objects(depth, labels, K, ignore=tuple(ignore))
-    return recognise_clouds(pipeline, clouds)
+    return recognise_clouds(pipeline, clouds, unknown_threshold=unknown_threshold)

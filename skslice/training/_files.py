@@ -38,6 +38,9 @@ LIBRARY_TYPES = (
     "skslice._images.PersistenceImager",
     "skslice._library.ObjectUnityLibrary",
     "skslice._library._Constant",
+    "skslice._library._Tempered",
+    "skslice._calibration.TemperatureScaling",
+    "skslice._size.SizeModel",
     "skslice._noise.DepthNoise",
     "skslice._normalize.ViewNormalizer",
     "skslice._persistence.SlicePersistence",
@@ -51,6 +54,7 @@ LIBRARY_TYPES = (
     "sklearn._loss.link.LogitLink",
     "sklearn.calibration._CalibratedClassifier",
     "sklearn.calibration._SigmoidCalibration",
+    "sklearn.frozen._frozen.FrozenEstimator",
 )
 
 
