@@ -375,6 +375,27 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     occlusion (0.921 against 0.912). Training on occluded copies of the
     training views is what lifts occluded accuracy most.
 
+    Calibration and the size check, measured by
+    ``benchmarks/bench_calibration.py`` (10 objects, default training views;
+    1,440 held-out views whole and 20-60 % hidden; 257 clouds of known objects
+    cut out of 60 synthetic cluttered scenes; expected calibration error over
+    10 bins; details and the other methods in the docs, "Knowing when it does
+    not know"):
+
+    ==================================  ========  ===========  ===============
+    configuration                       ECE held  ECE scenes   scene accuracy
+    ==================================  ========  ===========  ===============
+    uncalibrated, no size check         0.033     0.038        0.938
+    temperature scaling, no size check  0.014     0.037        0.930
+    temperature + size check (0.2)      see docs  see docs     0.942
+    ==================================  ========  ===========  ===============
+
+    Sigmoid and isotonic calibration measured worse (ECE 0.061 and 0.048 on
+    held-out views). The size check with a tolerance of 0.1 instead of 0.2
+    rejected the true class of 4 of the 22 real instances of the cuboid dev
+    sequence (thin boxes, whose real masks stop short of the table); with
+    0.2, none.
+
     Models of a view set that holds a single class always answer that class.
     Samples whose view set the library does not hold, or with no view
     information, consult every view set.
