@@ -382,19 +382,24 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     10 bins; details and the other methods in the docs, "Knowing when it does
     not know"):
 
-    ==================================  ========  ===========  ===============
-    configuration                       ECE held  ECE scenes   scene accuracy
-    ==================================  ========  ===========  ===============
-    uncalibrated, no size check         0.033     0.038        0.938
-    temperature scaling, no size check  0.014     0.037        0.930
-    temperature + size check (0.2)      see docs  see docs     0.942
-    ==================================  ========  ===========  ===============
+    ==================================  ========  ==========  ========  ==========
+    configuration                       ECE held  ECE scenes  accuracy  scenes at
+                                        out       (Brier)     scenes    90 % cov.
+    ==================================  ========  ==========  ========  ==========
+    uncalibrated, no size check         0.033     0.038 .081  0.938     0.991
+    uncalibrated + size check           0.032     0.042 .066  0.949     0.991
+    temperature scaling, no size check  0.014     0.037 .102  0.930     0.970
+    temperature + size check (default)  0.013     0.038 .090  0.942     0.970
+    ==================================  ========  ==========  ========  ==========
 
-    Sigmoid and isotonic calibration measured worse (ECE 0.061 and 0.048 on
-    held-out views). The size check with a tolerance of 0.1 instead of 0.2
-    rejected the true class of 4 of the 22 real instances of the cuboid dev
-    sequence (thin boxes, whose real masks stop short of the table); with
-    0.2, none.
+    Temperature scaling lowers the calibration error on held-out views, but
+    costs the accuracy of the 20 % of views held out and ranks the scenes'
+    answers less well (accuracy of the 90 % most confident); sigmoid and
+    isotonic calibration measured worse (ECE 0.061 and 0.048 on held-out
+    views). The size check raises the accuracy in every configuration. With a
+    tolerance of 0.1 instead of 0.2 it rejected the true class of 4 of the 22
+    real instances of the cuboid dev sequence (thin boxes, whose real masks
+    stop short of the table); with 0.2, none.
 
     Models of a view set that holds a single class always answer that class.
     Samples whose view set the library does not hold, or with no view
