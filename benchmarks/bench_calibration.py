@@ -16,7 +16,9 @@ Reports expected calibration error (10 bins), Brier score, accuracy at coverage,
 with probability >= 0.9, and for unknown-object thresholds the share of unknowns answered
 unknown and of known objects rejected.
 
-Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``.
+Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``
+(about 12 minutes with two methods, 21 with four, on two cores). Output of the runs behind the
+docs: ``benchmarks/results/calibration.log``.
 """
 
 from __future__ import annotations
