@@ -246,7 +246,7 @@ def recognise_frame(
     >>> scene, = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=1)
     >>> records = recognise_frame(pipe, scene.depth, scene.labels, ignore=scene.ignore)
     >>> sorted(r["id"] for r in records), sorted(records[0])[:3]
-    ([3, 4], ['error', 'id', 'n_slices'])
+    ([3, 4], ['candidates', 'error', 'id'])
     """
     from ..scene import extract_objects
 
