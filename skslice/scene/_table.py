@@ -126,6 +126,30 @@ def fit_table_plane(
         mask = None if table_label is None else lab == int(table_label)
         what = "the frame" if table_label is None else f"label {table_label}"
     pts = backproject(z, mask, K)
+    return plane_from_points(pts, threshold=threshold, n_iter=n_iter, max_points=max_points,
+                             random_state=random_state, what=what)
+
+
+def plane_from_points(
+    pts: np.ndarray,
+    *,
+    threshold: float = 0.01,
+    n_iter: int = 200,
+    max_points: int = 20000,
+    random_state: Any = 0,
+    what: str = "the frame",
+) -> TablePlane:
+    """RANSAC plane of camera-frame points, refined by least squares (see :func:`fit_table_plane`).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice.scene._table import plane_from_points
+    >>> xy = np.random.default_rng(0).uniform(-1, 1, (100, 2))
+    >>> plane = plane_from_points(np.c_[xy, np.full(100, 2.0)])
+    >>> round(plane.height, 6), round(plane.tilt, 6)
+    (2.0, 0.0)
+    """
     if pts.shape[0] < 3:
         raise ValueError(f"{what} has {pts.shape[0]} pixels with depth; a plane needs 3")
     if not (np.isfinite(threshold) and threshold > 0):

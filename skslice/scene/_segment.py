@@ -1,0 +1,428 @@
+"""Table-top segmentation of a depth image: table plane, what stands on it, one label per object."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy import ndimage, sparse
+from scipy.sparse import csgraph
+from scipy.spatial import ConvexHull, QhullError
+from sklearn.utils import check_random_state
+
+from .._camera import Intrinsics
+from ._extract import check_frame
+from ._table import TablePlane, plane_from_points
+
+__all__ = ["segment_tabletop"]
+
+NO_DEPTH, BACKGROUND, TABLE, FIRST_OBJECT = 0, 1, 2, 3
+_METHODS = ("components", "dbscan")
+# right, down, down-right, down-left neighbours: each pixel pair of the 8-neighbourhood once
+_PAIRS = [(0, 1), (1, 0), (1, 1), (1, -1)]
+_SQUARE = np.ones((3, 3), dtype=bool)
+_NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+
+
+def _hull_inside(points: np.ndarray, hull_pts: np.ndarray, margin: float) -> np.ndarray:
+    """Whether 2-D ``points`` lie inside the convex hull of ``hull_pts`` grown by ``margin``."""
+    try:
+        eq = ConvexHull(hull_pts).equations
+    except (QhullError, ValueError):
+        return np.zeros(points.shape[0], dtype=bool)
+    return np.all(points @ eq[:, :2].T + eq[:, 2] <= margin, axis=1)
+
+
+def _plane_basis(normal: np.ndarray) -> np.ndarray:
+    """Two unit vectors spanning the plane of ``normal``, shape (3, 2)."""
+    e1 = np.cross(normal, [1.0, 0.0, 0.0])
+    if np.linalg.norm(e1) < 0.1:
+        e1 = np.cross(normal, [0.0, 1.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    return np.stack([e1, np.cross(normal, e1)], axis=1)
+
+
+def _on_table(
+    pts: np.ndarray, rc: np.ndarray, table_pts: np.ndarray, table_rc: np.ndarray,
+    plane: TablePlane, margin: float, n_hull: int = 2000,
+) -> np.ndarray:
+    """Which of ``pts`` (pixels ``rc``) lie within the table's extent.
+
+    A point does when its foot on the plane lies inside the convex hull of the
+    table's points (objects near the table's far edge, seen from above) or when
+    its pixel lies inside the convex hull of the table's pixels (objects cut by
+    the image border, whose feet may fall outside the part of the table in view).
+    """
+    step = max(1, table_pts.shape[0] // n_hull)
+    basis = _plane_basis(plane.normal)
+    inside = _hull_inside(pts @ basis, table_pts[::step] @ basis, margin)
+    out = ~inside
+    if out.any():
+        inside[out] = _hull_inside(rc[out].astype(np.float64),
+                                   table_rc[::step].astype(np.float64), 0.5)
+    return inside
+
+
+def _components(
+    pts: np.ndarray, rc: np.ndarray, shape: tuple[int, int], max_distance: float
+) -> np.ndarray:
+    """Connected components of pixels whose 8-neighbours lie within ``max_distance`` in 3-D."""
+    h, w = shape
+    index = np.full(shape, -1, dtype=np.int64)
+    index[rc[:, 0], rc[:, 1]] = np.arange(rc.shape[0])
+    src, dst = [], []
+    for dr, dc in _PAIRS:
+        r2, c2 = rc[:, 0] + dr, rc[:, 1] + dc
+        ok = (r2 < h) & (c2 >= 0) & (c2 < w)
+        j = np.full(rc.shape[0], -1, dtype=np.int64)
+        j[ok] = index[r2[ok], c2[ok]]
+        i = np.nonzero(j >= 0)[0]
+        j = j[i]
+        near = np.sum((pts[i] - pts[j]) ** 2, axis=1) <= max_distance**2
+        src.append(i[near])
+        dst.append(j[near])
+    src, dst = np.concatenate(src), np.concatenate(dst)
+    n = rc.shape[0]
+    graph = sparse.coo_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(n, n))
+    _, comp = csgraph.connected_components(graph, directed=False)
+    return comp
+
+
+def _dbscan(pts: np.ndarray, max_distance: float, min_points: int) -> np.ndarray:
+    """open3d's DBSCAN of ``pts`` (``eps=max_distance``); noise gets -1."""
+    import open3d as o3d
+
+    cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
+    with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
+        return np.asarray(cloud.cluster_dbscan(eps=max_distance, min_points=min_points,
+                                               print_progress=False), dtype=np.int64)
+
+
+def _check_params(**params: Any) -> None:
+    for name, value in params.items():
+        ok = isinstance(value, (int, float, np.number)) and np.isfinite(value)
+        if name in ("min_pixels", "dbscan_min_points", "n_iter", "max_points"):
+            ok = ok and int(value) == value and value >= 1
+        elif name == "table_margin":
+            ok = ok and value >= 0
+        else:
+            ok = ok and value > 0
+        if not ok:
+            kind = "a positive integer" if name in ("min_pixels", "dbscan_min_points",
+                                                    "n_iter", "max_points") else (
+                "a non-negative number" if name == "table_margin" else "a positive number")
+            raise ValueError(f"{name} must be {kind}, got {value!r}")
+
+
+def segment_tabletop(
+    depth: Any,
+    intrinsics: Intrinsics | None = None,
+    *,
+    depth_scale: float | None = None,
+    plane_threshold: float = 0.01,
+    min_height: float = 0.012,
+    max_height: float = 0.5,
+    table_margin: float = 0.02,
+    max_distance: float = 0.01,
+    min_pixels: int = 200,
+    min_table_pixels: int = 1000,
+    crease_radius: int = 6,
+    crease_depth: float | None = 0.002,
+    method: str = "components",
+    dbscan_min_points: int = 10,
+    n_iter: int = 100,
+    max_points: int = 5000,
+    random_state: Any = 0,
+) -> np.ndarray:
+    """Segment the objects standing on a table from a depth image alone.
+
+    The label image follows OCID's convention for table scenes: 0 no depth,
+    1 background, 2 table, objects from 3. The steps:
+
+    1. *table plane*: RANSAC over the pixels with depth (every second pixel of
+       every second row) finds the dominant plane of the frame, as
+       :func:`fit_table_plane` does without a table label; when much floor is in
+       view the dominant plane can be the floor, so a plane parallel to it,
+       nearer the camera and holding at least a quarter as many points, is
+       taken instead. The table is the largest connected piece of the plane's
+       inliers (within ``plane_threshold``) in the image; table pixels (label
+       2) lie between ``plane_threshold`` below and ``min_height`` above the
+       plane.
+    2. *standing on the table*: pixels between ``min_height`` and
+       ``max_height`` above the plane, within the table's extent: their foot
+       on the plane lies inside the convex hull of the table's points grown by
+       ``table_margin``, or their pixel inside the convex hull of the table's
+       pixels (an object cut by the image border). Walls and people beyond the
+       table fall outside both; the floor lies below the plane.
+    3. *creases*: where two objects touch, the surface folds away from the
+       camera (a concave crease, or the far side of a depth jump). A pixel
+       whose mean depth over its 3x3 neighbourhood exceeds the mean over the
+       ``(2 crease_radius + 1)``-square around it by more than
+       ``crease_depth`` (both means over the pixels of step 2 only) lies in
+       such a fold; these pixels, grown by one pixel,
+       are set aside (their
+       neighbours' links are cut). Convex edges and curved surfaces bulge towards the
+       camera and are never set aside.
+    4. *objects*: the remaining pixels split into pieces by connectivity.
+       ``method="components"``: two 8-neighbouring pixels belong to one object
+       when their points lie within ``max_distance`` of each other in 3-D, so a
+       depth jump (one object in front of another) separates them;
+       ``method="dbscan"``: open3d's DBSCAN of the points (``eps=max_distance``,
+       ``dbscan_min_points``), connectivity in 3-D only. Pieces of fewer than
+       ``min_pixels`` pixels become background. The crease pixels then join the
+       objects again, growing them pixel by pixel (up to ``crease_radius + 1``
+       steps) across neighbours within ``max_distance`` in 3-D; what no object
+       reaches stays background.
+
+    Objects get ids 3, 4, ... in raster order of their first pixel. The result
+    is deterministic: the RANSAC sampling is seeded by ``random_state``.
+
+    Parameters
+    ----------
+    depth : ndarray of shape (height, width)
+        Depth along the optical axis: integers (e.g. uint16 millimetres) or
+        floats in metres; 0 or non-finite means no reading.
+    intrinsics : Intrinsics, default=None
+        The camera; None means OCID's (:meth:`skslice.Intrinsics.ocid`).
+    depth_scale : float, default=None
+        Metres per depth unit. None: 0.001 for integer depth, 1 for float depth.
+    plane_threshold : float, default=0.01
+        RANSAC inlier distance, and how far below the plane a table pixel may
+        lie, metres.
+    min_height : float, default=0.012
+        Height above the plane, metres, from which a pixel belongs to an object.
+        Below it: table (sensor noise, and the lowest millimetres of every
+        object, which real annotations such as OCID's leave out too).
+    max_height : float, default=0.5
+        Pixels higher above the plane are background, metres.
+    table_margin : float, default=0.02
+        How far outside the hull of the table's points an object point's foot
+        may lie, metres.
+    max_distance : float, default=0.01
+        Largest 3-D distance between two neighbouring points of one object
+        (``method="components"``), or DBSCAN's ``eps`` (``method="dbscan"``),
+        metres.
+    min_pixels : int, default=200
+        Smallest object kept, pixels.
+    min_table_pixels : int, default=1000
+        Fewer inliers of the dominant plane than this: no table in view, an error.
+    crease_radius : int, default=6
+        Half-width of the neighbourhood of the crease test, pixels.
+    crease_depth : float or None, default=0.002
+        How much deeper than its surroundings a pixel must lie to be a crease
+        between two objects, metres; None: no crease test.
+    method : {"components", "dbscan"}, default="components"
+        How the points on the table are split into objects.
+    dbscan_min_points : int, default=10
+        DBSCAN's ``min_points`` (``method="dbscan"`` only).
+    n_iter : int, default=100
+        RANSAC iterations.
+    max_points : int, default=5000
+        Points sampled for the RANSAC fit.
+    random_state : int, RandomState or None, default=0
+        Seed of the RANSAC sampling.
+
+    Returns
+    -------
+    labels : ndarray of shape (height, width), uint16
+        The label image. A frame without any depth reading gives all zeros.
+
+    Raises
+    ------
+    ValueError
+        When the frame has depth but no plane with ``min_table_pixels``
+        inliers (no table in view), or for invalid parameters.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import Intrinsics
+    >>> from skslice.scene import segment_tabletop
+    >>> K = Intrinsics(fx=100.0, fy=100.0, cx=39.5, cy=29.5, width=80, height=60)
+    >>> depth = np.full((60, 80), 1000, dtype=np.uint16)  # a table 1 m below the camera
+    >>> depth[10:25, 10:30] = 900                        # a box 10 cm high
+    >>> depth[30:50, 45:70] = 950                        # a flat one, 5 cm high
+    >>> labels = segment_tabletop(depth, K, min_pixels=50)
+    >>> sorted(np.unique(labels).tolist())
+    [2, 3, 4]
+    >>> int((labels == 3).sum()), int((labels == 4).sum())
+    (300, 500)
+    """
+    if method not in _METHODS:
+        raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
+    _check_params(plane_threshold=plane_threshold, min_height=min_height,
+                  max_height=max_height, table_margin=table_margin, max_distance=max_distance,
+                  min_pixels=min_pixels, min_table_pixels=min_table_pixels,
+                  dbscan_min_points=dbscan_min_points, n_iter=n_iter, max_points=max_points)
+    if not max_height > min_height:
+        raise ValueError(f"max_height ({max_height}) must exceed min_height ({min_height})")
+    z, _, K = check_frame(depth, np.zeros(np.shape(depth), dtype=np.int64), intrinsics,
+                          depth_scale)
+    labels = np.zeros(z.shape, dtype=np.uint16)
+    valid = z > 0
+    n_valid = int(valid.sum())
+    if n_valid == 0:
+        return labels
+    labels[valid] = BACKGROUND
+    if n_valid < min_table_pixels:
+        raise ValueError(
+            f"no table in view: the frame has {n_valid} pixels with depth, fewer than "
+            f"min_table_pixels={min_table_pixels}"
+        )
+    # the plane from every 2nd pixel of every 2nd row: a quarter of the work, the same plane
+    sub = np.zeros_like(valid)
+    sub[::2, ::2] = valid[::2, ::2]
+    plane = _table_plane(_points(z, sub, K), plane_threshold, n_iter, max_points, random_state)
+    ray = (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :] + (
+        plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None] + plane.normal[2]
+    height = np.where(valid, z * ray + plane.offset, np.nan)
+    table = _main_table(valid & (np.abs(height) < plane_threshold))
+    if int(table.sum()) < min_table_pixels:
+        raise ValueError(
+            f"no table in view: the dominant plane of the frame has {int(table.sum())} "
+            f"connected pixels within {plane_threshold} m, fewer than "
+            f"min_table_pixels={min_table_pixels}"
+        )
+    labels[valid & (height > -plane_threshold) & (height < min_height)] = TABLE
+    cand = valid & (height >= min_height) & (height < max_height)
+    if cand.any():
+        rc = np.argwhere(cand)
+        trc = np.argwhere(table)
+        inside = _on_table(_points(z, cand, K), rc, _points(z, table, K), trc, plane,
+                           table_margin)
+        cand[rc[~inside, 0], rc[~inside, 1]] = False
+    if not cand.any():
+        return labels
+    core = cand
+    if crease_depth is not None:
+        # the crease test only needs the candidates' bounding box (and its margin)
+        pad = int(crease_radius) + 1
+        rows, cols = np.nonzero(cand.any(axis=1))[0], np.nonzero(cand.any(axis=0))[0]
+        r0, c0 = max(rows[0] - pad, 0), max(cols[0] - pad, 0)
+        r1, c1 = rows[-1] + pad + 1, cols[-1] + pad + 1
+        core = cand.copy()
+        core[r0:r1, c0:c1] &= ~_creases(z[r0:r1, c0:c1], cand[r0:r1, c0:c1],
+                                        int(crease_radius), float(crease_depth))
+    rc = np.argwhere(core)
+    pts = _points(z, core, K)
+    if method == "components":
+        comp = _components(pts, rc, z.shape, max_distance)
+    else:
+        comp = _dbscan(pts, max_distance, int(dbscan_min_points))
+    obj = _number_objects(comp, min_pixels)
+    sel = obj >= 0
+    labels[rc[sel, 0], rc[sel, 1]] = obj[sel].astype(np.uint16)
+    valley = cand & ~core
+    if valley.any() and sel.any():
+        _grow(labels, valley, z, K, int(crease_radius) + 1, max_distance)
+    return labels
+
+
+def _points(z: np.ndarray, mask: np.ndarray, K: Intrinsics) -> np.ndarray:
+    """Camera-frame points of the pixels of ``mask``, in raster order."""
+    r, c = np.nonzero(mask)
+    zv = z[r, c]
+    return np.stack([(c - K.cx) * zv / K.fx, (r - K.cy) * zv / K.fy, zv], axis=1)
+
+
+def _table_plane(pts: np.ndarray, threshold: float, n_iter: int, max_points: int,
+                 random_state: Any, min_share: float = 0.25) -> TablePlane:
+    """The dominant plane of ``pts``, or a plane parallel to it and nearer the camera.
+
+    A table seen with much floor around it: the floor may be the dominant plane. A second
+    RANSAC over the points off the dominant plane finds the table when it is parallel to
+    it (within 10 degrees), lies on the camera's side of it and holds at least
+    ``min_share`` as many points.
+    """
+    rng = check_random_state(random_state)
+    plane = plane_from_points(pts, threshold=threshold, n_iter=n_iter, max_points=max_points,
+                              random_state=rng)
+    n_plane = int((np.abs(plane.distance(pts)) < threshold).sum())
+    above = pts[plane.distance(pts) > 2 * threshold]
+    if above.shape[0] < max(min_share * n_plane, 3):
+        return plane
+    other = plane_from_points(above, threshold=threshold, n_iter=n_iter,
+                              max_points=max_points, random_state=rng)
+    parallel = float(other.normal @ plane.normal) > np.cos(np.radians(10.0))
+    n_other = int((np.abs(other.distance(above)) < threshold).sum())
+    if parallel and n_other >= min_share * n_plane:
+        return other
+    return plane
+
+
+def _main_table(near: np.ndarray) -> np.ndarray:
+    """The pixels of ``near`` (plane inliers) in its largest 8-connected piece in the image."""
+    comp, n = ndimage.label(near, structure=np.ones((3, 3), dtype=bool))
+    if n <= 1:
+        return near
+    return comp == int(np.argmax(np.bincount(comp.ravel())[1:])) + 1
+
+
+def _creases(z: np.ndarray, mask: np.ndarray, radius: int, depth: float) -> np.ndarray:
+    """Pixels lying deeper than the mean depth around them: concave creases and the far side
+    of depth jumps, where two objects meet.
+
+    A pixel of ``mask`` is a crease pixel when the mean depth of its 3x3 neighbourhood
+    exceeds that of its ``(2 radius + 1)``-square neighbourhood by more than ``depth``
+    metres (both means over the pixels of ``mask`` only: the table around an object does
+    not count). Convex edges and curved surfaces bulge towards the camera and are never
+    marked. The marked pixels are grown by one pixel.
+    """
+    z = np.where(mask, z, 0.0)
+    valid = mask.astype(np.float64)
+    size = 2 * radius + 1
+    s_near = ndimage.uniform_filter(z, 3, mode="nearest")
+    n_near = ndimage.uniform_filter(valid, 3, mode="nearest")
+    s_far = ndimage.uniform_filter(z, size, mode="nearest")
+    n_far = ndimage.uniform_filter(valid, size, mode="nearest")
+    with np.errstate(invalid="ignore", divide="ignore"):
+        diff = s_near / n_near - s_far / n_far
+    return mask & ndimage.binary_dilation(mask & (diff > depth), structure=_SQUARE)
+
+
+def _number_objects(comp: np.ndarray, min_pixels: int) -> np.ndarray:
+    """Object ids from 3 for the pieces of at least ``min_pixels``, in order of first pixel;
+    -1 for the rest (``comp`` is in raster order, -1 = noise)."""
+    keep = comp >= 0
+    obj = np.full(comp.shape, -1, dtype=np.int64)
+    if not keep.any():
+        return obj
+    sizes = np.bincount(comp[keep])
+    big = np.nonzero(sizes >= min_pixels)[0]
+    first = np.full(sizes.size, np.iinfo(np.int64).max)
+    np.minimum.at(first, comp[keep], np.nonzero(keep)[0])
+    order = big[np.argsort(first[big], kind="stable")]
+    lut = np.full(sizes.size, -1, dtype=np.int64)
+    lut[order] = np.arange(FIRST_OBJECT, FIRST_OBJECT + order.size)
+    obj[keep] = lut[comp[keep]]
+    return obj
+
+
+def _grow(labels: np.ndarray, mask: np.ndarray, z: np.ndarray, K: Intrinsics, reach: int,
+          max_distance: float) -> None:
+    """Give the crease pixels of ``mask`` the label of a neighbouring object pixel whose point
+    lies within ``max_distance`` (the nearest such), step by step up to ``reach`` pixels."""
+    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
+    r0, c0 = max(rows[0] - 1, 0), max(cols[0] - 1, 0)
+    r1, c1 = min(rows[-1] + 2, mask.shape[0]), min(cols[-1] + 2, mask.shape[1])
+    lab = labels[r0:r1, c0:c1]  # a view: labels are written in place
+    todo = mask[r0:r1, c0:c1].copy()
+    zc = z[r0:r1, c0:c1]
+    v, u = np.mgrid[r0:r1, c0:c1]
+    p = np.stack([(u - K.cx) * zc / K.fx, (v - K.cy) * zc / K.fy, zc], axis=-1)
+    h, w = zc.shape
+    for _ in range(reach):
+        best = np.full((h, w), np.inf)
+        new = np.zeros((h, w), dtype=lab.dtype)
+        for dr, dc in _NEIGHBOURS:
+            src = (slice(max(dr, 0), h + min(dr, 0)), slice(max(dc, 0), w + min(dc, 0)))
+            dst = (slice(max(-dr, 0), h + min(-dr, 0)), slice(max(-dc, 0), w + min(-dc, 0)))
+            d = np.sum((p[src] - p[dst]) ** 2, axis=-1)
+            ok = todo[dst] & (lab[src] >= FIRST_OBJECT) & (d < best[dst])
+            best[dst] = np.where(ok, d, best[dst])
+            new[dst] = np.where(ok, lab[src], new[dst])
+        grown = todo & (best <= max_distance**2)
+        if not grown.any():
+            break
+        lab[grown] = new[grown]
+        todo &= ~grown

@@ -1,0 +1,223 @@
+"""Table-top segmentation from depth alone (segment_tabletop) and its scoring (match_segments)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from skslice import Intrinsics
+from skslice.scene import match_segments, segment_tabletop
+
+# an OCID-like camera on a small image: 1.75 mm per pixel at 1 m
+K = Intrinsics(fx=570.3, fy=570.3, cx=79.5, cy=59.5, width=160, height=120)
+
+
+def _table(height: float = 1.0, tilt_deg: float = 0.0) -> np.ndarray:
+    """Depth (metres) of a plane ``height`` below the camera, tilted about the x axis."""
+    rays = K.pixel_rays()
+    t = np.radians(tilt_deg)
+    n = np.array([0.0, np.sin(t), -np.cos(t)])  # plane n @ p + height = 0
+    return -height / (rays @ n)
+
+
+def _box(depth: np.ndarray, rows: slice, cols: slice, z: float) -> np.ndarray:
+    out = depth.copy()
+    out[rows, cols] = z
+    return out
+
+
+def test_boxes_on_a_flat_table_are_found_exactly():
+    depth = _box(_table(), slice(20, 50), slice(20, 60), 0.9)
+    depth = _box(depth, slice(60, 100), slice(90, 140), 0.95)
+    labels = segment_tabletop(depth, K)
+    assert labels.dtype == np.uint16 and labels.shape == depth.shape
+    assert sorted(np.unique(labels).tolist()) == [2, 3, 4]
+    # ids in raster order, every pixel of each box and nothing else
+    np.testing.assert_array_equal(np.argwhere(labels == 3), np.argwhere(
+        np.pad(np.ones((30, 40), bool), ((20, 70), (20, 100)))))
+    assert int((labels == 4).sum()) == 40 * 50
+
+
+def test_depth_jump_separates_objects_touching_in_the_image():
+    depth = _box(_table(), slice(30, 70), slice(30, 80), 0.85)
+    depth = _box(depth, slice(30, 70), slice(80, 130), 0.93)  # touching, 8 cm further
+    labels = segment_tabletop(depth, K)
+    assert len(np.unique(labels[labels >= 3])) == 2
+    assert np.all(labels[30:70, 30:80] == labels[40, 40])
+    assert np.all(labels[30:70, 80:130] == labels[40, 100])
+
+
+def test_concave_crease_separates_objects_at_equal_depth():
+    depth = _table()
+    cols = np.arange(40, 121)
+    # two faces meeting in a valley at column 80, 1.5 mm deeper per pixel towards it
+    depth[30:90, 40:121] = 0.88 + 0.0015 * (40 - np.abs(cols - 80))[None, :]
+    with_creases = segment_tabletop(depth, K)
+    without = segment_tabletop(depth, K, crease_depth=None)
+    assert len(np.unique(without[without >= 3])) == 1
+    assert len(np.unique(with_creases[with_creases >= 3])) == 2
+    left, right = with_creases[60, 50], with_creases[60, 110]
+    assert left != right and left >= 3 and right >= 3
+    # the crease pixels are given back to the two objects
+    assert np.isin(with_creases[30:90, 40:121], [left, right]).mean() > 0.97
+
+
+def test_sphere_is_not_cut_by_the_crease_test():
+    depth = _table()
+    v, u = np.mgrid[0:120, 0:160]
+    r2 = (u - 80.0) ** 2 + (v - 60.0) ** 2
+    ball = r2 < 30**2
+    depth[ball] = 0.95 - np.sqrt(30.0**2 - r2[ball]) / 570.3 * 0.95
+    labels = segment_tabletop(depth, K)
+    assert len(np.unique(labels[labels >= 3])) == 1
+    assert (labels[ball] >= 3).mean() > 0.95
+
+
+def test_tilted_camera_and_float_metres_or_integer_millimetres_agree():
+    depth = _box(_table(1.0, 30.0), slice(40, 80), slice(50, 110), 0.0)
+    table = _table(1.0, 30.0)
+    depth[40:80, 50:110] = table[40:80, 50:110] - 0.08  # a slab 8 cm closer
+    a = segment_tabletop(depth, K)
+    b = segment_tabletop(np.round(depth * 1000).astype(np.uint16), K)
+    assert np.all(a[40:80, 50:110] == 3) and np.array_equal(a >= 3, b >= 3)
+
+
+def test_floor_dominant_frame_still_finds_the_table():
+    # a table 1 m below covering the middle third, the floor 0.75 m further everywhere else
+    depth = _table(1.75)
+    depth[:, 55:105] = _table(1.0)[:, 55:105]
+    depth[50:70, 65:95] = 0.9
+    labels = segment_tabletop(depth, K, min_pixels=100)
+    assert np.all(labels[:, :55] == 1) and np.all(labels[:, 105:] == 1)
+    assert np.all(labels[50:70, 65:95] == 3)
+    assert int((labels == 2).sum()) == 120 * 50 - 20 * 30
+
+
+def test_things_beyond_the_table_are_background():
+    t = np.radians(30.0)
+    n = np.array([0.0, np.sin(t), -np.cos(t)])  # the table plane n @ p + 1 = 0, 1 m below
+    rays = K.pixel_rays()
+    depth = -1.0 / (rays @ n)
+    edge = rays[30, 80] * depth[30, 80]  # the table's far edge: rows 0-29 see beyond it
+    away = np.array([0.0, -np.cos(t), -np.sin(t)])  # along the table, away from the camera
+    wall = (edge + 0.1 * away) @ away / (rays[:30] @ away)  # a wall 10 cm beyond the edge
+    depth[:30] = wall
+    assert np.all(depth[:30] * (rays[:30] @ n) + 1.0 > 0.02)  # the wall rises above the table
+    depth[70:100, 60:100] -= 0.1  # an object on the table
+    labels = segment_tabletop(depth, K)
+    assert np.all(labels[:30] == 1)
+    assert np.all(labels[70:100, 60:100] == 3)
+    assert sorted(np.unique(labels).tolist()) == [1, 2, 3]
+
+
+def test_deterministic_and_dbscan_agrees_on_separated_objects():
+    rng = np.random.default_rng(0)
+    depth = _box(_table(), slice(20, 50), slice(20, 60), 0.9)
+    depth = _box(depth, slice(60, 100), slice(90, 140), 0.95)
+    depth = depth + rng.normal(0, 0.001, depth.shape)
+    a = segment_tabletop(depth, K)
+    np.testing.assert_array_equal(a, segment_tabletop(depth, K))
+    d = segment_tabletop(depth, K, method="dbscan")
+    for lab in (3, 4):
+        assert np.mean(d[a == lab] == d[a == lab][0]) > 0.99
+
+
+def test_no_depth_gives_an_empty_result():
+    labels = segment_tabletop(np.zeros((120, 160), np.uint16), K)
+    assert labels.shape == (120, 160) and not labels.any()
+
+
+def test_empty_table_gives_no_objects():
+    labels = segment_tabletop(_table(1.0, 20.0), K)
+    assert set(np.unique(labels).tolist()) <= {1, 2} and (labels == 2).mean() > 0.99
+
+
+@pytest.mark.parametrize("depth", [
+    np.random.default_rng(0).uniform(0.5, 3.0, (120, 160)),  # no plane
+    np.pad(np.ones((10, 10)), ((0, 110), (0, 150))),          # a few pixels only
+])
+def test_no_table_in_view_is_a_clear_error(depth):
+    with pytest.raises(ValueError, match="no table in view"):
+        segment_tabletop(depth, K)
+
+
+def test_bad_input_and_parameters():
+    depth = _table()
+    with pytest.raises(ValueError, match="2-D image"):
+        segment_tabletop(np.zeros((120, 160, 3)), K)
+    with pytest.raises(ValueError, match="intrinsics describe"):
+        segment_tabletop(np.ones((10, 10)), K)
+    with pytest.raises(TypeError, match="numbers"):
+        segment_tabletop(np.full((120, 160), "a"), K)
+    with pytest.raises(ValueError, match="method"):
+        segment_tabletop(depth, K, method="watershed")
+    with pytest.raises(ValueError, match="min_height must be a positive"):
+        segment_tabletop(depth, K, min_height=-0.01)
+    with pytest.raises(ValueError, match="max_height"):
+        segment_tabletop(depth, K, min_height=0.2, max_height=0.1)
+    with pytest.raises(ValueError, match="min_pixels must be a positive integer"):
+        segment_tabletop(depth, K, min_pixels=2.5)
+    nan = depth.copy()
+    nan[:5] = np.nan  # non-finite depth is no reading
+    assert np.all(segment_tabletop(nan, K)[:5] == 0)
+
+
+def test_cluttered_synthetic_scenes_match_their_exact_labels():
+    import open3d as o3d
+
+    from skslice.datasets import make_cluttered_scenes
+
+    meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.08, 0.05, 0.1),
+              "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.11, resolution=40),
+              "slab": o3d.geometry.TriangleMesh.create_box(0.12, 0.09, 0.04)}
+    scenes = make_cluttered_scenes(meshes, 6, n_objects=(2, 4), random_state=0)
+    found = total = 0
+    for sc in scenes:
+        seg = segment_tabletop(sc.depth, sc.intrinsics)
+        by_id = {m["id"]: m for m in match_segments(seg, sc.labels.astype(np.int64))}
+        for o in sc.objects:
+            if o.hidden_fraction <= 0.3 and o.label_id in by_id:
+                total += 1
+                found += by_id[o.label_id]["iou"] >= 0.7
+    assert total >= 12
+    assert found / total >= 0.9
+
+
+def test_real_ocid_frames(ocid_root):
+    from skslice.datasets import read_ocid
+
+    frames = list(read_ocid(ocid_root))
+    empty = next(f for f in frames if not f.instance_ids)
+    seg = segment_tabletop(empty.depth)
+    assert not (seg >= 3).any()
+    assert (seg[empty.labels == 2] == 2).mean() > 0.99
+    ious = [m["iou"] for f in frames
+            for m in match_segments(segment_tabletop(f.depth), f.labels.astype(np.int64))]
+    assert len(ious) == 34
+    # a regression floor under the measured figure (see benchmarks/bench_segmentation.py)
+    assert np.mean(np.array(ious) >= 0.7) >= 0.65
+
+
+def test_match_segments_counts_merges_and_splits():
+    truth = np.array([[3, 3, 3, 3, 2, 4, 4, 4, 4, 1, 5, 5, 5, 5, 5]])
+    found = np.array([[6, 6, 6, 6, 2, 6, 6, 6, 6, 1, 7, 7, 7, 8, 8]])
+    m = {r["id"]: r for r in match_segments(found, truth)}
+    assert m[3]["merged"] and m[4]["merged"] and not m[5]["merged"]
+    assert m[3]["segment"] == 6 and m[4]["segment"] is None and m[4]["iou"] == 0.0
+    assert m[3]["iou"] == pytest.approx(4 / 8)
+    assert m[5]["split"] and m[5]["segment"] == 7 and m[5]["iou"] == pytest.approx(3 / 5)
+    assert [r["pixels"] for r in m.values()] == [4, 4, 5]
+    # perfect segmentation, other ids
+    perfect = np.where(truth >= 3, truth + 10, truth)
+    assert all(r["iou"] == 1.0 and not r["merged"] and not r["split"]
+               for r in match_segments(perfect, truth))
+    assert match_segments(truth, np.ones_like(truth)) == []
+
+
+def test_match_segments_bad_input():
+    with pytest.raises(ValueError, match="one shape"):
+        match_segments(np.zeros((2, 2), int), np.zeros((2, 3), int))
+    with pytest.raises(TypeError, match="integer labels"):
+        match_segments(np.zeros((2, 2)), np.zeros((2, 2), int))
+    with pytest.raises(ValueError, match="split_share"):
+        match_segments(np.zeros((2, 2), int), np.zeros((2, 2), int), split_share=0.8)
