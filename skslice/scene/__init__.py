@@ -1,4 +1,4 @@
-"""From a depth frame (and its instance labels, or a segmentation) to one ObjectCloud per object."""
+"""From a depth frame (with its instance labels, or segmented) to one ObjectCloud per object."""
 
 from ._extract import extract_objects
 from ._match import match_segments

@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from .._labels import TABLE_IGNORE
+
 __all__ = ["match_segments"]
 
 
@@ -14,7 +16,7 @@ def match_segments(
     segments: Any,
     truth: Any,
     *,
-    ignore: Iterable[int] = (0, 1, 2),
+    ignore: Iterable[int] = TABLE_IGNORE,
     truth_ignore: Iterable[int] | None = None,
     split_share: float = 0.2,
 ) -> list[dict]:

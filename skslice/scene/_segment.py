@@ -1,4 +1,4 @@
-"""Table-top segmentation of a depth image: table plane, what stands on it, one label per object."""
+"""Table-top segmentation of a depth image: the table plane, what stands on it, the objects."""
 
 from __future__ import annotations
 
@@ -11,12 +11,14 @@ from scipy.spatial import ConvexHull, QhullError
 from sklearn.utils import check_random_state
 
 from .._camera import Intrinsics
+from .._labels import BACKGROUND_LABEL as BACKGROUND
+from .._labels import FIRST_OBJECT_LABEL as FIRST_OBJECT
+from .._labels import TABLE_LABEL as TABLE
 from ._extract import check_frame
 from ._table import TablePlane, plane_from_points
 
 __all__ = ["segment_tabletop"]
 
-NO_DEPTH, BACKGROUND, TABLE, FIRST_OBJECT = 0, 1, 2, 3
 _METHODS = ("components", "dbscan")
 # right, down, down-right, down-left neighbours: each pixel pair of the 8-neighbourhood once
 _PAIRS = [(0, 1), (1, 0), (1, 1), (1, -1)]
@@ -402,27 +404,27 @@ def _grow(labels: np.ndarray, mask: np.ndarray, z: np.ndarray, K: Intrinsics, re
           max_distance: float) -> None:
     """Give the crease pixels of ``mask`` the label of a neighbouring object pixel whose point
     lies within ``max_distance`` (the nearest such), step by step up to ``reach`` pixels."""
-    rows, cols = np.nonzero(mask.any(axis=1))[0], np.nonzero(mask.any(axis=0))[0]
-    r0, c0 = max(rows[0] - 1, 0), max(cols[0] - 1, 0)
-    r1, c1 = min(rows[-1] + 2, mask.shape[0]), min(cols[-1] + 2, mask.shape[1])
-    lab = labels[r0:r1, c0:c1]  # a view: labels are written in place
-    todo = mask[r0:r1, c0:c1].copy()
-    zc = z[r0:r1, c0:c1]
-    v, u = np.mgrid[r0:r1, c0:c1]
-    p = np.stack([(u - K.cx) * zc / K.fx, (v - K.cy) * zc / K.fy, zc], axis=-1)
-    h, w = zc.shape
+    h, w = labels.shape
+    rc = np.argwhere(mask)
+    p = _points(z, mask, K)
     for _ in range(reach):
-        best = np.full((h, w), np.inf)
-        new = np.zeros((h, w), dtype=lab.dtype)
+        best = np.full(rc.shape[0], np.inf)
+        new = np.zeros(rc.shape[0], dtype=labels.dtype)
         for dr, dc in _NEIGHBOURS:
-            src = (slice(max(dr, 0), h + min(dr, 0)), slice(max(dc, 0), w + min(dc, 0)))
-            dst = (slice(max(-dr, 0), h + min(-dr, 0)), slice(max(-dc, 0), w + min(-dc, 0)))
-            d = np.sum((p[src] - p[dst]) ** 2, axis=-1)
-            ok = todo[dst] & (lab[src] >= FIRST_OBJECT) & (d < best[dst])
-            best[dst] = np.where(ok, d, best[dst])
-            new[dst] = np.where(ok, lab[src], new[dst])
-        grown = todo & (best <= max_distance**2)
+            r, c = rc[:, 0] + dr, rc[:, 1] + dc
+            inside = np.nonzero((r >= 0) & (r < h) & (c >= 0) & (c < w))[0]
+            r, c = r[inside], c[inside]
+            lab = labels[r, c]
+            has = lab >= FIRST_OBJECT
+            i, r, c, lab = inside[has], r[has], c[has], lab[has]
+            zn = z[r, c]
+            q = np.stack([(c - K.cx) * zn / K.fx, (r - K.cy) * zn / K.fy, zn], axis=1)
+            d = np.sum((q - p[i]) ** 2, axis=1)
+            closer = d < best[i]
+            best[i[closer]] = d[closer]
+            new[i[closer]] = lab[closer]
+        grown = best <= max_distance**2
         if not grown.any():
             break
-        lab[grown] = new[grown]
-        todo &= ~grown
+        labels[rc[grown, 0], rc[grown, 1]] = new[grown]
+        rc, p = rc[~grown], p[~grown]

@@ -157,18 +157,24 @@ def plane_from_points(
     rng = check_random_state(random_state)
     if pts.shape[0] > max_points:
         pts = pts[rng.choice(pts.shape[0], max_points, replace=False)]
+    # all hypotheses at once: planes through random triples, scored by their inlier counts
+    n_pts = pts.shape[0]
+    tri = rng.randint(0, n_pts, size=(int(n_iter), 3))
+    a, b, c = pts[tri[:, 0]], pts[tri[:, 1]], pts[tri[:, 2]]
+    normals = np.cross(b - a, c - a)
+    norms = np.linalg.norm(normals, axis=1)
+    ok = norms > 1e-12
     best_n, best = -1, None
-    for _ in range(int(n_iter)):
-        a, b, c = pts[rng.choice(pts.shape[0], 3, replace=False)]
-        n = np.cross(b - a, c - a)
-        norm = np.linalg.norm(n)
-        if norm < 1e-12:
-            continue
-        n /= norm
-        inl = np.abs((pts - a) @ n) < threshold
-        k = int(inl.sum())
-        if k > best_n:
-            best_n, best = k, inl
+    if ok.any():
+        normals = normals[ok] / norms[ok, None]
+        offsets = -np.einsum("ij,ij->i", normals, a[ok])
+        counts = np.zeros(normals.shape[0], dtype=np.int64)
+        for start in range(0, normals.shape[0], 64):  # bounded memory: 64 x n_pts at a time
+            part = slice(start, start + 64)
+            counts[part] = (np.abs(pts @ normals[part].T + offsets[part]) < threshold).sum(0)
+        k = int(np.argmax(counts))
+        best_n = int(counts[k])
+        best = np.abs(pts @ normals[k] + offsets[k]) < threshold
     if best is None or best_n < 3:
         raise ValueError(f"no plane found in {what}: its points are (nearly) collinear")
     # least-squares refinement, twice (the inlier set may change once)

@@ -1,0 +1,207 @@
+"""Table-top segmentation from depth alone (``skslice.scene.segment_tabletop``), measured.
+
+On the real OCID frames of ../shared/data/ocid (two sequences, 9 frames, 34 instances) and on
+synthetic cluttered scenes of 10 bundled YCB meshes (exact labels):
+
+- per-instance IoU with the annotated mask, the share found with IoU >= 0.7, merges (two objects
+  in one segment) and splits, by hidden fraction (synthetic) or annotated occlusion (real);
+- the two ways of splitting the points into objects (``method="components"``, ``"dbscan"``);
+- CPU time per 640x480 frame on one thread;
+- with ``--sweep``: each parameter varied around its default, on the first 50 scenes and both
+  real sequences;
+- with ``--recognition``: end-to-end accuracy with the frame's own labels against the
+  segmentation (a library per real sequence of its annotated objects; one library of the 10
+  meshes for the synthetic scenes; each annotated object takes the prediction of the segment
+  matched to it, an object with no segment counts as wrong).
+
+    OMP_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_segmentation.py \
+        [--scenes 200] [--seed 3] [--sweep] [--recognition]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
+from skslice.scene import extract_objects, match_segments, segment_tabletop
+
+ROOT = Path(__file__).resolve().parents[1]
+DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+             if p.is_dir()), ROOT.parent / "shared" / "data")
+OBJECTS = [
+    "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
+    "008_pudding_box", "009_gelatin_box", "025_mug", "036_wood_block",
+    "071_nine_hole_peg_test", "077_rubiks_cube",
+]
+BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.01)]
+SWEEP = {
+    "min_height": [0.004, 0.008, 0.012, 0.016, 0.02],
+    "crease_depth": [None, 0.0015, 0.002, 0.003, 0.004],
+    "crease_radius": [4, 6, 8],
+    "max_distance": [0.005, 0.0075, 0.01, 0.015],
+}
+
+
+def real_frames() -> list:
+    root = DATA / "ocid"
+    return list(read_ocid(root)) if (root / "YCB10").is_dir() else []
+
+
+def score_real(frames: list, **params) -> list[dict]:
+    """One row per annotated instance: sequence, occlusion level, IoU, merged, split."""
+    rows = []
+    for f in frames:
+        seg = segment_tabletop(f.depth, **params)
+        level = {r["label_id"]: r["occlusion"] for r in f.annotations}
+        for m in match_segments(seg, f.labels.astype(np.int64), ignore=f.ignore):
+            rows.append({**m, "sequence": f.sequence.name, "level": level.get(m["id"], "?")})
+    return rows
+
+
+def score_scenes(scenes: list, **params) -> tuple[list[dict], list[float]]:
+    """One row per object of the scenes (IoU, merged, split, hidden), and CPU seconds a frame."""
+    rows, times = [], []
+    for sc in scenes:
+        t0 = time.process_time()
+        seg = segment_tabletop(sc.depth, sc.intrinsics, **params)
+        times.append(time.process_time() - t0)
+        by_id = {m["id"]: m for m in match_segments(seg, sc.labels.astype(np.int64))}
+        for o in sc.objects:
+            if o.visible_pixels == 0:
+                continue
+            m = by_id.get(o.label_id, {"iou": 0.0, "merged": False, "split": False})
+            rows.append({**m, "hidden": o.hidden_fraction})
+    return rows, times
+
+
+def _summary(rows: list[dict]) -> str:
+    if not rows:
+        return "n=0"
+    iou = np.array([r["iou"] for r in rows])
+    return (f"found {np.mean(iou >= 0.7):6.1%} (n={iou.size:4d})  mean IoU {iou.mean():.3f}  "
+            f"merged {np.mean([r['merged'] for r in rows]):5.1%}  "
+            f"split {np.mean([r['split'] for r in rows]):5.1%}")
+
+
+def report_quality(frames: list, scenes: list, method: str) -> None:
+    print(f"\n== method={method!r}")
+    rows, times = score_scenes(scenes, method=method)
+    vis = [r for r in rows if r["hidden"] <= 0.3]
+    print(f"synthetic, >= 70 % visible      {_summary(vis)}")
+    for lo, hi in BINS:
+        part = [r for r in rows if lo <= r["hidden"] < hi]
+        print(f"  hidden {lo:.0%}-{min(hi, 1):.0%}".ljust(32), _summary(part))
+    t = np.array(times) * 1000
+    print(f"CPU time per frame: median {np.median(t):.0f} ms, 90th percentile "
+          f"{np.percentile(t, 90):.0f} ms, max {t.max():.0f} ms ({t.size} frames of "
+          f"{scenes[0].depth.shape[1]}x{scenes[0].depth.shape[0]})")
+    if frames:
+        real = score_real(frames, method=method)
+        print(f"real, all annotated instances   {_summary(real)}")
+        for key in ("seqC", "seqA"):
+            print(f"  {key}".ljust(32), _summary([r for r in real if r["sequence"] == key]))
+        for level in ("none", "partial", "heavy"):
+            part = [r for r in real if r["level"] == level]
+            if part:
+                print(f"  occlusion {level}".ljust(32), _summary(part))
+
+
+def sweep(frames: list, scenes: list) -> None:
+    print("\n== one parameter at a time around the defaults (found = IoU >= 0.7)")
+    print("parameter        value    synthetic >=70% visible    seqC          seqA")
+    for name, values in SWEEP.items():
+        for v in values:
+            rows, _ = score_scenes(scenes, **{name: v})
+            vis = np.array([r["iou"] for r in rows if r["hidden"] <= 0.3])
+            real = score_real(frames, **{name: v}) if frames else []
+            cells = []
+            for key in ("seqC", "seqA"):
+                iou = np.array([r["iou"] for r in real if r["sequence"] == key])
+                cells.append(f"{np.mean(iou >= 0.7):5.1%} (n={iou.size})" if iou.size else "-")
+            print(f"{name:16s} {v!s:8s} {np.mean(vis >= 0.7):5.1%} (n={vis.size})".ljust(52),
+                  *cells)
+
+
+def _predict(pipe, depth, labels, intrinsics=None) -> dict:
+    """Predicted name of every instance of a label image that extraction turns into a cloud."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        clouds = extract_objects(depth, labels, intrinsics)
+    if not clouds:
+        return {}
+    return {c.instance_id: str(p) for c, p in zip(clouds, pipe.predict(clouds))}
+
+
+def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
+    """(object id, right with the given labels, right with own segmentation) per named object."""
+    given = _predict(pipe, depth, truth, intrinsics)
+    seg = segment_tabletop(depth, intrinsics)
+    own = _predict(pipe, depth, seg, intrinsics)
+    match = {m["id"]: m["segment"] for m in match_segments(seg, truth.astype(np.int64))}
+    return [(i, given.get(i) == n, match.get(i) is not None and own.get(match[i]) == n)
+            for i, n in names.items()]
+
+
+def recognition(frames: list, scenes: list) -> None:
+    from skslice._train import train_library
+
+    print("\n== end-to-end recognition: given labels against own segmentation")
+    if frames:
+        for seq in sorted({f.sequence for f in frames}):
+            fs = [f for f in frames if f.sequence == seq]
+            names = sorted({n for f in fs for n in f.objects.values()})
+            meshes = load_meshes([n for n in names if n in BUNDLED_MESHES])
+            t0 = time.perf_counter()
+            pipe = train_library(meshes, progress=False)
+            res = [r for f in fs for r in end_to_end(
+                pipe, f.depth, f.labels, {i: n for i, n in f.objects.items() if n in meshes})]
+            g, o = sum(r[1] for r in res), sum(r[2] for r in res)
+            print(f"real {seq.name}: {len(meshes)} objects (library {time.perf_counter() - t0:.0f}"
+                  f" s), {len(res)} instances: given labels {g}/{len(res)} = "
+                  f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}")
+    t0 = time.perf_counter()
+    pipe = train_library(load_meshes(OBJECTS), progress=False)
+    res = []
+    for sc in scenes:
+        names = {o.label_id: o.name for o in sc.objects if o.hidden_fraction <= 0.7}
+        hidden = {o.label_id: o.hidden_fraction for o in sc.objects}
+        res += [(*r, hidden[r[0]]) for r in end_to_end(pipe, sc.depth, sc.labels, names,
+                                                       sc.intrinsics)]
+    print(f"synthetic: library of {len(OBJECTS)} objects ({time.perf_counter() - t0:.0f} s), "
+          f"{len(res)} objects at least 30 % visible")
+    for lo, hi in [(0.0, 0.71)] + BINS[:3] + [(0.5, 0.71)]:
+        part = [r for r in res if lo <= r[3] < hi]
+        if part:
+            g, o = np.mean([r[1] for r in part]), np.mean([r[2] for r in part])
+            print(f"  hidden {lo:.0%}-{min(hi, 0.7):.0%} (n={len(part)}): given labels {g:.1%}, "
+                  f"own segmentation {o:.1%}, difference {100 * (o - g):+.1f} points")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--scenes", type=int, default=200)
+    ap.add_argument("--seed", type=int, default=3)
+    ap.add_argument("--sweep", action="store_true")
+    ap.add_argument("--recognition", action="store_true")
+    args = ap.parse_args()
+    t0 = time.perf_counter()
+    scenes = make_cluttered_scenes(load_meshes(OBJECTS), args.scenes, random_state=args.seed)
+    frames = real_frames()
+    n_obj = sum(o.visible_pixels > 0 for sc in scenes for o in sc.objects)
+    print(f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view, "
+          f"{time.perf_counter() - t0:.0f} s to render); {len(frames)} real frames")
+    for method in ("components", "dbscan"):
+        report_quality(frames, scenes, method)
+    if args.sweep:
+        sweep(frames, scenes[:50])
+    if args.recognition:
+        recognition(frames, scenes)
+
+
+if __name__ == "__main__":
+    main()
