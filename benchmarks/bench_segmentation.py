@@ -15,12 +15,13 @@ synthetic cluttered scenes of 10 bundled YCB meshes (exact labels):
   matched to it, an object with no segment counts as wrong).
 
     OMP_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_segmentation.py \
-        [--scenes 200] [--seed 3] [--sweep] [--recognition]
+        [--scenes 200] [--seed 3] [--sweep] [--recognition] [--step DEG]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 import warnings
 from pathlib import Path
@@ -31,8 +32,9 @@ from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes,
 from skslice.scene import extract_objects, match_segments, segment_tabletop
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
+DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
+    (p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+     if p.is_dir()), ROOT.parent / "shared" / "data"))
 OBJECTS = [
     "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
     "008_pudding_box", "009_gelatin_box", "025_mug", "036_wood_block",
@@ -147,7 +149,7 @@ def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
             for i, n in names.items()]
 
 
-def recognition(frames: list, scenes: list) -> None:
+def recognition(frames: list, scenes: list, step: float | None = None) -> None:
     from skslice._train import train_library
 
     print("\n== end-to-end recognition: given labels against own segmentation")
@@ -157,7 +159,7 @@ def recognition(frames: list, scenes: list) -> None:
             names = sorted({n for f in fs for n in f.objects.values()})
             meshes = load_meshes([n for n in names if n in BUNDLED_MESHES])
             t0 = time.perf_counter()
-            pipe = train_library(meshes, progress=False)
+            pipe = train_library(meshes, azimuth_step=step, elevation_step=step, progress=False)
             res = [r for f in fs for r in end_to_end(
                 pipe, f.depth, f.labels, {i: n for i, n in f.objects.items() if n in meshes})]
             g, o = sum(r[1] for r in res), sum(r[2] for r in res)
@@ -165,7 +167,8 @@ def recognition(frames: list, scenes: list) -> None:
                   f" s), {len(res)} instances: given labels {g}/{len(res)} = "
                   f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}")
     t0 = time.perf_counter()
-    pipe = train_library(load_meshes(OBJECTS), progress=False)
+    pipe = train_library(load_meshes(OBJECTS), azimuth_step=step, elevation_step=step,
+                         progress=False)
     res = []
     for sc in scenes:
         names = {o.label_id: o.name for o in sc.objects if o.hidden_fraction <= 0.7}
@@ -188,6 +191,9 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--sweep", action="store_true")
     ap.add_argument("--recognition", action="store_true")
+    ap.add_argument("--step", type=float, default=None,
+                    help="training grid step, degrees (default: the training defaults)")
+    ap.add_argument("--methods", nargs="+", default=["components", "dbscan"])
     args = ap.parse_args()
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(load_meshes(OBJECTS), args.scenes, random_state=args.seed)
@@ -195,12 +201,12 @@ def main() -> None:
     n_obj = sum(o.visible_pixels > 0 for sc in scenes for o in sc.objects)
     print(f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view, "
           f"{time.perf_counter() - t0:.0f} s to render); {len(frames)} real frames")
-    for method in ("components", "dbscan"):
+    for method in args.methods:
         report_quality(frames, scenes, method)
     if args.sweep:
         sweep(frames, scenes[:50])
     if args.recognition:
-        recognition(frames, scenes)
+        recognition(frames, scenes, args.step)
 
 
 if __name__ == "__main__":
