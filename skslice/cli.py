@@ -122,6 +122,8 @@ def _print_record(frame: str, r: dict, as_json: bool) -> None:
 def _frames(args):
     """``(name, depth, labels, ignore)`` of every frame asked for, one at a time."""
     from .datasets import read_ocid, read_png
+    from .evaluation import frame_intrinsics
+    from .scene import segment_tabletop
 
     if args.frames is not None:
         root = Path(args.frames)
@@ -129,14 +131,27 @@ def _frames(args):
             yield (f.sequence / f.stem).relative_to(root).as_posix(), f.depth, f.labels, f.ignore
         return
     depths, labels = args.depth or [], args.labels or []
-    if not depths or len(depths) != len(labels):
-        raise CLIError(f"give --frames ROOT, or as many --labels as --depth images (got "
-                       f"{len(depths)} depth and {len(labels)} label images)")
-    for d, lab in zip(depths, labels):
-        depth, ids = read_png(d, "depth"), read_png(lab, "label")
+    saves = args.save_labels or []
+    if not depths or (labels and len(depths) != len(labels)):
+        raise CLIError(f"give --frames ROOT, or --depth images with as many --labels, or none "
+                       f"to segment (got {len(depths)} depth and {len(labels)} label images)")
+    if saves and len(saves) != len(depths):
+        raise CLIError(f"give one --save-labels file per --depth image (got {len(saves)} for "
+                       f"{len(depths)})")
+    for i, d in enumerate(depths):
+        depth = read_png(d, "depth")
+        if labels:
+            ids = read_png(labels[i], "label")
+        else:
+            _say(args, f"{d}: no --labels: segmenting the table top from the depth alone")
+            ids = segment_tabletop(depth, frame_intrinsics(depth.shape, args.intrinsics))
         if depth.shape != ids.shape:
             raise CLIError(f"depth image {d} ({depth.shape[1]}x{depth.shape[0]}) and label "
-                           f"image {lab} ({ids.shape[1]}x{ids.shape[0]}) differ in size")
+                           f"image {labels[i]} ({ids.shape[1]}x{ids.shape[0]}) differ in size")
+        if saves:
+            from PIL import Image
+
+            Image.fromarray(ids.astype("uint16")).save(saves[i])
         yield str(d), depth, ids, TABLE_IGNORE
 
 
@@ -155,7 +170,7 @@ def cmd_recognize(args) -> int:
             found += 1
             _print_record(name, r, args.json)
     if not found:
-        _say(args, "no object instances found in the label images")
+        _say(args, "no object instances found")
     return 0
 
 
@@ -169,7 +184,8 @@ def cmd_evaluate_ocid(args) -> int:
     report = evaluate_ocid(args.root, args.annotations, args.meshes, protocol=args.protocol,
                            config=_config(args), skip_objects=_names(args.skip_objects) or (),
                            intrinsics=args.intrinsics, unknown_threshold=threshold,
-                           include_unknown=args.include_unknown, n_jobs=args.n_jobs,
+                           include_unknown=args.include_unknown, segment=args.segment,
+                           n_jobs=args.n_jobs,
                            verbose=not args.quiet)
     if args.out:
         report.write(args.out)
@@ -341,7 +357,8 @@ def build_parser() -> argparse.ArgumentParser:
 def _add_recognize(sub) -> None:
     p = _subparser(sub, "recognize", cmd_recognize, "recognise the objects of depth frames",
                    "Extract one cloud per instance of labelled depth frames (16-bit PNGs: depth "
-                   "in millimetres, instance labels) and recognise each with a library. Prints "
+                   "in millimetres, instance labels; without --labels, what stands on the table "
+                   "is segmented from the depth first) and recognise each with a library. Prints "
                    "one line per instance: frame, id, object (or 'unknown'), probability, "
                    "occluded, slice count, view sets consulted, the three best candidates with "
                    "their probabilities (tab-separated); --json: one JSON object per line (keys "
@@ -356,7 +373,10 @@ def _add_recognize(sub) -> None:
                    "(sequences holding depth/ and label/)")
     p.add_argument("--depth", nargs="+", metavar="D.png", help="16-bit depth, millimetres")
     p.add_argument("--labels", nargs="+", metavar="L.png", help="16-bit instance labels, one "
-                   "per --depth image")
+                   "per --depth image (default: segment the table top from the depth, "
+                   "skslice.scene.segment_tabletop)")
+    p.add_argument("--save-labels", nargs="+", metavar="S.png", help="write the label image "
+                   "used, one file per --depth image")
     _add_camera(p)
     p.add_argument("--ignore", type=int, nargs="+", metavar="ID", help="label ids that are not "
                    f"objects (default: {' '.join(map(str, TABLE_IGNORE))}, OCID's table scenes; "
@@ -376,7 +396,8 @@ def _add_evaluate(sub) -> None:
                    "recognise every annotated instance, and report per sequence and overall "
                    "(skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict(): overall "
                    "also holds ece, wrong_confident, abstained; with --include-unknown, unknown: "
-                   "{n, rejected, false_rejects}).")
+                   "{n, rejected, false_rejects}; with --segment, segmentation: {overall: {n, "
+                   "found, found_share, mean_iou, merged, split}, sequences}).")
     p.add_argument("root", metavar="ROOT", help="OCID folder (or any folder inside it)")
     p.add_argument("--annotations", metavar="TSV", help="TSV of frame, label_id, object "
                    "(default: ROOT/annotations.tsv)")
@@ -384,6 +405,9 @@ def _add_evaluate(sub) -> None:
     p.add_argument("--protocol", choices=["sequence", "all"], default="sequence",
                    help="sequence: a library per sequence of its objects (the paper's); all: one "
                    "library of every mesh")
+    p.add_argument("--segment", action="store_true", help="ignore the label images: segment "
+                   "every frame from its depth, give each annotated instance the answer of the "
+                   "segment overlapping it most (IoU; none: wrong), report segmentation quality")
     p.add_argument("--skip-objects", nargs="+", metavar="NAME", help="objects known to lack a "
                    f"mesh, counted as skipped (besides {', '.join(UNMESHED_OBJECTS)})")
     _add_unknown(p)
@@ -422,7 +446,7 @@ def main(argv: list[str] | None = None) -> int:
     Examples
     --------
     >>> from skslice.cli import main
-    >>> main(["recognize", "--library", "none.skops", "--depth", "d.png", "--labels", "l.png"])
+    >>> main(["recognize", "--library", "no-such.skops", "--depth", "d.png"])
     1
     """
     parser = build_parser()

@@ -17,7 +17,7 @@ import skslice
 from skslice.cli import build_parser, main
 from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid, write_ocid
 from skslice.evaluation import recognise_clouds
-from skslice.scene import extract_objects
+from skslice.scene import extract_objects, segment_tabletop
 from skslice.training import load_library
 
 #: Three bundled meshes of clearly different shapes, and a tiny viewpoint grid.
@@ -228,6 +228,30 @@ def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
     assert_one_line_error(code, err, "2 depth and 1 label")
 
 
+def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, capsys):
+    frame, depth, _ = frame_files(scenes, tmp_path)
+    saved = tmp_path / "used.png"
+    code, out, err = run(capsys, "recognize", "--library", library, "--depth", depth,
+                         "--save-labels", saved, "--json")
+    assert code == 0
+    assert "segmenting the table top" in err
+    used = np.asarray(Image.open(saved))
+    np.testing.assert_array_equal(used, segment_tabletop(frame.depth))
+    results = [json.loads(line) for line in out.splitlines()]
+    # one answer per segment, the same as the library gives on the segments' clouds
+    clouds = extract_objects(frame.depth, used)
+    assert [r["id"] for r in results] == [c.instance_id for c in clouds]
+    assert len(results) >= 1 and all(r["id"] >= 3 for r in results)
+    assert [r["object"] for r in results] == [
+        str(p) for p in load_library(library).pipeline.predict(clouds)]
+    # with the labels given, nothing is segmented and --save-labels writes them unchanged
+    code, _, err = run(capsys, "recognize", "--library", library, "--depth", depth,
+                       "--labels", frame.sequence / "label" / f"{frame.stem}.png",
+                       "--save-labels", saved)
+    assert code == 0 and "segmenting" not in err
+    np.testing.assert_array_equal(np.asarray(Image.open(saved)), frame.labels)
+
+
 def test_recognize_errors(library, scenes, tmp_path, capsys):
     _, depth, labels = frame_files(scenes, tmp_path)
     base = ["recognize", "--library", library, "--depth", depth, "--labels", labels]
@@ -334,6 +358,30 @@ def test_evaluate_ocid_protocol_all_with_a_mesh_folder(scenes, tmp_path, capsys)
     assert report["config"]["protocol"] == "all"
     # one library of every mesh in the folder, the mug included
     assert all(s["objects"] == sorted([*OBJECTS, "025_mug"]) for s in report["sequences"])
+
+
+def test_evaluate_ocid_segment(scenes, tmp_path, capsys):
+    root = tmp_path / "ocid"
+    tsv = synthetic_ocid(scenes, root)
+    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
+                        "--segment", *GRID)
+    assert code == 0
+    report = json.loads(text)
+    check_schema(report)
+    given = json.loads(run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
+                           *GRID)[1])
+    assert "segmentation" not in given and given["config"]["segment"] is False
+    # the same annotated instances are counted; the label images only score the segmentation
+    assert report["overall"]["n"] == given["overall"]["n"]
+    assert report["config"]["segment"] is True
+    q = report["segmentation"]["overall"]
+    assert q["n"] == report["overall"]["n"] + report["overall"]["skipped"]
+    assert q["found"] >= q["n"] // 2 and 0.4 <= q["mean_iou"] <= 1.0
+    assert sorted(report["segmentation"]["sequences"]) == [s["path"] for s in
+                                                           report["sequences"]]
+    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "-q",
+                        "--segment", *GRID)
+    assert code == 0 and "own segmentation" in text and "found with IoU >= 0.7" in text
 
 
 def test_evaluate_ocid_errors(scenes, tmp_path, capsys):

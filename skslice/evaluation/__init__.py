@@ -1,6 +1,7 @@
 """Recognising the objects of frames and scoring the answers.
 
-One frame (:func:`recognise_frame`, :func:`recognise_clouds`), the paper's
+One frame (:func:`recognise_frame`, :func:`recognise_clouds`; from its own
+segmentation, :func:`recognise_segmented`), the paper's
 protocol on frames in OCID's layout (:func:`evaluate_ocid` and its
 :class:`OCIDReport`), and synthetic cluttered scenes, whose ground truth is
 known (:func:`score_scenes`, :func:`scene_instances`,
@@ -19,6 +20,7 @@ from ._scenes import (
     scene_scores,
     score_scenes,
 )
+from ._segmented import recognise_segmented, segmentation_summary
 
 __all__: list[str] = [
     "UNMESHED_OBJECTS",
@@ -34,9 +36,11 @@ __all__: list[str] = [
     "percent",
     "recognise_clouds",
     "recognise_frame",
+    "recognise_segmented",
     "scene_figure",
     "scene_instances",
     "scene_scores",
     "score_scenes",
+    "segmentation_summary",
     "write_tsv",
 ]

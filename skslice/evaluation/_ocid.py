@@ -16,6 +16,7 @@ import numpy as np
 from ..training import TrainingConfig, train_library
 from ._recognise import _OneObject, frame_clouds, recognise_clouds
 from ._report import accuracy, percent, write_tsv
+from ._segmented import recognise_segmented, segmentation_summary
 
 __all__ = ["UNMESHED_OBJECTS", "OCIDReport", "evaluate_ocid", "ocid_sequences"]
 
@@ -82,6 +83,10 @@ class OCIDReport:
         mesh), ``rejected`` (of those, answered unknown) and
         ``false_rejects`` (instances of objects with a mesh answered
         unknown); else None.
+    segmentation : dict or None
+        With ``segment=True``: the quality of the frames' own segmentation
+        against their label images, ``overall`` and per sequence path
+        (:func:`segmentation_summary`); None otherwise.
     """
 
     sequences: list
@@ -91,6 +96,7 @@ class OCIDReport:
     config: dict
     instances: list = field(repr=False)
     unknown: dict | None = None
+    segmentation: dict | None = None
 
     def to_dict(self) -> dict:
         """The report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
@@ -103,6 +109,8 @@ class OCIDReport:
         }
         if self.unknown is not None:
             out["unknown"] = self.unknown
+        if self.segmentation is not None:
+            out["segmentation"] = self.segmentation
         return out
 
     def to_json(self, indent: int | None = 2) -> str:
@@ -124,7 +132,8 @@ class OCIDReport:
         cfg, o = self.config, self.overall
         what = {"sequence": "one library per sequence", "all": "one library of all"}
         what = what[cfg["protocol"]]
-        lines = [f"protocol: {cfg['protocol']} ({what})"]
+        lines = [f"protocol: {cfg['protocol']} ({what})"
+                 + (", own segmentation of every frame" if self.segmentation else "")]
         width = max([len("overall")] + [len(s["path"]) for s in self.sequences])
         lines.append(f"{'sequence':<{width}}  instances  correct  accuracy  skipped")
         for s in [*self.sequences, {**o, "path": "overall"}]:
@@ -158,6 +167,13 @@ class OCIDReport:
                              f"{percent(c['accuracy'])}")
             else:
                 lines.append(f"  {name:<28}   skipped {c['skipped']} (no mesh)")
+        if self.segmentation is not None:
+            lines.append("segmentation (annotated instances found with IoU >= 0.7):")
+            for key, q in [*self.segmentation["sequences"].items(),
+                           ("overall", self.segmentation["overall"])]:
+                lines.append(f"  {key:<{width}}  {q['found']}/{q['n']} "
+                             f"({percent(q['found_share']).strip()}), mean IoU "
+                             f"{q['mean_iou'] or 0:.3f}, merged {q['merged']}, split {q['split']}")
         lines.append(f"time: {cfg['seconds']:.0f} s")
         return "\n".join(lines)
 
@@ -220,11 +236,13 @@ class _Libraries:
 
 
 def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
-                 unknowns: dict):
+                 unknowns: dict, segmented=None):
     """Recognise the annotated instances of one frame and record every answer.
 
     ``unknowns``: ``unknown_threshold`` and ``include`` (also the instances of
-    objects without a mesh, right when answered unknown).
+    objects without a mesh, right when answered unknown). ``segmented``: a list
+    to extend with the instances' segmentation matches when the frame is
+    segmented from its depth (None: the frame's label images are used).
     """
     present = set(frame.instance_ids)
     counts["absent"] += sum(i not in present for i in frame.objects)
@@ -237,12 +255,20 @@ def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, in
     for o in here.values():
         if o not in available and not include:
             per_object[o]["skipped"] += 1
+    threshold = unknowns["threshold"] if can_abstain else None
+    matches = None
+    if segmented is not None:  # own segmentation: each instance gets its matched segment's
+        _, _, matches = recognise_segmented(
+            pipe if wanted else None, frame.depth, frame.labels, intrinsics,
+            truth_ignore=frame.ignore, unknown_threshold=threshold)
+        segmented.extend({**matches[i], "sequence": rel} for i in here if i in matches)
+        found = {i: m["record"] for i, m in matches.items() if m["record"] is not None}
     if not wanted or pipe is None:
         return
-    clouds, _ = frame_clouds(frame.depth, frame.labels, intrinsics, frame.ignore)
-    found = {r["id"]: r for r in recognise_clouds(
-        pipe, [c for i, c in clouds.items() if i in wanted],
-        unknown_threshold=unknowns["threshold"] if can_abstain else None)}
+    if matches is None:
+        clouds, _ = frame_clouds(frame.depth, frame.labels, intrinsics, frame.ignore)
+        found = {r["id"]: r for r in recognise_clouds(
+            pipe, [c for i, c in clouds.items() if i in wanted], unknown_threshold=threshold)}
     occl = {int(r["label_id"]): r.get("occlusion") for r in frame.annotations}
     for i, truth in sorted(wanted.items()):
         r = found.get(i)
@@ -270,6 +296,8 @@ def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, in
             "occlusion": occl.get(int(i)),
             "n_slices": None if r is None else r["n_slices"],
             "view_sets": [] if r is None else r["view_sets"],
+            **({} if matches is None else {"segment": matches[i]["segment"],
+                                           "iou": round(matches[i]["iou"], 4)}),
         })
 
 
@@ -352,6 +380,7 @@ def evaluate_ocid(
     intrinsics: Sequence[float] | None = None,
     unknown_threshold: float | None = None,
     include_unknown: bool = False,
+    segment: bool = False,
     n_jobs: int | None = None,
     verbose: bool = False,
 ) -> OCIDReport:
@@ -390,6 +419,8 @@ def evaluate_ocid(
         Also recognise the instances of annotated objects without a mesh,
         right when answered unknown (they are no longer skipped), and report
         ``unknown``.
+    segment : bool, default=False
+        Find the objects by segmenting the depth, not from the label images.
     n_jobs : int, default=None
         Processes for training.
     verbose : bool, default=False
@@ -441,6 +472,7 @@ def evaluate_ocid(
     t0 = time.perf_counter()
     libraries = _Libraries(meshes, available, config, protocol, n_jobs, verbose)
     seq_rows, instances = [], []
+    segmented: list | None = [] if segment else None
     per_object: dict = defaultdict(Counter)
     for seq, frames in sequences.items():
         rel = seq.relative_to(root).as_posix() if seq != root else "."
@@ -451,7 +483,8 @@ def evaluate_ocid(
         annotated = [f for f in frames if f.objects]
         for frame in _progress(annotated, verbose, f"recognising {rel}"):
             _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
-                         {"threshold": unknown_threshold, "include": include_unknown})
+                         {"threshold": unknown_threshold, "include": include_unknown},
+                         segmented)
         seq_rows.append({
             "path": rel, "n": counts["n"], "correct": int(counts["correct"]),
             "accuracy": accuracy(counts["correct"], counts["n"]),
@@ -469,12 +502,18 @@ def evaluate_ocid(
         "intrinsics": list(intrinsics) if intrinsics is not None else "ocid",
         "unknown_threshold": unknown_threshold,
         "include_unknown": bool(include_unknown),
+        "segment": bool(segment),
         "training": training if libraries.any_trained else None,
         "pipeline_params": {k: repr(v) for k, v in config.pipeline_params.items()},
         "seconds": round(time.perf_counter() - t0, 1),
     }
+    quality = None
+    if segmented is not None:
+        quality = {"overall": segmentation_summary(segmented), "sequences": {
+            s["path"]: segmentation_summary(r for r in segmented if r["sequence"] == s["path"])
+            for s in seq_rows}}
     return OCIDReport(seq_rows, overall, objects, by_occlusion, run, instances,
-                      _unknown_summary(instances) if include_unknown else None)
+                      _unknown_summary(instances) if include_unknown else None, quality)
 
 
 def _progress(items: list, verbose: bool, desc: str):
