@@ -29,7 +29,8 @@ from pathlib import Path
 import numpy as np
 
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
-from skslice.scene import extract_objects, match_segments, segment_tabletop
+from skslice.evaluation import recognise_frame, recognise_segmented
+from skslice.scene import match_segments, segment_tabletop
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
@@ -129,28 +130,25 @@ def sweep(frames: list, scenes: list) -> None:
                   *cells)
 
 
-def _predict(pipe, depth, labels, intrinsics=None) -> dict:
-    """Predicted name of every instance of a label image that extraction turns into a cloud."""
+def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
+    """(object id, right with the given labels, right with own segmentation) per named object.
+
+    An object that extraction (given labels) or the segmentation misses counts as wrong.
+    """
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        clouds = extract_objects(depth, labels, intrinsics)
-    if not clouds:
-        return {}
-    return {c.instance_id: str(p) for c, p in zip(clouds, pipe.predict(clouds))}
-
-
-def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
-    """(object id, right with the given labels, right with own segmentation) per named object."""
-    given = _predict(pipe, depth, truth, intrinsics)
-    seg = segment_tabletop(depth, intrinsics)
-    own = _predict(pipe, depth, seg, intrinsics)
-    match = {m["id"]: m["segment"] for m in match_segments(seg, truth.astype(np.int64))}
-    return [(i, given.get(i) == n, match.get(i) is not None and own.get(match[i]) == n)
-            for i, n in names.items()]
+        given = {r["id"]: r["object"] for r in recognise_frame(pipe, depth, truth, intrinsics)}
+        _, _, matches = recognise_segmented(pipe, depth, truth, intrinsics)
+    own = {i: m["record"]["object"] for i, m in matches.items() if m["record"] is not None}
+    return [(i, given.get(i) == n, own.get(i) == n) for i, n in names.items()]
 
 
 def recognition(frames: list, scenes: list, step: float | None = None) -> None:
-    from skslice._train import train_library
+    from skslice.training import TrainingConfig, train_library
+
+    config = TrainingConfig()
+    if step is not None:
+        config = config.replace(azimuth_step=step, elevation_step=step)
 
     print("\n== end-to-end recognition: given labels against own segmentation")
     if frames:
@@ -159,7 +157,7 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
             names = sorted({n for f in fs for n in f.objects.values()})
             meshes = load_meshes([n for n in names if n in BUNDLED_MESHES])
             t0 = time.perf_counter()
-            pipe = train_library(meshes, azimuth_step=step, elevation_step=step, progress=False)
+            pipe = train_library(meshes, config)
             res = [r for f in fs for r in end_to_end(
                 pipe, f.depth, f.labels, {i: n for i, n in f.objects.items() if n in meshes})]
             g, o = sum(r[1] for r in res), sum(r[2] for r in res)
@@ -167,8 +165,7 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
                   f" s), {len(res)} instances: given labels {g}/{len(res)} = "
                   f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}")
     t0 = time.perf_counter()
-    pipe = train_library(load_meshes(OBJECTS), azimuth_step=step, elevation_step=step,
-                         progress=False)
+    pipe = train_library(load_meshes(OBJECTS), config)
     res = []
     for sc in scenes:
         names = {o.label_id: o.name for o in sc.objects if o.hidden_fraction <= 0.7}
