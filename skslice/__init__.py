@@ -28,6 +28,7 @@ from ._parallel import fit_in_chunks, transform_in_chunks
 from ._persistence import SliceDiagrams, SlicePersistence, exact_diagrams, gudhi_diagram
 from ._pipeline import slicing_pipeline
 from ._render import render_view, viewpoint_grid
+from ._sensor import SensorModel
 from ._slicing import Slicer
 from ._view_sets import candidate_view_sets, geometric_view_set, viewpoint_view_sets
 
@@ -41,6 +42,7 @@ __all__ = [
     "ObjectCloud",
     "ObjectUnityLibrary",
     "PersistenceImager",
+    "SensorModel",
     "SliceDiagrams",
     "SlicePersistence",
     "Slicer",

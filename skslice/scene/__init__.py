@@ -2,8 +2,17 @@
 
 from ._extract import extract_objects
 from ._match import match_segments
+from ._register import MeshMatch, match_mesh, table_frame
 from ._segment import segment_tabletop
 from ._table import TablePlane, fit_table_plane
 
-__all__: list[str] = ["TablePlane", "extract_objects", "fit_table_plane", "match_segments",
-                      "segment_tabletop"]
+__all__: list[str] = [
+    "MeshMatch",
+    "TablePlane",
+    "extract_objects",
+    "fit_table_plane",
+    "match_mesh",
+    "match_segments",
+    "segment_tabletop",
+    "table_frame",
+]

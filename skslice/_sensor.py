@@ -1,0 +1,480 @@
+"""What the sensor and the annotation do to a rendered frame, fitted to annotated real frames."""
+
+from __future__ import annotations
+
+import numbers
+import warnings
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+from sklearn.base import BaseEstimator, _fit_context
+from sklearn.utils._param_validation import Interval
+
+from ._camera import Intrinsics
+from ._random import as_generator
+
+__all__ = ["SensorModel"]
+
+#: The fitted parameters, in the order of ``SensorModel.params_``.
+FITTED = ("table_band", "table_band_spread", "incidence_angle", "incidence_width", "dropout",
+          "erosion", "sigma_coef")
+
+
+class SensorModel(BaseEstimator):
+    """The sensor and the annotation of real frames, applied to rendered ones.
+
+    A render keeps every surface the camera could see; a real frame of a
+    structured-light sensor (Kinect / Xtion) annotated as OCID's are does
+    not. Applied to a clean rendered frame (depth and instance labels), the
+    model does, to the pixels of each object instance, in this order:
+
+    1. **drop-out by incidence**: a pixel whose surface normal is ``theta``
+       degrees from the viewing ray loses its reading with probability
+       ``dropout + (1 - dropout) / (1 + exp(-(theta - incidence_angle) /
+       incidence_width))`` (grazing surfaces return no pattern);
+    2. **depth noise**: Gaussian with standard deviation ``sigma_coef * z**2``,
+       disparity quantisation and rounding to ``depth_unit``
+       (:class:`DepthNoise`);
+    3. **erosion of the silhouette**: the outermost ``erosion`` pixels of each
+       instance's mask (a fractional part: the next ring with that
+       probability) are labelled as the nearest pixel outside it (the table
+       where that pixel has no label); the depth stays;
+    4. **table band**: pixels within ``b`` metres of the table plane are
+       labelled as the table (annotations made by depth differences to the
+       empty table do not reach it); ``b`` is drawn per instance from a normal
+       distribution of mean ``table_band`` and standard deviation
+       ``table_band_spread``, clipped at 0.
+
+    The defaults are the fit (:meth:`fit`) on the development frames: two
+    real OCID sequences, 32 annotated instances with a mesh (the table in
+    the documentation, "Sensor model"). Without ``fit`` the model applies its
+    parameters; after ``fit`` it applies the fitted values ``params_``.
+
+    Parameters
+    ----------
+    table_band : float, default=0.0105
+        Mean height above the table (metres) below which object pixels are
+        labelled as the table. 0 disables the band.
+    table_band_spread : float, default=0.0057
+        Its standard deviation from instance to instance, metres.
+    incidence_angle : float or None, default=90.0
+        Incidence angle (degrees) at which half the pixels lose their reading;
+        None disables the drop-out by incidence.
+    incidence_width : float, default=6.3
+        Width (degrees) of the logistic drop-out curve around ``incidence_angle``.
+    dropout : float, default=0.02
+        Probability of losing a reading at any incidence.
+    erosion : float, default=0.8
+        Pixels eroded from each instance's silhouette (may be fractional).
+    sigma_coef : float, default=1.6e-3
+        Standard deviation of the depth noise at 1 m (metres); grows with z².
+    disparity_step : float, default=0.125
+        Disparity quantisation step in pixels (0: none).
+    focal_baseline : float, default=570.3 * 0.075
+        Focal length (pixels) times baseline (metres) of the disparity.
+    depth_unit : float, default=0.001
+        Depth rounding (metres; 0: none).
+
+    Attributes
+    ----------
+    params_ : dict
+        The fitted values of ``table_band``, ``incidence_angle``,
+        ``incidence_width``, ``dropout``, ``erosion`` and ``sigma_coef``.
+    statistics_ : dict
+        The measurements behind them: missing fraction by height and by
+        incidence angle, per silhouette ring, depth residuals.
+    n_instances_ : int
+        Registered instances the fit used.
+
+    See Also
+    --------
+    skslice.scene.match_mesh : the registration the fit relies on.
+    DepthNoise : the depth noise alone.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import Intrinsics, SensorModel
+    >>> from skslice.scene import TablePlane
+    >>> K = Intrinsics(fx=100.0, fy=100.0, cx=19.5, cy=19.5, width=40, height=40)
+    >>> depth = np.full((40, 40), 1.0)
+    >>> labels = np.full((40, 40), 2)
+    >>> labels[10:30, 10:30], depth[10:30, 10:30] = 3, 0.9    # a box 10 cm above the floor
+    >>> normals = np.zeros((40, 40, 3)); normals[..., 2] = -1.0
+    >>> plane = TablePlane(np.array([0.0, 0.0, -1.0]), 1.0, 0, 1.0, 0.0, 0.0)
+    >>> model = SensorModel(erosion=2, dropout=0.0)
+    >>> d, lab = model.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=K,
+    ...                            random_state=0)
+    >>> int((lab == 3).sum())  # 20 x 20 pixels less two rings
+    256
+    """
+
+    _parameter_constraints: dict = {
+        "table_band": [Interval(numbers.Real, 0, None, closed="left")],
+        "table_band_spread": [Interval(numbers.Real, 0, None, closed="left")],
+        "incidence_angle": [Interval(numbers.Real, 0, 90, closed="right"), None],
+        "incidence_width": [Interval(numbers.Real, 0, None, closed="neither")],
+        "dropout": [Interval(numbers.Real, 0, 1, closed="left")],
+        "erosion": [Interval(numbers.Real, 0, None, closed="left")],
+        "sigma_coef": [Interval(numbers.Real, 0, None, closed="left")],
+        "disparity_step": [Interval(numbers.Real, 0, None, closed="left")],
+        "focal_baseline": [Interval(numbers.Real, 0, None, closed="neither")],
+        "depth_unit": [Interval(numbers.Real, 0, None, closed="left")],
+    }
+
+    def __init__(
+        self,
+        table_band: float = 0.0105,
+        table_band_spread: float = 0.0057,
+        incidence_angle: float | None = 90.0,
+        incidence_width: float = 6.3,
+        dropout: float = 0.02,
+        erosion: float = 0.8,
+        sigma_coef: float = 1.6e-3,
+        disparity_step: float = 0.125,
+        focal_baseline: float = 570.3 * 0.075,
+        depth_unit: float = 0.001,
+    ):
+        self.table_band = table_band
+        self.table_band_spread = table_band_spread
+        self.incidence_angle = incidence_angle
+        self.incidence_width = incidence_width
+        self.dropout = dropout
+        self.erosion = erosion
+        self.sigma_coef = sigma_coef
+        self.disparity_step = disparity_step
+        self.focal_baseline = focal_baseline
+        self.depth_unit = depth_unit
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.requires_fit = False
+        return tags
+
+    # -- the values applied --------------------------------------------------------------------
+    def values(self) -> dict:
+        """The parameter values the model applies: ``params_`` once fitted, else the parameters.
+
+        Examples
+        --------
+        >>> from skslice import SensorModel
+        >>> SensorModel(erosion=2.0).values()["erosion"]
+        2.0
+        """
+        self._validate_params()
+        out = {k: getattr(self, k) for k in self._parameter_constraints}
+        out.update(getattr(self, "params_", {}))
+        return out
+
+    def drop_probability(self, angle: Any) -> np.ndarray:
+        """Probability that a pixel loses its reading at an incidence ``angle`` (degrees).
+
+        Examples
+        --------
+        >>> from skslice import SensorModel
+        >>> float(SensorModel(incidence_angle=70.0, dropout=0.0).drop_probability(70.0))
+        0.5
+        """
+        v = self.values()
+        theta = np.asarray(angle, dtype=np.float64)
+        if v["incidence_angle"] is None:
+            return np.full(theta.shape, float(v["dropout"]))
+        x = np.clip((theta - v["incidence_angle"]) / v["incidence_width"], -50, 50)
+        return v["dropout"] + (1 - v["dropout"]) / (1 + np.exp(-x))
+
+    # -- application ---------------------------------------------------------------------------
+    def apply_frame(
+        self,
+        depth: Any,
+        labels: Any,
+        *,
+        normals: Any = None,
+        plane: Any = None,
+        intrinsics: Intrinsics | None = None,
+        instances: Iterable[int] | None = None,
+        ignore: Iterable[int] = (0, 1, 2),
+        table_label: int = 2,
+        random_state: Any = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Apply the model to the object pixels of a clean rendered frame.
+
+        Parameters
+        ----------
+        depth : array-like of shape (height, width)
+            Depth along the optical axis, metres; 0 = no reading.
+        labels : array-like of shape (height, width) of int
+            Instance labels.
+        normals : array-like of shape (height, width, 3), default=None
+            Camera-frame surface normals, for the drop-out by incidence (None:
+            no such drop-out).
+        plane : TablePlane, default=None
+            The table plane in the camera frame (anything with a
+            ``distance(points)`` method), for the table band (None: no band).
+        intrinsics : Intrinsics, default=None
+            The camera; None: OCID's focal length, principal point at the centre.
+        instances : iterable of int, default=None
+            The labels the model acts on; None: every label not in ``ignore``.
+            Other pixels are returned unchanged.
+        ignore : iterable of int, default=(0, 1, 2)
+            Labels that are not objects.
+        table_label : int, default=2
+            The label given to pixels of the table band, and to eroded pixels
+            whose nearest outside pixel has no label.
+        random_state : int, numpy Generator or None
+            The seed: the same seed and input give the same output.
+
+        Returns
+        -------
+        depth : ndarray of shape (height, width)
+            Metres, 0 where the reading was lost.
+        labels : ndarray of shape (height, width) of int64
+            0 where the reading was lost.
+        """
+        z, lab, K = _check(depth, labels, intrinsics)
+        v = self.values()
+        rng = as_generator(random_state)
+        ids = (sorted({int(i) for i in np.unique(lab)} - {int(i) for i in ignore})
+               if instances is None else [int(i) for i in instances])
+        obj = np.isin(lab, ids) & (z > 0)
+        rays = K.pixel_rays()
+        # 1. drop-out by incidence
+        if normals is not None:
+            n = np.asarray(normals, dtype=np.float64)
+            if n.shape != z.shape + (3,):
+                raise ValueError(f"normals must have shape {z.shape + (3,)}, got {n.shape}")
+            norm = np.linalg.norm(n, axis=-1) * np.linalg.norm(rays, axis=-1)
+            cos = np.abs((n * rays).sum(-1)) / np.where(norm > 0, norm, 1.0)
+            theta = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
+            p = self.drop_probability(theta)
+        else:
+            p = np.full(z.shape, float(v["dropout"]))
+        dropped = obj & (rng.random(z.shape) < p)
+        silhouette = {i: lab == i for i in ids}  # before the drop-out: holes are not edges
+        kept = obj & ~dropped
+        # 2. depth noise
+        if kept.any():
+            from ._noise import DepthNoise
+
+            noise = DepthNoise(sigma_coef=v["sigma_coef"], disparity_step=v["disparity_step"],
+                               focal_baseline=v["focal_baseline"], depth_unit=v["depth_unit"])
+            zn, ok = noise(np.where(kept, z, 0.0), kept, random_state=rng)
+            z = np.where(kept, zn, z)
+            dropped |= kept & ~ok
+        z[dropped] = 0.0
+        lab[dropped] = 0
+        # 3. erosion of each silhouette
+        if v["erosion"] > 0:
+            _erode(lab, silhouette, float(v["erosion"]), table_label, rng)
+        # 4. the table band
+        if plane is not None and v["table_band"] > 0:
+            for i in ids:
+                b = max(v["table_band"] + v["table_band_spread"] * rng.standard_normal(), 0.0)
+                band = (lab == i) & (z > 0)
+                h = plane.distance(rays[band] * z[band, None])
+                idx = np.nonzero(band)
+                low = h < b
+                lab[idx[0][low], idx[1][low]] = table_label
+        return z, lab
+
+    def __call__(
+        self,
+        depth: Any,
+        mask: Any = None,
+        *,
+        normals: Any = None,
+        plane: Any = None,
+        intrinsics: Intrinsics | None = None,
+        random_state: Any = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Apply the model to a rendered view of one object.
+
+        As :meth:`apply_frame` with one instance, the pixels of ``mask``;
+        pixels eroded or in the table band leave the mask (a view holds only
+        the object).
+
+        Parameters
+        ----------
+        depth : array-like of shape (height, width)
+            Metres; 0 or non-finite = no reading.
+        mask : array-like of shape (height, width) of bool, default=None
+            The object's pixels; None: those with a finite depth > 0.
+        normals, plane, intrinsics, random_state
+            As for :meth:`apply_frame`.
+
+        Returns
+        -------
+        depth : ndarray of shape (height, width)
+            0 outside the returned mask.
+        mask : ndarray of shape (height, width) of bool
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skslice import SensorModel
+        >>> depth = np.zeros((30, 30)); depth[5:25, 5:25] = 1.0
+        >>> d, mask = SensorModel(erosion=1.0, dropout=0.0)(depth, random_state=0)
+        >>> int(mask.sum())  # 20 x 20 less one ring
+        324
+        """
+        z = np.asarray(depth, dtype=np.float64)
+        if z.ndim != 2:
+            raise ValueError(f"depth must be a 2-D image, got shape {z.shape}")
+        valid = np.isfinite(z) & (z > 0)
+        if mask is not None:
+            mask = np.asarray(mask, dtype=bool)
+            if mask.shape != z.shape:
+                raise ValueError(f"mask has shape {mask.shape}, depth {z.shape}")
+            valid &= mask
+        if intrinsics is None:
+            h, w = z.shape
+            intrinsics = Intrinsics(cx=(w - 1) / 2, cy=(h - 1) / 2, width=w, height=h)
+        labels = np.where(valid, 3, 1)
+        out, lab = self.apply_frame(np.where(valid, z, 0.0), labels, normals=normals, plane=plane,
+                                    intrinsics=intrinsics, instances=[3], table_label=1,
+                                    random_state=random_state)
+        keep = lab == 3
+        return np.where(keep, out, 0.0), keep
+
+    # -- fitting -------------------------------------------------------------------------------
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, frames: Iterable, meshes: dict, intrinsics: Intrinsics | None = None,
+            max_cost: float = 0.005, **match_params: Any) -> SensorModel:
+        """Estimate the parameters from annotated real frames and the meshes of their objects.
+
+        Every annotated instance whose object has a mesh is registered to its
+        mesh (:func:`skslice.scene.match_mesh`) and rendered by the frame's
+        camera; the fit compares, pixel by pixel, the render with the real
+        labels (see :meth:`fit_matches`).
+
+        Parameters
+        ----------
+        frames : iterable of OCIDFrame
+            Annotated frames (anything with ``depth``, ``labels``, ``objects``
+            (label id -> object name) and ``ignore``).
+        meshes : dict of str to open3d.geometry.TriangleMesh
+            Meshes by object name; instances of other objects are left out.
+        intrinsics : Intrinsics, default=None
+            The camera; None: OCID's.
+        max_cost : float, default=0.005
+            Registrations whose cost (:attr:`MeshMatch.cost`) exceeds this
+            (metres) are left out.
+        **match_params
+            Passed to :func:`~skslice.scene.match_mesh`.
+
+        Returns
+        -------
+        self : SensorModel
+        """
+        from .scene import fit_table_plane, match_mesh
+
+        if not isinstance(meshes, dict):
+            raise TypeError(f"meshes must be a dict of name -> mesh, got {type(meshes).__name__}")
+        matches = []
+        for frame in frames:
+            for attr in ("depth", "labels", "objects"):
+                if not hasattr(frame, attr):
+                    raise TypeError(
+                        f"frames must be annotated frames (OCIDFrame) with depth, labels and "
+                        f"objects; got {type(frame).__name__} without {attr!r}")
+            wanted = {i: n for i, n in frame.objects.items() if n in meshes}
+            if not wanted:
+                continue
+            plane = fit_table_plane(frame.depth, frame.labels, intrinsics)
+            for iid, name in sorted(wanted.items()):
+                if not (np.asarray(frame.labels) == iid).any():
+                    continue
+                matches.append(match_mesh(frame.depth, frame.labels, iid, meshes[name],
+                                          intrinsics, plane=plane, name=name,
+                                          ignore=tuple(getattr(frame, "ignore", (0, 1, 2))),
+                                          **match_params))
+        return self._fit_matches(matches, max_cost)
+
+    def fit_matches(self, matches: list, max_cost: float = 0.005) -> SensorModel:
+        """Estimate the parameters from registered instances (:class:`~skslice.scene.MeshMatch`).
+
+        The render's pixels seen by no closer real object are compared with the
+        instance's real labelled pixels with depth ("missing": rendered, not in
+        the real mask). From the interior (more than 3 pixels inside the
+        rendered silhouette): the table band is the height threshold that best
+        separates missing from present pixels below 4 cm (fewest misclassified
+        pixels); above the band plus 5 mm, the drop-out curve is the
+        maximum-likelihood logistic in the incidence angle (with a floor,
+        ``dropout``). The erosion is the sum over the four outermost rings of
+        the silhouette of the missing share beyond what the drop-out curve
+        predicts, less the share of real pixels in the four rings just outside
+        it (misregistration moves pixels both ways). ``sigma_coef`` comes from
+        the robust spread (1.4826 MAD) of real minus rendered depth on the
+        interior, after removing a plane per instance (registration error) and
+        the variance of the quantisation, divided by the mean ``z**2``.
+
+        Parameters
+        ----------
+        matches : list of MeshMatch
+        max_cost : float, default=0.005
+            Matches of a larger cost are left out.
+
+        Returns
+        -------
+        self : SensorModel
+        """
+        self._validate_params()
+        return self._fit_matches(matches, max_cost)
+
+    def _fit_matches(self, matches: list, max_cost: float) -> SensorModel:
+        from ._sensor_fit import estimate_parameters
+
+        used = [m for m in matches if np.isfinite(m.cost) and m.cost <= max_cost]
+        if not used:
+            raise ValueError(
+                f"no registered instance to fit on ({len(matches)} given, none with a cost "
+                f"<= {max_cost} m)")
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            params, stats = estimate_parameters(used, self.values())
+        self.params_ = params
+        self.statistics_ = stats
+        self.n_instances_ = len(used)
+        return self
+
+
+def _check(depth: Any, labels: Any, intrinsics: Intrinsics | None):
+    z = np.array(depth, dtype=np.float64)
+    if z.ndim != 2:
+        raise ValueError(f"depth must be a 2-D image, got shape {z.shape}")
+    lab = np.array(labels)
+    if lab.shape != z.shape:
+        raise ValueError(f"labels have shape {lab.shape} but depth has shape {z.shape}")
+    if not np.issubdtype(lab.dtype, np.integer):
+        raise TypeError(f"labels must hold integer instance ids, got dtype {lab.dtype}")
+    z[~np.isfinite(z) | (z < 0)] = 0.0
+    h, w = z.shape
+    K = (Intrinsics(cx=(w - 1) / 2, cy=(h - 1) / 2, width=w, height=h)
+         if intrinsics is None else intrinsics)
+    if not isinstance(K, Intrinsics):
+        raise TypeError(f"intrinsics must be a skslice.Intrinsics, got {type(K).__name__}")
+    if (K.height, K.width) != z.shape:
+        raise ValueError(f"the intrinsics describe a {K.width}x{K.height} image, depth has "
+                         f"shape {z.shape}")
+    return z, lab.astype(np.int64), K
+
+
+def _erode(lab: np.ndarray, silhouettes: dict, erosion: float, table_label: int,
+           rng: np.random.Generator) -> None:
+    """Relabel the outer ``erosion`` pixels of each silhouette as their nearest outside pixel."""
+    whole = int(np.floor(erosion))
+    frac = erosion - whole
+    for iid, m in silhouettes.items():
+        if not m.any():
+            continue
+        # 1 on the contour (a 4-neighbour outside), 2 on the next ring, ...
+        ring, (ir, ic) = ndimage.distance_transform_cdt(m, metric="taxicab", return_indices=True)
+        eat = m & (ring <= whole)
+        if frac > 0:
+            nxt = m & (ring == whole + 1)
+            eat |= nxt & (rng.random(m.shape) < frac)
+        eat &= lab == iid
+        if eat.any():
+            outside = lab[ir[eat], ic[eat]]
+            lab[eat] = np.where(outside == 0, table_label, outside)

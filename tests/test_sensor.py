@@ -1,0 +1,221 @@
+"""SensorModel: its effects on a frame, its fit (recovering known parameters), determinism."""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+from sklearn.base import clone
+from sklearn.utils._param_validation import InvalidParameterError
+
+from skslice import DepthNoise, Intrinsics, SensorModel
+from skslice.datasets import make_cluttered_scenes
+from skslice.scene import TablePlane, extract_objects, match_mesh
+
+K = Intrinsics.ocid()
+
+
+def meshes():
+    import open3d as o3d
+
+    ball = o3d.geometry.TriangleMesh.create_sphere(0.045, resolution=40)
+    ball.translate([0, 0, 0.045])
+    return {
+        "box": o3d.geometry.TriangleMesh.create_box(0.14, 0.09, 0.07),
+        "ball": ball,
+        "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.11, resolution=48),
+    }
+
+
+@dataclass
+class Frame:
+    depth: np.ndarray
+    labels: np.ndarray
+    objects: dict
+    ignore: tuple = (0, 1, 2)
+
+
+def scene_normals(scene, mesh_dict):
+    """Camera-frame normals of the objects of a synthetic scene, by raycasting their poses."""
+    import open3d as o3d
+
+    rc = o3d.t.geometry.RaycastingScene()
+    for obj in scene.objects:
+        m = mesh_dict[obj.name]
+        v = np.asarray(m.vertices) @ obj.pose[:3, :3].T + obj.pose[:3, 3]
+        rc.add_triangles(o3d.core.Tensor(v.astype(np.float32)),
+                         o3d.core.Tensor(np.asarray(m.triangles).astype(np.uint32)))
+    rays = scene.intrinsics.pixel_rays().reshape(-1, 3)
+    r = np.concatenate([np.zeros_like(rays), rays], axis=1).astype(np.float32)
+    n = rc.cast_rays(o3d.core.Tensor(r))["primitive_normals"].numpy()
+    return n.reshape(scene.depth.shape + (3,)).astype(np.float64)
+
+
+def scene_plane(scene):
+    pose = scene.camera_pose  # camera -> table
+    n = pose[2, :3]  # the table's z axis, in the camera frame
+    return TablePlane(n, float(pose[2, 3]), 0, float(pose[2, 3]), scene.camera_tilt, 0.0)
+
+
+def sensor_frames(model, n_scenes=3, seed=3):
+    mesh_dict = meshes()
+    scenes = make_cluttered_scenes(mesh_dict, n_scenes, n_objects=3, random_state=seed,
+                                   intrinsics=K)
+    frames = []
+    for i, s in enumerate(scenes):
+        depth = s.depth.astype(np.float64) / 1000.0
+        z, lab = model.apply_frame(depth, s.labels, normals=scene_normals(s, mesh_dict),
+                                   plane=scene_plane(s), intrinsics=K, random_state=i)
+        frames.append(Frame(np.round(z * 1000).astype(np.uint16), lab.astype(np.uint16),
+                            {o.label_id: o.name for o in s.objects if o.hidden_fraction < 0.3}))
+    return frames, mesh_dict
+
+
+TRUE = dict(table_band=0.015, table_band_spread=0.0, incidence_angle=75.0, incidence_width=4.0,
+            dropout=0.05, erosion=2.0, sigma_coef=3e-3)
+
+
+@pytest.mark.slow
+def test_fit_recovers_known_parameters():
+    frames, mesh_dict = sensor_frames(SensorModel(**TRUE))
+    fitted = SensorModel().fit(frames, mesh_dict, n_yaw=8, max_poses=3)
+    p = fitted.params_
+    assert fitted.n_instances_ >= 5
+    assert abs(p["table_band"] - TRUE["table_band"]) < 0.003
+    assert p["table_band_spread"] < 0.004
+    assert abs(p["incidence_angle"] - TRUE["incidence_angle"]) < 6.0
+    assert abs(p["dropout"] - TRUE["dropout"]) < 0.03
+    assert abs(p["erosion"] - TRUE["erosion"]) < 0.7
+    assert 0.6 * TRUE["sigma_coef"] < p["sigma_coef"] < 1.6 * TRUE["sigma_coef"]
+    # a fitted model applies its fitted values; a clone is unfitted again
+    assert fitted.values()["erosion"] == p["erosion"]
+    assert clone(fitted).values()["erosion"] == SensorModel().erosion
+
+
+def flat_frame():
+    depth = np.full((60, 80), 1.0)
+    labels = np.full((60, 80), 2)
+    labels[20:40, 20:50], depth[20:40, 20:50] = 3, 0.95
+    normals = np.zeros((60, 80, 3))
+    normals[..., 2] = -1.0
+    Ks = Intrinsics(fx=200.0, fy=200.0, cx=39.5, cy=29.5, width=80, height=60)
+    plane = TablePlane(np.array([0.0, 0.0, -1.0]), 1.0, 0, 1.0, 0.0, 0.0)
+    return depth, labels, normals, plane, Ks
+
+
+def test_erosion_band_and_dropout_do_what_they_say():
+    depth, labels, normals, plane, Ks = flat_frame()
+    off = dict(table_band=0.0, incidence_angle=None, dropout=0.0, sigma_coef=0.0,
+               disparity_step=0.0, depth_unit=0.0)
+    _, lab = SensorModel(erosion=3.0, **off).apply_frame(depth, labels, normals=normals,
+                                                         plane=plane, intrinsics=Ks)
+    assert (lab == 3).sum() == 14 * 24  # three rings off a 20 x 30 rectangle
+    assert (lab[20:40, 20:50] == 2).sum() == 600 - 14 * 24  # eroded pixels become the table
+    # fractional erosion: the next ring with that probability
+    _, lab = SensorModel(erosion=0.5, **off).apply_frame(depth, labels, normals=normals,
+                                                         plane=plane, intrinsics=Ks,
+                                                         random_state=0)
+    ring = 600 - 18 * 28
+    assert abs((600 - (lab == 3).sum()) - ring / 2) < 4 * np.sqrt(ring / 4)
+    # the band: the object is 5 cm above the plane; a band of 6 cm takes it all, 4 cm nothing
+    for band, left in ((0.06, 0), (0.04, 600)):
+        _, lab = SensorModel(table_band=band, table_band_spread=0.0, erosion=0.0,
+                             **{k: v for k, v in off.items() if k != "table_band"}).apply_frame(
+            depth, labels, normals=normals, plane=plane, intrinsics=Ks)
+        assert (lab == 3).sum() == left
+    # drop-out: a surface facing the camera loses `dropout` of its pixels, depth and label
+    model = SensorModel(erosion=0.0, **{**off, "dropout": 0.3})
+    z, lab = model.apply_frame(depth, labels, normals=normals, intrinsics=Ks, random_state=1)
+    lost = (lab[20:40, 20:50] == 0) & (z[20:40, 20:50] == 0)
+    assert abs(lost.mean() - 0.3) < 0.06
+    assert (lab[:20] == 2).all() and (z[:20] == 1.0).all()  # the table is left alone
+
+
+def test_drop_probability_curve():
+    m = SensorModel(incidence_angle=70.0, incidence_width=5.0, dropout=0.1)
+    p = m.drop_probability([0.0, 70.0, 89.9])
+    assert p[0] == pytest.approx(0.1, abs=1e-5)
+    assert p[1] == pytest.approx(0.1 + 0.9 * 0.5)
+    assert p[2] > 0.95
+    assert SensorModel(incidence_angle=None, dropout=0.2).drop_probability(80.0) == 0.2
+
+
+def test_deterministic_for_a_seed():
+    depth, labels, normals, plane, Ks = flat_frame()
+    m = SensorModel(dropout=0.2, erosion=1.5, incidence_angle=40.0)
+    a = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=5)
+    b = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=5)
+    c = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=6)
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert not np.array_equal(a[1], c[1])
+    # a single view: the same as a frame with one instance
+    d1, m1 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks,
+               random_state=5)
+    d2, m2 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks,
+               random_state=5)
+    assert np.array_equal(d1, d2) and np.array_equal(m1, m2)
+    assert m1.sum() < 600 and (d1[~m1] == 0).all()
+
+
+def test_depth_noise_grows_with_z_squared():
+    off = dict(table_band=0.0, incidence_angle=None, dropout=0.0, erosion=0.0,
+               disparity_step=0.0, depth_unit=0.0, sigma_coef=2e-3)
+    sd = []
+    for z0 in (0.5, 1.0, 2.0):
+        depth = np.full((100, 100), z0)
+        z, _ = SensorModel(**off)(depth, random_state=0)
+        sd.append(np.std(z - z0))
+    assert sd == pytest.approx([2e-3 * 0.25, 2e-3, 8e-3], rel=0.05)
+
+
+def test_bad_input():
+    depth, labels, normals, plane, Ks = flat_frame()
+    with pytest.raises(InvalidParameterError):
+        SensorModel(erosion=-1).apply_frame(depth, labels, intrinsics=Ks)
+    with pytest.raises(InvalidParameterError):
+        SensorModel(dropout=1.5).values()
+    with pytest.raises(ValueError, match="labels have shape"):
+        SensorModel().apply_frame(depth, labels[:10], intrinsics=Ks)
+    with pytest.raises(ValueError, match="normals must have shape"):
+        SensorModel().apply_frame(depth, labels, normals=normals[:, :, :2], intrinsics=Ks)
+    with pytest.raises(ValueError, match="intrinsics describe"):
+        SensorModel().apply_frame(depth, labels, intrinsics=K)
+    with pytest.raises(TypeError, match="integer instance ids"):
+        SensorModel().apply_frame(depth, labels.astype(float) + 0.5, intrinsics=Ks)
+    with pytest.raises(TypeError, match="annotated frames"):
+        SensorModel().fit([np.zeros((4, 4))], {"box": None})
+    with pytest.raises(TypeError, match="dict"):
+        SensorModel().fit([], ["box"])
+    with pytest.raises(ValueError, match="no registered instance"):
+        SensorModel().fit([], {})
+    with pytest.raises(TypeError, match="random_state"):
+        SensorModel().apply_frame(depth, labels, intrinsics=Ks, random_state="seed")
+
+
+def test_match_mesh_recovers_a_synthetic_pose():
+    mesh_dict = meshes()
+    box = {"box": mesh_dict["box"]}
+    scene, = make_cluttered_scenes(box, 1, n_objects=1, random_state=4, intrinsics=K)
+    m = match_mesh(scene.depth, scene.labels, 3, box["box"], K, n_yaw=8,
+                   name="box")
+    assert m.cost < 0.002 and m.support < 0.003 and not m.tilted
+    # the rendered depth is the scene's depth (whole millimetres) where both see the box
+    v0, v1, u0, u1 = m.window
+    zs = scene.depth[v0:v1, u0:u1] / 1000.0
+    both = m.render & m.real
+    assert both.sum() > 0.95 * m.real.sum()
+    assert np.median(np.abs(zs[both] - m.depth[both])) < 0.001
+    # the composite frame holds the render where the real instance was
+    stats = m.compare()
+    assert stats["real"]["n_points"] == pytest.approx(stats["render"]["n_points"], rel=0.03)
+    for key in ("extent_long", "extent_short", "extent_up", "depth_range"):
+        assert stats["real"][key] == pytest.approx(stats["render"][key], abs=0.004)
+    dims = sorted([stats["real"]["extent_long"], stats["real"]["extent_short"],
+                   stats["real"]["extent_up"]])
+    assert dims[-1] == pytest.approx(0.14, abs=0.006)
+    # a DepthNoise model goes through too, deterministically
+    a = m.compare(DepthNoise(), random_state=0)
+    assert a == m.compare(DepthNoise(), random_state=0)
+    with pytest.raises(ValueError, match="not in the labels"):
+        match_mesh(scene.depth, scene.labels, 9, box["box"], K)
+    clouds = extract_objects(*m.frame(SensorModel(), random_state=0), K)
+    assert [c.instance_id for c in clouds] == [3]
