@@ -20,12 +20,12 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .._camera import Intrinsics, backproject
+from .._labels import TABLE_LABEL
 from ._extract import check_frame, extract_objects
 from ._table import TablePlane, fit_table_plane
 
 __all__ = ["MeshMatch", "match_mesh", "table_frame"]
 
-TABLE_LABEL = 2
 #: A real pixel of another object hides the render when it is this much closer (metres).
 OCCLUSION_MARGIN = 0.01
 #: The sensor seeing this far (metres) behind a rendered surface shows the render is wrong there.
@@ -183,6 +183,8 @@ class MeshMatch:
         Whether the object was found leaning (not resting flat on a face of
         its hull): a six-degree-of-freedom ICP explained the points clearly
         better than the stable poses.
+    rest : ndarray of shape (3, 3)
+        The resting pose: the rotation that puts the mesh on the face it rests on.
     axes : ndarray of shape (3, 3)
         Rows: the object's long and short horizontal axes and the table normal,
         in the camera frame.
@@ -214,6 +216,7 @@ class MeshMatch:
     support: float
     cost: float
     tilted: bool
+    rest: np.ndarray = field(repr=False)
     axes: np.ndarray = field(repr=False)
     plane: TablePlane = field(repr=False)
     intrinsics: Intrinsics = field(repr=False)
@@ -333,12 +336,12 @@ class MeshMatch:
     def compare(self, model: Any = None, random_state: Any = None) -> dict:
         """Point count, extents, depth range and lowest height of the real and rendered clouds.
 
-        Both clouds come from :meth:`clouds`. Extents are measured along
-        ``axes`` (``extent_long``, ``extent_short`` in the table plane,
-        ``extent_up`` along its normal); ``lowest`` is the height above the
-        support below which 1 % of the points lie (the lowest points, robust
-        to a stray pixel); ``depth_range`` is the spread of the camera
-        z coordinate. All in metres.
+        Both clouds come from :meth:`clouds`. Extents are the ranges between
+        the 1st and 99th percentiles of the points along ``axes``
+        (``extent_long``, ``extent_short`` in the table plane, ``extent_up``
+        along its normal: robust to a few stray pixels); ``depth_range`` the
+        same range of the camera z coordinate; ``lowest`` the height above the
+        support below which 1 % of the points lie. All in metres.
 
         Returns
         -------
@@ -353,14 +356,15 @@ class MeshMatch:
                 out[key] = None
                 continue
             p = cloud.points
-            proj = p @ self.axes.T
-            ext = proj.max(axis=0) - proj.min(axis=0)
+            lo, hi = np.percentile(p @ self.axes.T, [1, 99], axis=0)
+            ext = hi - lo
+            zlo, zhi = np.percentile(p[:, 2], [1, 99])
             out[key] = {
                 "n_points": int(len(p)),
                 "extent_long": float(ext[0]),
                 "extent_short": float(ext[1]),
                 "extent_up": float(ext[2]),
-                "depth_range": float(np.ptp(p[:, 2])),
+                "depth_range": float(zhi - zlo),
                 "lowest": float(np.percentile(self.support_plane.distance(p), 1)),
             }
         return out
@@ -452,6 +456,7 @@ def match_mesh(
     n_refine: int = 4,
     max_points: int = 600,
     tilt_gain: float = 0.8,
+    init: MeshMatch | None = None,
     random_state: int = 0,
 ) -> MeshMatch:
     """Register a mesh to an annotated instance of a real frame and render it by the same camera.
@@ -496,6 +501,11 @@ def match_mesh(
         Each refined candidate is also refined with all six degrees of freedom
         (a leaning object); that pose is kept only when its cost is below
         ``tilt_gain`` times the best resting pose's.
+    init : MeshMatch, default=None
+        A match of the same mesh and instance (e.g. made with other
+        intrinsics): the search starts from its pose and resting face and only
+        refines (no coarse search), with six degrees of freedom when it was
+        tilted.
     random_state : int, default=0
         Seed of the subsampling and of the mesh's surface sample.
 
@@ -542,19 +552,30 @@ def match_mesh(
     q_all = (cloud.points - T_ct[:3, 3]) @ T_ct[:3, :3]
     rng = np.random.default_rng(random_state)
     q = q_all[rng.choice(len(q_all), min(max_points, len(q_all)), replace=False)]
-    poses = resting_poses(mesh, name=label)[:max_poses]
-    postures = [_Posed(vertices, triangles, r, 4000, random_state) for r, _ in poses]
-    coarse = _candidates(postures, q, n_yaw, (0.03, 0.006), 12)
+    if init is not None:
+        if not isinstance(init, MeshMatch):
+            raise TypeError(f"init must be a MeshMatch, got {type(init).__name__}")
+        postures = [_Posed(vertices, triangles, init.rest, 4000, random_state)]
+        T_t = np.linalg.inv(T_ct) @ init.pose
+        rot = T_t[:3, :3] @ init.rest.T
+        coarse = [(0.0, 0, rot, T_t[:3, 3] - rot @ postures[0].shift)]
+        tilts = (bool(init.tilted),)
+        n_refine = 1
+    else:
+        poses = resting_poses(mesh, name=label)[:max_poses]
+        postures = [_Posed(vertices, triangles, r, 4000, random_state) for r, _ in poses]
+        coarse = _candidates(postures, q, n_yaw, (0.03, 0.006), 12)
+        tilts = (False, True)
     best = None
     for _, k, rot, t in coarse[:n_refine]:
-        for tilt in (False, True):
+        for tilt in tilts:
             rot_k, t_k, _ = _icp(postures[k], q_all, rot, t, 20, (0.01, 0.004), tilt=tilt)
             T = T_ct @ postures[k].mesh_to_table(rot_k, t_k)
             v_cam = vertices @ T[:3, :3].T + T[:3, 3]
             d, n, win = _render(v_cam, triangles, K)
             cost = _visible_cost(d, win, K, cloud.points, z, 0.004)
             # a tilted pose (not resting flat) must explain the points clearly better
-            if tilt and best is not None and cost > tilt_gain * best[0]:
+            if tilt and init is None and best is not None and cost > tilt_gain * best[0]:
                 continue
             if best is None or cost < best[0]:
                 best = (cost, k, rot_k, t_k, T, d, n, win, tilt)
@@ -579,7 +600,7 @@ def _assemble(iid, name, T, support, cost, tilted, posed, rot, T_ct, plane, K, z
     axes = np.stack([R @ a, R @ np.cross([0.0, 0.0, 1.0], a), R[:, 2]])
     return MeshMatch(
         instance_id=iid, name=name, pose=T, support=support, cost=cost, tilted=bool(tilted),
-        axes=axes, plane=plane,
+        rest=posed.rest, axes=axes, plane=plane,
         intrinsics=K, window=win, real=(lw == iid) & (zw > 0), render=seen & ~hidden,
         hidden=hidden, depth=np.where(seen & ~hidden, d, 0.0), normals=n, frame_depth=z,
         frame_labels=lab, ignore=ignore,

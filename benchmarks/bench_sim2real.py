@@ -1,0 +1,334 @@
+"""The sim-to-real gap: real OCID object clouds against renders of their meshes by the same camera.
+
+For every annotated instance of the development frames (../shared/data/ocid: cuboid seqC and mixed
+seqA) whose object has a bundled mesh: the real cloud (``skslice.scene.extract_objects``) against
+the render of the mesh registered to it (``skslice.scene.match_mesh``: the mesh in one of its
+stable resting poses on the plane of ``fit_table_plane`` or on an object below, yaw and position
+searched coarse-to-fine by a four-degree-of-freedom point-to-plane ICP, a six-degree one for
+leaning objects), rendered by the same camera into the real frame (closer real objects hide it)
+and extracted by the same ``extract_objects``. Writes
+
+- ``benchmarks/results/sim2real.md``: per instance and overall, the ratios real / render of point
+  count, extents along the object's box axes, depth range, and the lowest height above the
+  support, for the plain render, the render through ``DepthNoise(grazing_angle=70,
+  edge_dropout=0.5)`` (the ``--noise`` of earlier measurements) and through ``SensorModel()`` (the
+  bundled default, itself the fit of ``SensorModel.fit`` on these frames: printed alongside); the
+  share of the rendered surface missing in the real cloud by incidence angle and by height above
+  the support; the focal length that fits the frames best (registration cost against focal
+  length, a cluster bootstrap over objects for its uncertainty);
+- ``benchmarks/results/sim2real.png``: real, rendered and modelled pixels of a few instances.
+
+    PYTHONPATH=. flock /tmp/skslice-heavy.lock python benchmarks/bench_sim2real.py [--quick]
+
+``--quick``: the first frame of each sequence and three focal lengths (a smoke run).
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT / "tests"))
+from _shared import OCID  # noqa: E402
+
+RESULTS = ROOT / "benchmarks" / "results"
+KEYS = ("n_points", "extent_long", "extent_short", "extent_up", "depth_range")
+FOCALS = np.arange(530.0, 610.1, 10.0)
+ANGLE_BINS = np.arange(0.0, 90.1, 10.0)
+HEIGHT_BINS = np.array([0.0, 0.005, 0.010, 0.015, 0.020, 0.030, 0.050, 0.080, 0.3])
+
+
+def registered(frames, meshes, K, quick=False):
+    """One MeshMatch per annotated instance with a mesh, with its frame's sequence name."""
+    from skslice.scene import fit_table_plane, match_mesh
+
+    out = []
+    seen = set()
+    for frame in frames:
+        seq = frame.sequence.name
+        if quick and seq in seen:
+            continue
+        seen.add(seq)
+        wanted = {i: n for i, n in frame.objects.items() if n in meshes}
+        if not wanted:
+            continue
+        plane = fit_table_plane(frame.depth, frame.labels, K)
+        for iid, name in sorted(wanted.items()):
+            t = time.perf_counter()
+            m = match_mesh(frame.depth, frame.labels, iid, meshes[name], K, plane=plane,
+                           name=name, ignore=frame.ignore)
+            out.append({"seq": seq, "frame": frame, "match": m,
+                        "seconds": time.perf_counter() - t})
+            print(f"  {seq} {frame.stem[-8:]} {iid:2d} {name:24s} cost {m.cost * 1e3:5.2f} mm "
+                  f"support {m.support * 1e3:5.1f} mm{' tilted' if m.tilted else ''} "
+                  f"({out[-1]['seconds']:.1f} s)", flush=True)
+    return out
+
+
+def ratios(stats):
+    r, q = stats["real"], stats["render"]
+    if r is None or q is None:
+        return None
+    row = {k: r[k] / q[k] for k in KEYS}
+    row["lowest_real"], row["lowest_render"] = r["lowest"], q["lowest"]
+    return row
+
+
+def geo(values):
+    v = np.asarray([x for x in values if x is not None and np.isfinite(x) and x > 0])
+    return float(np.exp(np.mean(np.log(v)))) if len(v) else float("nan")
+
+
+def missing_tables(rows):
+    """Missing share of the rendered surface by incidence angle and by height above the support."""
+    angle, height, miss, seq = [], [], [], []
+    for r in rows:
+        m = r["match"]
+        sel = m.render
+        angle.append(np.degrees(np.arccos(np.clip(m.cos_incidence[sel], 0, 1))))
+        height.append(m.height[sel])
+        miss.append(~m.real[sel])
+        seq.append(np.full(sel.sum(), r["seq"]))
+    angle, height, miss, seq = map(np.concatenate, (angle, height, miss, seq))
+    out = {}
+    for name, values, bins in (("angle", angle, ANGLE_BINS), ("height", height, HEIGHT_BINS)):
+        table = []
+        for lo, hi in zip(bins[:-1], bins[1:]):
+            cell = []
+            for s in ("seqC", "seqA", None):
+                sel = (values >= lo) & (values < hi) & ((seq == s) if s else True)
+                cell.append((int(sel.sum()), float(miss[sel].mean()) if sel.any() else np.nan))
+            table.append((lo, hi, cell))
+        out[name] = table
+    return out
+
+
+def focal_scan(rows, meshes, focals):
+    """Registration cost of every instance at every focal length (starting from its match)."""
+    from skslice import Intrinsics
+    from skslice.scene import fit_table_plane, match_mesh
+
+    cost = np.full((len(rows), len(focals)), np.nan)
+    planes = {}
+    for j, f in enumerate(focals):
+        K = Intrinsics(fx=f, fy=f)
+        for i, r in enumerate(rows):
+            frame, m = r["frame"], r["match"]
+            key = (id(frame), j)
+            if key not in planes:
+                planes[key] = fit_table_plane(frame.depth, frame.labels, K)
+            mf = match_mesh(frame.depth, frame.labels, m.instance_id, meshes[m.name], K,
+                            plane=planes[key], init=m, ignore=frame.ignore)
+            cost[i, j] = mf.cost
+        print(f"  f = {f:.0f} px: mean cost {np.nanmean(cost[:, j]) * 1e3:.3f} mm", flush=True)
+    return cost
+
+
+def parabola_min(x, y):
+    """The minimum of a parabola through the lowest point of (x, y) and its two neighbours."""
+    k = int(np.nanargmin(y))
+    k = min(max(k, 1), len(x) - 2)
+    a, b, _ = np.polyfit(x[k - 1 : k + 2], y[k - 1 : k + 2], 2)
+    if a <= 0:
+        return float(x[int(np.nanargmin(y))])
+    return float(np.clip(-b / (2 * a), x[0], x[-1]))
+
+
+def focal_estimate(cost, focals, objects, rng):
+    total = parabola_min(focals, np.nansum(cost, axis=0))
+    per = np.array([parabola_min(focals, c) for c in cost])
+    names = sorted(set(objects))
+    groups = [np.flatnonzero(np.asarray(objects) == n) for n in names]
+    boot = []
+    for _ in range(1000):
+        pick = np.concatenate([groups[i] for i in rng.integers(0, len(groups), len(groups))])
+        boot.append(parabola_min(focals, np.nansum(cost[pick], axis=0)))
+    return total, float(np.std(boot)), per, np.percentile(boot, [2.5, 97.5])
+
+
+def figure(rows, model, path, picks):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    chosen = [r for name in picks for r in rows if r["match"].name == name][: len(picks)]
+    chosen = list({r["match"].name: r for r in chosen}.values())
+    fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 2.6 * len(chosen)))
+    axes = np.atleast_2d(axes)
+    for row_axes, r in zip(axes, chosen):
+        m = r["match"]
+        d_model, lab_model = m.frame(model, random_state=0)
+        v0, v1, u0, u1 = m.window
+        modelled = (lab_model[v0:v1, u0:u1] == m.instance_id) & (d_model[v0:v1, u0:u1] > 0)
+        real_z = np.where(m.real, m.frame_depth[v0:v1, u0:u1], np.nan)
+        render_z = np.where(m.render, m.depth, np.nan)
+        model_z = np.where(modelled, d_model[v0:v1, u0:u1], np.nan)
+        lo = np.nanmin([np.nanmin(real_z), np.nanmin(render_z)])
+        hi = np.nanmax([np.nanmax(real_z), np.nanmax(render_z)])
+        for ax, img, title in zip(row_axes[:3], (real_z, render_z, model_z),
+                                  ("real (labelled, with depth)", "render",
+                                   "render + SensorModel")):
+            ax.imshow(img, cmap="viridis", vmin=lo, vmax=hi, interpolation="nearest")
+            ax.set_title(title, fontsize=8)
+        over = np.zeros(m.render.shape + (3,))
+        over[m.render & m.real] = (0.75, 0.75, 0.75)
+        over[m.render & ~m.real] = (0.85, 0.1, 0.1)
+        over[~m.render & m.real] = (0.1, 0.3, 0.9)
+        row_axes[3].imshow(over, interpolation="nearest")
+        row_axes[3].set_title("red: rendered, not real; blue: real only", fontsize=8)
+        row_axes[0].set_ylabel(f"{m.name}\n({r['seq']})", fontsize=8)
+        for ax in row_axes:
+            ax.set_xticks([])
+            ax.set_yticks([])
+    fig.tight_layout()
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def fmt(x, nd=3):
+    return "–" if x is None or not np.isfinite(x) else f"{x:.{nd}f}"
+
+
+def summary_rows(per, variants, seqs):
+    lines = ["| variant | sequence | instances | " + " | ".join(KEYS)
+             + " | lowest real / render (mm, median) |",
+             "| --- | --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- |"]
+    for v in variants:
+        for s in seqs:
+            rr = [p[v] for p in per if (s == "all" or p["seq"] == s) and p[v] is not None]
+            low_r = np.median([x["lowest_real"] for x in rr]) * 1e3
+            low_q = np.median([x["lowest_render"] for x in rr]) * 1e3
+            lines.append(f"| {v} | {s} | {len(rr)} | "
+                         + " | ".join(fmt(geo([x[k] for x in rr])) for k in KEYS)
+                         + f" | {low_r:.1f} / {low_q:.1f} |")
+    return lines
+
+
+def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_frames):
+    from skslice._sensor import FITTED
+
+    total, sd, per_inst, ci = focal["estimate"]
+    L = ["# Sim-to-real: real OCID clouds against renders of their meshes", "",
+         "Written by `benchmarks/bench_sim2real.py` (numbers of one run; "
+         f"{len(rows)} instances of {n_frames} frames, two sequences: cuboid seqC, mixed seqA; "
+         f"bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; {elapsed:.0f} s).", "",
+         "Registration: `skslice.scene.match_mesh` — the mesh in one of its 6 likeliest stable "
+         "resting poses (convex hull faces) on the table plane of `fit_table_plane` or on a "
+         "support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over "
+         "yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all "
+         "points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), "
+         "rendered into the real frame (closer real objects hide the render) and scored by the "
+         "mean distance of the real points to the rendered visible surface plus 1 cm × the share "
+         "of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds "
+         "go through the same `extract_objects`.", "",
+         "Ratios are real / render, geometric means over instances; `extent_*`: range between "
+         "the 1st and 99th percentiles along the registered object's long and short horizontal "
+         "box axes and the table normal; `depth_range`: the same along the optical axis; "
+         "`lowest`: height above the support under which 1 % of the points lie.", "",
+         "## Overall", ""]
+    variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()"]
+    L += summary_rows(per, variants, ["seqC", "seqA", "all"])
+    L += ["", "Within 5 % of 1 after the model: "
+          + ", ".join(f"{k} {'yes' if abs(geo([p['SensorModel()'][k] for p in per if p['SensorModel()']]) - 1) <= 0.05 else 'no'}"  # noqa: E501
+                      for k in KEYS) + ".", ""]
+    L += ["## Per instance (plain render → SensorModel())", "",
+          "| seq | frame | id | object | cost (mm) | support (mm) | tilted | "
+          + " | ".join(KEYS) + " | lowest real / render / model (mm) |",
+          "| --- | --- | --- | --- | --- | --- | --- | " + " | ".join("---" for _ in KEYS)
+          + " | --- |"]
+    for r, p in zip(rows, per):
+        m = r["match"]
+        a, b = p["render"], p["SensorModel()"]
+        cells = [f"{fmt(a[k], 2)} → {fmt(b[k], 2)}" if a and b else "–" for k in KEYS]
+        low = (f"{a['lowest_real'] * 1e3:.1f} / {a['lowest_render'] * 1e3:.1f} / "
+               f"{b['lowest_render'] * 1e3:.1f}" if a and b else "–")
+        L.append(f"| {r['seq']} | {r['frame'].stem[-8:]} | {m.instance_id} | {m.name} | "
+                 f"{m.cost * 1e3:.2f} | {m.support * 1e3:.1f} | {'yes' if m.tilted else ''} | "
+                 + " | ".join(cells) + f" | {low} |")
+    L += ["", "## Missing rendered surface", "",
+          "Share of the rendered pixels (not hidden by a closer real object) that are not "
+          "labelled as the instance with a depth reading in the real frame.", ""]
+    for name, unit, scale in (("angle", "incidence angle (°)", 1), ("height", "height above "
+                                                                     "the support (mm)", 1e3)):
+        L += [f"| {unit} | seqC pixels | seqC missing | seqA pixels | seqA missing | all pixels "
+              "| all missing |", "| --- | --- | --- | --- | --- | --- | --- |"]
+        for lo, hi, cell in missing[name]:
+            L.append(f"| {lo * scale:g}–{hi * scale:g} | "
+                     + " | ".join(f"{n} | {fmt(x, 3)}" for n, x in cell) + " |")
+        L.append("")
+    L += ["## Focal length", "",
+          f"Registration cost (mean over the {len(rows)} instances) against the focal length "
+          "(fx = fy; principal point at the image centre), each instance re-extracted, its table "
+          "plane refitted and its registration refined from the 570.3 px pose:", "",
+          "| f (px) | " + " | ".join(f"{f:.0f}" for f in focal["focals"]) + " |",
+          "| --- | " + " | ".join("---" for _ in focal["focals"]) + " |",
+          "| mean cost (mm) | " + " | ".join(f"{c * 1e3:.3f}" for c in
+                                            np.nanmean(focal["cost"], axis=0)) + " |", "",
+          f"**Estimate: f = {total:.1f} px ± {sd:.1f} px** (minimum of the summed cost, parabola "
+          f"through the grid; ± the standard deviation of a bootstrap over the "
+          f"{len(set(p['object'] for p in per))} objects, instances of one object resampled "
+          f"together; 95 % interval {ci[0]:.1f}–{ci[1]:.1f} px). Per-instance minima: median "
+          f"{np.median(per_inst):.1f} px, interquartile range "
+          f"{np.percentile(per_inst, 25):.1f}–{np.percentile(per_inst, 75):.1f} px.", "",
+          "## The sensor model fitted on these frames", "",
+          f"`SensorModel().fit` on the same frames ({fitted.n_instances_} registrations with a "
+          "cost <= 5 mm) against the bundled defaults:", "",
+          "| parameter | fitted | bundled default |", "| --- | --- | --- |"]
+    for k in FITTED:
+        L.append(f"| {k} | {fitted.params_[k]:.4g} | {getattr(model, k):.4g} |")
+    L.append("")
+    path.write_text("\n".join(L) + "\n")
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--quick", action="store_true")
+    args = ap.parse_args(argv)
+    from skslice import DepthNoise, Intrinsics, SensorModel
+    from skslice.datasets import load_meshes, read_ocid
+
+    t0 = time.perf_counter()
+    K = Intrinsics.ocid()
+    meshes = load_meshes()
+    frames = [f for f in read_ocid(OCID) if f.objects]
+    print(f"registering ({len(frames)} annotated frames)", flush=True)
+    rows = registered(frames, meshes, K, quick=args.quick)
+    fitted = SensorModel().fit_matches([r["match"] for r in rows])
+    print("fitted:", {k: round(v, 5) for k, v in fitted.params_.items()}, flush=True)
+    model = SensorModel()
+    variants = {"render": None, "DepthNoise(70°, 0.5)": DepthNoise(grazing_angle=70,
+                                                                    edge_dropout=0.5),
+                "SensorModel()": model}
+    per = []
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        for i, r in enumerate(rows):
+            p = {"seq": r["seq"], "object": r["match"].name}
+            for name, mod in variants.items():
+                p[name] = ratios(r["match"].compare(mod, random_state=i))
+            per.append(p)
+    missing = missing_tables(rows)
+    focals = FOCALS[::4] if args.quick else FOCALS
+    print("focal length scan", flush=True)
+    cost = focal_scan(rows, meshes, focals)
+    est = focal_estimate(cost, focals, [p["object"] for p in per], np.random.default_rng(0))
+    print(f"focal length {est[0]:.1f} +- {est[1]:.1f} px", flush=True)
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    suffix = "_quick" if args.quick else ""
+    figure(rows, model, RESULTS / f"sim2real{suffix}.png",
+           ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"])
+    write_report(RESULTS / f"sim2real{suffix}.md", rows, per, missing,
+                 {"focals": focals, "cost": cost, "estimate": est}, fitted, model,
+                 time.perf_counter() - t0, len({id(r["frame"]) for r in rows}))
+    print((RESULTS / f"sim2real{suffix}.md").read_text())
+
+
+if __name__ == "__main__":
+    main()
