@@ -27,6 +27,7 @@ from ._cloud import ObjectCloud
 from ._mesh import MeshScene, mesh_name
 from ._noise import DepthNoise
 from ._random import as_generator
+from ._sensor import SensorModel
 
 __all__ = ["camera_pose", "render_view", "render_views", "view_cloud", "viewpoint_grid"]
 
@@ -180,12 +181,16 @@ def render_views(
     ms: MeshScene,
     views: list,
     K: Intrinsics,
-    noise: DepthNoise | None = None,
+    noise: DepthNoise | SensorModel | None = None,
     rngs: list | None = None,
     nthreads: int = 0,
     return_depth: bool = False,
 ) -> list:
     """Render many views of one mesh with one ``cast_rays`` call.
+
+    A :class:`SensorModel` as ``noise`` gets each pixel's incidence and its
+    height above the mesh's base plane (the lowest z of the mesh frame: the
+    table the object stands on).
 
     Returns, per view, ``(points, boundary, window, depth_window, hit_window)``.
     """
@@ -193,7 +198,7 @@ def render_views(
 
     xs = (np.arange(K.width) - K.cx) / K.fx
     ys = (np.arange(K.height) - K.cy) / K.fy
-    prepared, rays = [], []
+    prepared, rays, pos_z = [], [], []
     for view in views:
         pos, R, (v0, v1, u0, u1) = _prepare_view(ms, view, K)
         d = (
@@ -206,7 +211,9 @@ def render_views(
         r[:, 3:] = d
         rays.append(r)
         prepared.append((R, (v0, v1, u0, u1), len(d)))
-    need_normals = noise is not None and noise.grazing_angle is not None
+        pos_z.append(float(pos[2]))
+    sensor = isinstance(noise, SensorModel)
+    need_normals = noise is not None and (sensor or noise.grazing_angle is not None)
     out = ms.scene.cast_rays(o3d.core.Tensor(np.concatenate(rays)), nthreads=nthreads)
     t_hit = out["t_hit"].numpy()
     normals = out["primitive_normals"].numpy() if need_normals else None
@@ -225,7 +232,12 @@ def render_views(
                 dw = rays[i][:, 3:].astype(np.float64)
                 cos = np.abs((nw * dw).sum(1)) / np.linalg.norm(dw, axis=1)
                 cos = cos.reshape(hit.shape)
-            depth, hit = noise._apply(depth, hit, cos, rngs[i])
+            if sensor:
+                dw = rays[i][:, 3:].astype(np.float64).reshape(hit.shape + (3,))
+                height = pos_z[i] + depth * dw[..., 2] - ms.lo[2]
+                depth, hit = noise.apply_view(depth, hit, cos, height, rngs[i])
+            else:
+                depth, hit = noise._apply(depth, hit, cos, rngs[i])
             if not hit.any():
                 raise ValueError(
                     f"{_where(ms.name, *view)}: the depth noise dropped every pixel"
@@ -255,7 +267,7 @@ def render_view(
     distance: float = 1.0,
     *,
     intrinsics: Intrinsics | None = None,
-    noise: DepthNoise | None = None,
+    noise: DepthNoise | SensorModel | None = None,
     random_state: Any = None,
     return_depth: bool = False,
     name: str | None = None,
@@ -274,8 +286,10 @@ def render_view(
         Distance (metres) from the camera to the centre of the mesh's bounding box.
     intrinsics : Intrinsics, default=None
         The camera; None: OCID's (640x480, fx = fy = 570.3).
-    noise : DepthNoise, default=None
-        Sensor noise applied to the depth image; None: exact depth.
+    noise : DepthNoise or SensorModel, default=None
+        Sensor noise applied to the depth image; None: exact depth. A
+        :class:`SensorModel` takes the plane of the mesh's lowest z as the
+        table for its table band.
     random_state : int, numpy Generator or None
         Seed of the noise.
     return_depth : bool, default=False
@@ -314,8 +328,9 @@ def render_view(
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
-    if noise is not None and not isinstance(noise, DepthNoise):
-        raise TypeError(f"noise must be a DepthNoise or None, got {type(noise).__name__}")
+    if noise is not None and not isinstance(noise, (DepthNoise, SensorModel)):
+        raise TypeError(
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}")
     view = _check_viewpoint(azimuth, elevation, distance, name)
     ms = MeshScene.from_mesh(mesh, name)
     rngs = [as_generator(random_state)] if noise is not None else None

@@ -233,50 +233,99 @@ class SensorModel(BaseEstimator):
             0 where the reading was lost.
         """
         z, lab, K = _check(depth, labels, intrinsics)
-        v = self.values()
         rng = as_generator(random_state)
         ids = (sorted({int(i) for i in np.unique(lab)} - {int(i) for i in ignore})
                if instances is None else [int(i) for i in instances])
-        obj = np.isin(lab, ids) & (z > 0)
         rays = K.pixel_rays()
-        # 1. drop-out by incidence
-        if normals is not None:
-            n = np.asarray(normals, dtype=np.float64)
-            if n.shape != z.shape + (3,):
-                raise ValueError(f"normals must have shape {z.shape + (3,)}, got {n.shape}")
-            norm = np.linalg.norm(n, axis=-1) * np.linalg.norm(rays, axis=-1)
-            cos = np.abs((n * rays).sum(-1)) / np.where(norm > 0, norm, 1.0)
-            theta = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
-            p = self.drop_probability(theta)
+        cos = None if normals is None else _cos_incidence(normals, rays)
+        height = None
+        if plane is not None:
+            height = plane.distance(rays * z[..., None])
+        z_out, lab_out = z.copy(), lab.copy()
+        for i in ids:
+            silhouette = lab == i
+            mask = silhouette & (z > 0)
+            if not mask.any():
+                continue
+            zn, dropped, eroded, band = self._effects(z, mask, cos, height, rng)
+            z_out[mask] = zn[mask]
+            z_out[dropped] = 0.0
+            lab_out[dropped] = 0
+            if eroded.any():  # labelled as the nearest pixel outside the silhouette
+                _, (ir, ic) = ndimage.distance_transform_cdt(silhouette, metric="taxicab",
+                                                             return_indices=True)
+                outside = lab[ir[eroded], ic[eroded]]
+                lab_out[eroded] = np.where(outside == 0, table_label, outside)
+            lab_out[band] = table_label
+        return z_out, lab_out
+
+    def _effects(self, z, mask, cos, height, rng):
+        """The model's effects on one instance's pixels ``mask`` of a clean depth image.
+
+        Returns the noisy depth and the masks of the pixels that lose their
+        reading, that are eroded off the silhouette and that fall in the table
+        band (disjoint, all within ``mask``).
+        """
+        v = self.values()
+        if cos is not None:
+            p = self.drop_probability(np.degrees(np.arccos(np.clip(cos, 0.0, 1.0))))
         else:
             p = np.full(z.shape, float(v["dropout"]))
-        dropped = obj & (rng.random(z.shape) < p)
-        silhouette = {i: lab == i for i in ids}  # before the drop-out: holes are not edges
-        kept = obj & ~dropped
-        # 2. depth noise
+        dropped = mask & (rng.random(z.shape) < p)
+        kept = mask & ~dropped
+        zn = np.where(mask, z, 0.0)
         if kept.any():
             from ._noise import DepthNoise
 
             noise = DepthNoise(sigma_coef=v["sigma_coef"], disparity_step=v["disparity_step"],
                                focal_baseline=v["focal_baseline"], depth_unit=v["depth_unit"])
-            zn, ok = noise(np.where(kept, z, 0.0), kept, random_state=rng)
-            z = np.where(kept, zn, z)
+            zk, ok = noise(np.where(kept, z, 0.0), kept, random_state=rng)
+            zn = np.where(kept, zk, zn)
             dropped |= kept & ~ok
-        z[dropped] = 0.0
-        lab[dropped] = 0
-        # 3. erosion of each silhouette
-        if v["erosion"] > 0:
-            _erode(lab, silhouette, float(v["erosion"]), table_label, rng)
-        # 4. the table band
-        if plane is not None and v["table_band"] > 0:
-            for i in ids:
-                b = max(v["table_band"] + v["table_band_spread"] * rng.standard_normal(), 0.0)
-                band = (lab == i) & (z > 0)
-                h = plane.distance(rays[band] * z[band, None])
-                idx = np.nonzero(band)
-                low = h < b
-                lab[idx[0][low], idx[1][low]] = table_label
-        return z, lab
+        kept = mask & ~dropped
+        eroded = np.zeros_like(mask)
+        if v["erosion"] > 0:  # holes left by the drop-out are not edges of the silhouette
+            eroded = _ring_mask(mask, float(v["erosion"]), rng) & kept
+        kept &= ~eroded
+        band = np.zeros_like(mask)
+        if height is not None and v["table_band"] > 0:
+            b = max(v["table_band"] + v["table_band_spread"] * rng.standard_normal(), 0.0)
+            band = kept & (height < b)
+        return zn, dropped, eroded, band
+
+    def apply_view(self, depth: np.ndarray, mask: np.ndarray, cos_incidence: Any,
+                   height: Any, random_state: Any = None) -> tuple[np.ndarray, np.ndarray]:
+        """The model on one object's rendered pixels, given incidence and height per pixel.
+
+        The primitive behind :meth:`__call__` for renderers that know the
+        geometry of each pixel (e.g. :func:`skslice.render_view`).
+
+        Parameters
+        ----------
+        depth : ndarray of shape (height, width)
+            Clean depth, metres.
+        mask : ndarray of shape (height, width) of bool
+            The object's pixels.
+        cos_incidence : ndarray of shape (height, width) or None
+            Cosine of the angle between viewing ray and surface normal (None:
+            no drop-out by incidence, only ``dropout``).
+        height : ndarray of shape (height, width) or None
+            Height of each pixel's surface above the table (None: no band).
+        random_state : int, numpy Generator or None
+
+        Returns
+        -------
+        depth : ndarray
+            Noisy depth, 0 outside the returned mask.
+        mask : ndarray of bool
+            The pixels that remain the object's.
+        """
+        z = np.asarray(depth, dtype=np.float64)
+        mask = np.asarray(mask, dtype=bool) & (z > 0)
+        zn, dropped, eroded, band = self._effects(z, mask, cos_incidence, height,
+                                                   as_generator(random_state))
+        keep = mask & ~dropped & ~eroded & ~band
+        return np.where(keep, zn, 0.0), keep
 
     def __call__(
         self,
@@ -327,15 +376,12 @@ class SensorModel(BaseEstimator):
             if mask.shape != z.shape:
                 raise ValueError(f"mask has shape {mask.shape}, depth {z.shape}")
             valid &= mask
-        if intrinsics is None:
-            h, w = z.shape
-            intrinsics = Intrinsics(cx=(w - 1) / 2, cy=(h - 1) / 2, width=w, height=h)
-        labels = np.where(valid, 3, 1)
-        out, lab = self.apply_frame(np.where(valid, z, 0.0), labels, normals=normals, plane=plane,
-                                    intrinsics=intrinsics, instances=[3], table_label=1,
-                                    random_state=random_state)
-        keep = lab == 3
-        return np.where(keep, out, 0.0), keep
+        z = np.where(valid, z, 0.0)
+        _, _, K = _check(z, np.zeros(z.shape, dtype=np.int64), intrinsics)
+        rays = K.pixel_rays()
+        cos = None if normals is None else _cos_incidence(normals, rays)
+        height = None if plane is None else plane.distance(rays * z[..., None])
+        return self.apply_view(z, valid, cos, height, random_state)
 
     # -- fitting -------------------------------------------------------------------------------
     @_fit_context(prefer_skip_nested_validation=True)
@@ -460,21 +506,21 @@ def _check(depth: Any, labels: Any, intrinsics: Intrinsics | None):
     return z, lab.astype(np.int64), K
 
 
-def _erode(lab: np.ndarray, silhouettes: dict, erosion: float, table_label: int,
-           rng: np.random.Generator) -> None:
-    """Relabel the outer ``erosion`` pixels of each silhouette as their nearest outside pixel."""
+def _cos_incidence(normals: Any, rays: np.ndarray) -> np.ndarray:
+    n = np.asarray(normals, dtype=np.float64)
+    if n.shape != rays.shape:
+        raise ValueError(f"normals must have shape {rays.shape}, got {n.shape}")
+    norm = np.linalg.norm(n, axis=-1) * np.linalg.norm(rays, axis=-1)
+    return np.abs((n * rays).sum(-1)) / np.where(norm > 0, norm, 1.0)
+
+
+def _ring_mask(mask: np.ndarray, erosion: float, rng: np.random.Generator) -> np.ndarray:
+    """The outer ``erosion`` rings of ``mask`` (the fractional part: the next ring, at random)."""
     whole = int(np.floor(erosion))
     frac = erosion - whole
-    for iid, m in silhouettes.items():
-        if not m.any():
-            continue
-        # 1 on the contour (a 4-neighbour outside), 2 on the next ring, ...
-        ring, (ir, ic) = ndimage.distance_transform_cdt(m, metric="taxicab", return_indices=True)
-        eat = m & (ring <= whole)
-        if frac > 0:
-            nxt = m & (ring == whole + 1)
-            eat |= nxt & (rng.random(m.shape) < frac)
-        eat &= lab == iid
-        if eat.any():
-            outside = lab[ir[eat], ic[eat]]
-            lab[eat] = np.where(outside == 0, table_label, outside)
+    # 1 on the contour (a 4-neighbour outside), 2 on the next ring, ...
+    ring = ndimage.distance_transform_cdt(mask, metric="taxicab")
+    eat = mask & (ring <= whole)
+    if frac > 0:
+        eat |= mask & (ring == whole + 1) & (rng.random(mask.shape) < frac)
+    return eat

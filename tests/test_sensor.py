@@ -219,3 +219,48 @@ def test_match_mesh_recovers_a_synthetic_pose():
         match_mesh(scene.depth, scene.labels, 9, box["box"], K)
     clouds = extract_objects(*m.frame(SensorModel(), random_state=0), K)
     assert [c.instance_id for c in clouds] == [3]
+
+
+def test_render_view_through_the_model():
+    import open3d as o3d
+
+    from skslice import render_view
+
+    box = o3d.geometry.TriangleMesh.create_box(0.1, 0.08, 0.12)
+    model = SensorModel(table_band=0.02, table_band_spread=0.0, erosion=1.0, dropout=0.0)
+    a = render_view(box, 30, 60, 1.0, noise=model, random_state=3)
+    b = render_view(box, 30, 60, 1.0, noise=model, random_state=3)
+    clean = render_view(box, 30, 60, 1.0)
+    assert np.array_equal(a.points, b.points)
+    assert 0.5 * len(clean.points) < len(a.points) < len(clean.points)
+    # the band is above the mesh's base plane (z = 0 in the mesh frame): in the camera frame
+    # that plane is the one through the clean cloud's lowest points, along the view's "down"
+    _, depth, mask = render_view(box, 30, 60, 1.0, return_depth=True)
+    assert mask.sum() == len(clean.points)
+    from skslice._render import camera_pose
+
+    pos, R = camera_pose(np.array([0.05, 0.04, 0.06]), 30, 60, 1.0)
+    up_cam = R @ np.array([0.0, 0.0, 1.0])
+    h_clean = clean.points @ up_cam + pos[2]
+    h_model = a.points @ up_cam + pos[2]
+    assert h_clean.min() < 0.005
+    assert h_model.min() >= 0.02 - 0.004  # depth noise moves the boundary by millimetres
+    with pytest.raises(TypeError, match="SensorModel"):
+        render_view(box, 30, 60, 1.0, noise="noisy")
+
+
+def test_training_views_through_the_model_do_not_depend_on_jobs():
+    import open3d as o3d
+
+    from skslice.datasets import make_training_views
+
+    meshes_ = {"tall": o3d.geometry.TriangleMesh.create_box(0.1, 0.15, 0.25),
+               "flat": o3d.geometry.TriangleMesh.create_box(0.2, 0.12, 0.04)}
+    kw = dict(azimuth_step=60, elevation_step=40, noise=SensorModel(), progress=False,
+              mirror=False)
+    a, ya = make_training_views(meshes_, random_state=3, **kw)
+    b, yb = make_training_views(meshes_, random_state=3, n_jobs=2, **kw)
+    clean, _ = make_training_views(meshes_, **{**kw, "noise": None})
+    assert list(ya) == list(yb)
+    assert all(np.array_equal(p.points, q.points) for p, q in zip(a, b))
+    assert all(p.n_points < q.n_points for p, q in zip(a, clean))

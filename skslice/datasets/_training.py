@@ -14,6 +14,7 @@ from .._noise import DepthNoise
 from .._parallel import parallel_workers
 from .._random import seed_entropy
 from .._render import render_views, view_cloud, viewpoint_grid
+from .._sensor import SensorModel
 from .._view_sets import VIEW_SET_NAMES, view_set_masks
 
 __all__ = ["make_training_views"]
@@ -34,7 +35,7 @@ def _render_chunk(
     view_index: np.ndarray,
     mesh_index: int,
     intrinsics: Intrinsics,
-    noise: DepthNoise | None,
+    noise: DepthNoise | SensorModel | None,
     entropy: int,
     nthreads: int,
     geometric: bool = False,
@@ -106,7 +107,7 @@ def make_training_views(
     distance: float = 1.0,
     view_sets: str | None = "viewpoint",
     mirror: bool = True,
-    noise: DepthNoise | None = None,
+    noise: DepthNoise | SensorModel | None = None,
     random_state: Any = None,
     n_jobs: int | None = None,
     progress: bool = True,
@@ -137,8 +138,10 @@ def make_training_views(
     mirror : bool, default=True
         Emit each view four times with ``mirror`` = 0, 1, 2, 3 (the points are
         shared; :class:`~skslice.ViewNormalizer` applies the mirroring).
-    noise : DepthNoise, default=None
-        Depth-sensor noise; None: exact depth (as the authors).
+    noise : DepthNoise or SensorModel, default=None
+        Depth-sensor noise; None: exact depth (as the authors). A
+        :class:`~skslice.SensorModel` takes the plane of each mesh's lowest z
+        as the table (its table band).
     random_state : int, numpy Generator or None
         Seed of the noise. Each view gets its own stream derived from it, so
         the result does not depend on ``n_jobs``.
@@ -194,8 +197,9 @@ def make_training_views(
         )
     if not isinstance(distance, numbers.Real) or not np.isfinite(distance) or distance <= 0:
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
-    if noise is not None and not isinstance(noise, DepthNoise):
-        raise TypeError(f"noise must be a DepthNoise or None, got {type(noise).__name__}")
+    if noise is not None and not isinstance(noise, (DepthNoise, SensorModel)):
+        raise TypeError(
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}")
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
