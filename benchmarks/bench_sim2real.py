@@ -115,6 +115,7 @@ def focal_scan(rows, meshes, focals):
     from skslice.scene import fit_table_plane, match_mesh
 
     cost = np.full((len(rows), len(focals)), np.nan)
+    dist = np.full((len(rows), len(focals)), np.nan)
     planes = {}
     for j, f in enumerate(focals):
         K = Intrinsics(fx=f, fy=f)
@@ -125,9 +126,9 @@ def focal_scan(rows, meshes, focals):
                 planes[key] = fit_table_plane(frame.depth, frame.labels, K)
             mf = match_mesh(frame.depth, frame.labels, m.instance_id, meshes[m.name], K,
                             plane=planes[key], init=m, ignore=frame.ignore)
-            cost[i, j] = mf.cost
+            cost[i, j], dist[i, j] = mf.cost, mf.distance
         print(f"  f = {f:.0f} px: mean cost {np.nanmean(cost[:, j]) * 1e3:.3f} mm", flush=True)
-    return cost
+    return cost, dist
 
 
 def parabola_min(x, y):
@@ -270,13 +271,17 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
           "| f (px) | " + " | ".join(f"{f:.0f}" for f in focal["focals"]) + " |",
           "| --- | " + " | ".join("---" for _ in focal["focals"]) + " |",
           "| mean cost (mm) | " + " | ".join(f"{c * 1e3:.3f}" for c in
-                                            np.nanmean(focal["cost"], axis=0)) + " |", "",
+                                            np.nanmean(focal["cost"], axis=0)) + " |",
+          "| mean distance term (mm) | " + " | ".join(
+              f"{c * 1e3:.3f}" for c in np.nanmean(focal["distance"], axis=0)) + " |", "",
           f"**Estimate: f = {total:.1f} px ± {sd:.1f} px** (minimum of the summed cost, parabola "
           f"through the grid; ± the standard deviation of a bootstrap over the "
           f"{len(set(p['object'] for p in per))} objects, instances of one object resampled "
           f"together; 95 % interval {ci[0]:.1f}–{ci[1]:.1f} px). Per-instance minima: median "
           f"{np.median(per_inst):.1f} px, interquartile range "
-          f"{np.percentile(per_inst, 25):.1f}–{np.percentile(per_inst, 75):.1f} px.", "",
+          f"{np.percentile(per_inst, 25):.1f}–{np.percentile(per_inst, 75):.1f} px. "
+          f"From the distance term alone (no free-space term): "
+          f"{focal['estimate_distance'][0]:.1f} ± {focal['estimate_distance'][1]:.1f} px.", "",
           "## The sensor model fitted on these frames", "",
           f"`SensorModel().fit` on the same frames ({fitted.n_instances_} registrations with a "
           "cost <= 5 mm) against the bundled defaults:", "",
@@ -317,15 +322,19 @@ def main(argv=None):
     missing = missing_tables(rows)
     focals = FOCALS[::4] if args.quick else FOCALS
     print("focal length scan", flush=True)
-    cost = focal_scan(rows, meshes, focals)
-    est = focal_estimate(cost, focals, [p["object"] for p in per], np.random.default_rng(0))
-    print(f"focal length {est[0]:.1f} +- {est[1]:.1f} px", flush=True)
+    cost, dist = focal_scan(rows, meshes, focals)
+    objects = [p["object"] for p in per]
+    est = focal_estimate(cost, focals, objects, np.random.default_rng(0))
+    est_d = focal_estimate(dist, focals, objects, np.random.default_rng(0))
+    print(f"focal length {est[0]:.1f} +- {est[1]:.1f} px (distance only: {est_d[0]:.1f} +- "
+          f"{est_d[1]:.1f})", flush=True)
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "_quick" if args.quick else ""
     figure(rows, model, RESULTS / f"sim2real{suffix}.png",
            ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"])
     write_report(RESULTS / f"sim2real{suffix}.md", rows, per, missing,
-                 {"focals": focals, "cost": cost, "estimate": est}, fitted, model,
+                 {"focals": focals, "cost": cost, "estimate": est, "distance": dist,
+                  "estimate_distance": est_d}, fitted, model,
                  time.perf_counter() - t0, len({id(r["frame"]) for r in rows}))
     print((RESULTS / f"sim2real{suffix}.md").read_text())
 

@@ -179,6 +179,12 @@ class MeshMatch:
         Trimmed mean distance (metres) from the real points to the rendered
         visible surface, plus 1 cm times the share of rendered pixels where
         the sensor sees more than 2 cm behind the rendered surface.
+    distance : float
+        The first term of ``cost``: the trimmed mean distance (metres) from
+        the real points to the rendered visible surface.
+    free_space : float
+        The share of rendered pixels where the sensor sees more than 2 cm
+        behind the rendered surface.
     tilted : bool
         Whether the object was found leaning (not resting flat on a face of
         its hull): a six-degree-of-freedom ICP explained the points clearly
@@ -215,6 +221,8 @@ class MeshMatch:
     pose: np.ndarray = field(repr=False)
     support: float
     cost: float
+    distance: float
+    free_space: float
     tilted: bool
     rest: np.ndarray = field(repr=False)
     axes: np.ndarray = field(repr=False)
@@ -417,13 +425,14 @@ def _visible_cost(depth, window, K, real_points, real_depth, reach):
     full[v0:v1, u0:u1] = depth
     pts = backproject(full, None, K)
     if len(pts) < 10:
-        return np.inf
+        return np.inf, np.inf, 1.0
     d, _ = cKDTree(pts).query(real_points)
     zr = real_depth[v0:v1, u0:u1]
     seen = depth > 0
     through = seen & (zr > depth + FREE_SPACE)
-    share = through.sum() / seen.sum()
-    return float(np.mean(np.minimum(d, 4 * reach)) + FREE_SPACE_WEIGHT * share)
+    share = float(through.sum() / seen.sum())
+    dist = float(np.mean(np.minimum(d, 4 * reach)))
+    return dist + FREE_SPACE_WEIGHT * share, dist, share
 
 
 def _candidates(postures, q, n_yaw, reach, n_iter):
@@ -573,19 +582,20 @@ def match_mesh(
             T = T_ct @ postures[k].mesh_to_table(rot_k, t_k)
             v_cam = vertices @ T[:3, :3].T + T[:3, 3]
             d, n, win = _render(v_cam, triangles, K)
-            cost = _visible_cost(d, win, K, cloud.points, z, 0.004)
+            cost, dist, free = _visible_cost(d, win, K, cloud.points, z, 0.004)
             # a tilted pose (not resting flat) must explain the points clearly better
             if tilt and init is None and best is not None and cost > tilt_gain * best[0]:
                 continue
             if best is None or cost < best[0]:
-                best = (cost, k, rot_k, t_k, T, d, n, win, tilt)
-    cost, k, rot, t, T, d, n, win, tilted = best
+                best = (cost, k, rot_k, t_k, T, d, n, win, tilt, dist, free)
+    cost, k, rot, t, T, d, n, win, tilted, dist, free = best
     support = float((postures[k].vertices @ rot.T)[:, 2].min() + t[2])
-    return _assemble(iid, label, T, support, cost, tilted, postures[k], rot, T_ct, plane, K, z,
+    return _assemble(iid, label, T, support, (cost, dist, free), tilted, postures[k], rot, T_ct,
+                     plane, K, z,
                      lab, d, n, win, tuple(int(i) for i in ignore))
 
 
-def _assemble(iid, name, T, support, cost, tilted, posed, rot, T_ct, plane, K, z, lab, d, n, win,
+def _assemble(iid, name, T, support, costs, tilted, posed, rot, T_ct, plane, K, z, lab, d, n, win,
               ignore):
     v0, v1, u0, u1 = win
     zw, lw = z[v0:v1, u0:u1], lab[v0:v1, u0:u1]
@@ -599,7 +609,8 @@ def _assemble(iid, name, T, support, cost, tilted, posed, rot, T_ct, plane, K, z
     R = T_ct[:3, :3]
     axes = np.stack([R @ a, R @ np.cross([0.0, 0.0, 1.0], a), R[:, 2]])
     return MeshMatch(
-        instance_id=iid, name=name, pose=T, support=support, cost=cost, tilted=bool(tilted),
+        instance_id=iid, name=name, pose=T, support=support, cost=costs[0], distance=costs[1],
+        free_space=costs[2], tilted=bool(tilted),
         rest=posed.rest, axes=axes, plane=plane,
         intrinsics=K, window=win, real=(lw == iid) & (zw > 0), render=seen & ~hidden,
         hidden=hidden, depth=np.where(seen & ~hidden, d, 0.0), normals=n, frame_depth=z,
