@@ -289,7 +289,65 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
     for k in FITTED:
         L.append(f"| {k} | {fitted.params_[k]:.4g} | {getattr(model, k):.4g} |")
     L.append("")
+    L += parameter_table(fitted)
     path.write_text("\n".join(L) + "\n")
+    return L
+
+
+HOW = {
+    "table_band": "per instance, the height above the support that best separates missing from "
+                  "present interior pixels (fewest misclassified) below 4 cm; the median",
+    "table_band_spread": "the interquartile range of those per-instance heights / 1.349",
+    "incidence_angle": "maximum-likelihood logistic (with a floor) of missing against incidence "
+                       "angle, interior pixels above the band",
+    "incidence_width": "the same fit",
+    "dropout": "the same fit (its floor)",
+    "erosion": "missing share beyond the drop-out curve in the 4 outer rings of the rendered "
+               "silhouette, summed, less the real share of the 4 rings outside it",
+    "sigma_coef": "1.4826 MAD of real − rendered depth on interior pixels (a plane per "
+                  "instance removed), less the quantisation, / mean z²",
+}
+
+
+def parameter_table(fitted):
+    st = fitted.statistics_
+    n_band = len(st["height"]["per_instance"])
+    L = ["## How each parameter was measured", "",
+         "| parameter | fitted value | how measured | instances |", "| --- | --- | --- | --- |"]
+    for k in HOW:
+        n = n_band if k.startswith("table_band") else fitted.n_instances_
+        L.append(f"| {k} | {fitted.params_[k]:.4g} | {HOW[k]} | {n} |")
+    return L + [""]
+
+
+def md_to_rst(lines):
+    """The report's markdown (headings, paragraphs, pipe tables) as reStructuredText."""
+    out, table = [], []
+
+    def flush():
+        if not table:
+            return
+        rows = [[c.strip() for c in r.strip().strip("|").split("|")] for r in table
+                if not set(r.replace("|", "").strip()) <= {"-", " "}]
+        out.extend([".. list-table::", "   :header-rows: 1", ""])
+        for row in rows:
+            out.append("   * - " + (row[0] or " "))
+            out.extend(f"     - {c or ' '}" for c in row[1:])
+        out.append("")
+        table.clear()
+
+    for line in lines[1:]:
+        if line.startswith("|"):
+            table.append(line)
+            continue
+        flush()
+        if line.startswith("## "):
+            title = line[3:]
+            out += [title, "~" * len(title)]
+        else:
+            out.append(line.replace("`", "``").replace("````", "``"))
+    flush()
+    return out
 
 
 def main(argv=None):
@@ -332,10 +390,18 @@ def main(argv=None):
     suffix = "_quick" if args.quick else ""
     figure(rows, model, RESULTS / f"sim2real{suffix}.png",
            ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"])
-    write_report(RESULTS / f"sim2real{suffix}.md", rows, per, missing,
+    lines = write_report(RESULTS / f"sim2real{suffix}.md", rows, per, missing,
                  {"focals": focals, "cost": cost, "estimate": est, "distance": dist,
                   "estimate_distance": est_d}, fitted, model,
                  time.perf_counter() - t0, len({id(r["frame"]) for r in rows}))
+    if not args.quick:
+        fig = ["Real, rendered and modelled pixels of a few instances (depth in colour; in the "
+               "last column, grey: rendered and real, red: rendered but not in the real "
+               "annotation with depth, blue: real only):", "",
+               ".. image:: ../benchmarks/results/sim2real.png",
+               "   :alt: real against rendered pixels of four instances", ""]
+        (ROOT / "docs" / "sim2real_results.inc").write_text(
+            "\n".join(fig + md_to_rst(lines)) + "\n")
     print((RESULTS / f"sim2real{suffix}.md").read_text())
 
 

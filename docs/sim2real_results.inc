@@ -1,0 +1,1 @@
+Not measured yet: run ``benchmarks/bench_sim2real.py``.
