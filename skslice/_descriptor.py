@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -11,6 +12,21 @@ __all__ = ["DeferredDescriptorBatch", "DescriptorBatch", "DiagramBatch"]
 #: Samples whose images a deferred batch makes at a time.
 ROW_CHUNK = 256
 
+
+
+def _sample_index(key: Any, n: int) -> np.ndarray:
+    """The sample positions ``batch[key]`` selects (an int: a batch of that one sample).
+
+    scikit-learn indexes rows as ``X[key, ...]``; any other tuple is an error.
+    """
+    if isinstance(key, tuple):
+        if len(key) == 2 and key[1] is Ellipsis:
+            key = key[0]
+        else:
+            raise IndexError("a DescriptorBatch is indexed by samples only")
+    if isinstance(key, (int, np.integer)):
+        key = [int(key)]
+    return np.arange(n)[key]
 
 class DescriptorBatch:
     """Descriptors of a batch of clouds, with their slice counts and view information.
@@ -160,14 +176,7 @@ class DescriptorBatch:
         return np.asarray(self.features, dtype=dtype)
 
     def __getitem__(self, key) -> DescriptorBatch:
-        if isinstance(key, tuple):  # scikit-learn indexes rows as X[key, ...]
-            if len(key) == 2 and key[1] is Ellipsis:
-                key = key[0]
-            else:
-                raise IndexError("a DescriptorBatch is indexed by samples only")
-        if isinstance(key, (int, np.integer)):
-            key = [int(key)]
-        idx = np.arange(len(self))[key]
+        idx = _sample_index(key, len(self))
         new = object.__new__(DescriptorBatch)
         new.image_shape = self.image_shape
         new._features = self.features[idx]
@@ -375,14 +384,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
         return out
 
     def __getitem__(self, key) -> DeferredDescriptorBatch:
-        if isinstance(key, tuple):
-            if len(key) == 2 and key[1] is Ellipsis:
-                key = key[0]
-            else:
-                raise IndexError("a DescriptorBatch is indexed by samples only")
-        if isinstance(key, (int, np.integer)):
-            key = [int(key)]
-        idx = np.arange(len(self))[key]
+        idx = _sample_index(key, len(self))
         new = DeferredDescriptorBatch(self.diagrams.take(idx), self.images, self._shape[1],
                                       self.image_shape)
         if self._features is not None:

@@ -14,6 +14,24 @@ from ._random import as_generator
 __all__ = ["DepthNoise"]
 
 
+def valid_depth(depth: Any, mask: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    """A depth image as float64 with 0 where there is no reading, and its reading mask.
+
+    A pixel has a reading when its depth is finite and positive and, with
+    ``mask``, the mask is true there.
+    """
+    depth = np.asarray(depth, dtype=np.float64)
+    if depth.ndim != 2:
+        raise ValueError(f"depth must be a 2-D image, got shape {depth.shape}")
+    valid = np.isfinite(depth) & (depth > 0)
+    if mask is not None:
+        mask = np.asarray(mask, dtype=bool)
+        if mask.shape != depth.shape:
+            raise ValueError(f"mask has shape {mask.shape}, depth {depth.shape}")
+        valid &= mask
+    return np.where(valid, depth, 0.0), valid
+
+
 @dataclass(frozen=True)
 class DepthNoise:
     """A seeded noise model of a structured-light depth sensor (Kinect / Xtion).
@@ -172,16 +190,7 @@ class DepthNoise:
         mask : ndarray of shape (height, width) of bool
             The pixels that still have a reading.
         """
-        depth = np.asarray(depth, dtype=np.float64)
-        if depth.ndim != 2:
-            raise ValueError(f"depth must be a 2-D image, got shape {depth.shape}")
-        valid = np.isfinite(depth) & (depth > 0)
-        if mask is not None:
-            mask = np.asarray(mask, dtype=bool)
-            if mask.shape != depth.shape:
-                raise ValueError(f"mask has shape {mask.shape}, depth {depth.shape}")
-            valid &= mask
-        depth = np.where(valid, depth, 0.0)
+        depth, valid = valid_depth(depth, mask)
         cos = None
         if normals is not None and self.grazing_angle is not None:
             n = np.asarray(normals, dtype=np.float64)

@@ -13,6 +13,7 @@ from sklearn.base import BaseEstimator, _fit_context
 from sklearn.utils._param_validation import Interval
 
 from ._camera import Intrinsics
+from ._noise import valid_depth
 from ._random import as_generator
 
 __all__ = ["SensorModel"]
@@ -367,16 +368,7 @@ class SensorModel(BaseEstimator):
         >>> int(mask.sum())  # 20 x 20 less one ring
         324
         """
-        z = np.asarray(depth, dtype=np.float64)
-        if z.ndim != 2:
-            raise ValueError(f"depth must be a 2-D image, got shape {z.shape}")
-        valid = np.isfinite(z) & (z > 0)
-        if mask is not None:
-            mask = np.asarray(mask, dtype=bool)
-            if mask.shape != z.shape:
-                raise ValueError(f"mask has shape {mask.shape}, depth {z.shape}")
-            valid &= mask
-        z = np.where(valid, z, 0.0)
+        z, valid = valid_depth(depth, mask)
         _, _, K = _check(z, np.zeros(z.shape, dtype=np.int64), intrinsics)
         rays = K.pixel_rays()
         cos = None if normals is None else _cos_incidence(normals, rays)

@@ -523,8 +523,9 @@ def make_table_views(
     >>> all(0.1 <= i["hidden_fraction"] <= 0.7 for i in info)
     True
     """
-    from joblib import Parallel, delayed
-    from tqdm.auto import tqdm
+    from joblib import delayed
+
+    from ._training import run_render_tasks
 
     meshes = _as_meshes(meshes, "meshes")
     if occluder_meshes is not None:
@@ -570,21 +571,8 @@ def make_table_views(
         for name in meshes
         for idx in np.array_split(np.arange(n_views), -(-n_views // CHUNK_SIZE))
     ]
-    bar = tqdm(total=n_views * len(meshes), disable=not progress, desc="table views",
-               unit="view")
-    results: list = []
-    try:
-        if parallel_workers(n_jobs) == 0:
-            for n, (func, args, kwargs) in tasks:
-                results.extend(func(*args, **kwargs))
-                bar.update(n)
-        else:
-            parallel = Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")
-            for (n, _), chunk in zip(tasks, parallel(t for _, t in tasks)):
-                results.extend(chunk)
-                bar.update(n)
-    finally:
-        bar.close()
+    results = run_render_tasks(tasks, parallel_workers(n_jobs), n_jobs, progress,
+                               n_views * len(meshes), desc="table views")
     clouds = [c for c, _ in results]
     info = [i for _, i in results]
     if view_sets == "viewpoint":

@@ -68,12 +68,17 @@ def _render_chunk(
     return clouds
 
 
-def _run(tasks: list, n_workers: int, n_jobs, progress: bool, total: int) -> list:
-    """The clouds of the render tasks, in order, in this process or on joblib's workers."""
+def run_render_tasks(tasks: list, n_workers: int, n_jobs, progress: bool, total: int,
+                     desc: str = "rendering views") -> list:
+    """The results of ``(n_views, delayed task)`` pairs, in order, here or on joblib's workers.
+
+    Each task returns a list; the lists are concatenated, and the progress bar
+    advances by each task's ``n_views``.
+    """
     from joblib import Parallel
     from tqdm.auto import tqdm
 
-    bar = tqdm(total=total, disable=not progress, desc="rendering views", unit="view")
+    bar = tqdm(total=total, disable=not progress, desc=desc, unit="view")
     clouds: list = []
     try:
         if n_workers == 0:
@@ -222,7 +227,7 @@ def make_training_views(
                     nthreads, view_sets == "geometric",
                 ))
             )
-    clouds = _run(tasks, n_workers, n_jobs, progress, len(views) * len(arrays))
+    clouds = run_render_tasks(tasks, n_workers, n_jobs, progress, len(views) * len(arrays))
     if view_sets == "viewpoint":
         labels = _viewpoint_labels(grid) * len(arrays)
         clouds = [c._evolve(view_set=s) for c, s in zip(clouds, labels)]
