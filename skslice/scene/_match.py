@@ -77,12 +77,10 @@ def match_segments(
     t_ignore = ignore if truth_ignore is None else [int(i) for i in truth_ignore]
     s_obj = ~np.isin(seg, ignore)
     t_obj = ~np.isin(tru, t_ignore)
-    s_ids = np.unique(seg[s_obj])
-    t_ids = np.unique(tru[t_obj])
+    s_ids, s_area = np.unique(seg[s_obj], return_counts=True)
+    t_ids, t_area = np.unique(tru[t_obj], return_counts=True)
     if t_ids.size == 0:
         return []
-    s_area = np.array([(seg == s).sum() for s in s_ids], dtype=np.int64)
-    t_area = np.array([(tru == t).sum() for t in t_ids], dtype=np.int64)
     both = s_obj & t_obj
     inter = np.zeros((t_ids.size, s_ids.size), dtype=np.int64)
     if s_ids.size:
