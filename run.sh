@@ -3,7 +3,7 @@
 # that has Python >= 3.10 and pip (creates .venv/ at the repository root, installs skslice into it in
 # editable mode, installs the Debian package libusb-1.0-0 that open3d needs when running as root).
 #
-#   bash run.sh test [pytest args...]   ruff check + the test suite (tests/ and doctests of skslice/);
+#   bash run.sh test [pytest args...]   ruff check, ruff format --check + the test suite (tests/ and doctests of skslice/);
 #                                       SKSLICE_EXTRAS=baselines also installs torch, so that the
 #                                       deep baselines' comparison is tested too (CI does this)
 #   bash run.sh demo [args...]          skslice demo [args...]: the main job on bundled data
@@ -30,7 +30,7 @@ die() {
 
 usage() {
     echo "usage: bash run.sh {test|demo|docs|baselines} [args...]" >&2
-    echo "  test [pytest args]  ruff check and the test suite" >&2
+    echo "  test [pytest args]  ruff (lint, format) and the test suite" >&2
     echo "  demo [args]         skslice demo [args]" >&2
     echo "  docs                build the documentation into docs/_build/html" >&2
     echo "  baselines [args]    the deep baselines' comparison (--quick: ~3 min, default: ~75 min)" >&2
@@ -168,14 +168,14 @@ test)
     extras="test${SKSLICE_EXTRAS:+,$SKSLICE_EXTRAS}"
     case "$extras" in *[!a-z0-9,_-]*) die "SKSLICE_EXTRAS must be comma-separated extra names, got '${SKSLICE_EXTRAS}'" ;; esac
     setup "$extras"
-    say "ruff check ."
-    "$VPY" -m ruff check .
+    say "ruff check . && ruff format --check ."
+    "$VPY" -m ruff check . && "$VPY" -m ruff format --check .
     ruff_rc=$?
     say "python -m pytest $*"
     "$VPY" -m pytest "$@"
     rc=$?
     if [ "$ruff_rc" -ne 0 ]; then
-        say "ruff check failed (see above)"
+        say "ruff check or ruff format --check failed (see above; 'ruff format .' fixes the format)"
         [ "$rc" -eq 0 ] && rc=$ruff_rc
     fi
     exit "$rc"

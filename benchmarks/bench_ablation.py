@@ -18,8 +18,14 @@ import numpy as np
 from skslice import ObjectUnityLibrary, render_view, slicing_pipeline, viewpoint_grid
 from skslice.datasets import load_meshes, make_training_views, occlude_views
 
-SIX = ["003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
-       "025_mug", "061_foam_brick"]
+SIX = [
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "025_mug",
+    "061_foam_brick",
+]
 
 #: The configurations compared: library parameters, and which training views.
 CONFIGS = {
@@ -39,12 +45,14 @@ def held_out(meshes, step: float, offset: float):
     return X, np.asarray(y)
 
 
-def ablation(objects=SIX, step: float = 20.0, test_step: float = 40.0, offset: float = 10.0,
-             n_jobs: int = 2) -> dict:
+def ablation(
+    objects=SIX, step: float = 20.0, test_step: float = 40.0, offset: float = 10.0, n_jobs: int = 2
+) -> dict:
     """``{configuration: (accuracy on clean held-out views, on occluded ones, n)}``."""
     meshes = load_meshes(list(objects))
-    X, y = make_training_views(meshes, azimuth_step=step, elevation_step=step, mirror=True,
-                               random_state=0, progress=False)
+    X, y = make_training_views(
+        meshes, azimuth_step=step, elevation_step=step, mirror=True, random_state=0, progress=False
+    )
     y = np.asarray(y)
     Xa, ya = X + occlude_views(X, random_state=1), np.concatenate([y, y])
     Xt, yt = held_out(meshes, test_step, offset)
@@ -60,16 +68,18 @@ def ablation(objects=SIX, step: float = 20.0, test_step: float = 40.0, offset: f
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     ap.add_argument("--step", type=float, default=20.0, help="training grid step, degrees")
     ap.add_argument("--test-step", type=float, default=40.0, help="held-out grid step, degrees")
     ap.add_argument("--n-jobs", type=int, default=2)
     args = ap.parse_args(argv)
     results = ablation(step=args.step, test_step=args.test_step, n_jobs=args.n_jobs)
     n = next(iter(results.values()))[2]
-    print(f"held-out viewpoints, {len(SIX)} objects, {n} views "
-          "(accuracy clean / 30-50 % occluded):")
+    print(
+        f"held-out viewpoints, {len(SIX)} objects, {n} views (accuracy clean / 30-50 % occluded):"
+    )
     for name, (clean, occ, _) in results.items():
         print(f"  {name:32s} {clean:.3f} / {occ:.3f}")
     return 0

@@ -46,9 +46,16 @@ from skslice.scene import extract_objects
 from skslice.training import TrainingConfig, training_groups, training_set
 
 OBJECTS = [
-    "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
-    "008_pudding_box", "009_gelatin_box", "025_mug", "036_wood_block",
-    "071_nine_hole_peg_test", "077_rubiks_cube",
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "025_mug",
+    "036_wood_block",
+    "071_nine_hole_peg_test",
+    "077_rubiks_cube",
 ]
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
 METHODS = [None, "temperature", "sigmoid", "isotonic"]
@@ -56,9 +63,17 @@ THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 SIZE_TOLERANCES = [0.1, 0.2, 0.3]
 SIZE_LEVELS = [0.001, 0.01, 0.05]
 ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
-    (p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-     if p.is_dir()), ROOT.parent / "shared" / "data"))
+DATA = Path(
+    os.environ.get("SKSLICE_SHARED_DATA")
+    or next(
+        (
+            p
+            for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+            if p.is_dir()
+        ),
+        ROOT.parent / "shared" / "data",
+    )
+)
 
 
 def fit_libraries(meshes, step, n_jobs, methods=METHODS):
@@ -93,8 +108,9 @@ def held_out_views(meshes):
 
 
 def scene_clouds(meshes, n_scenes, seed):
-    scenes = make_cluttered_scenes(meshes, n_scenes, n_objects=(4, 8), random_state=seed,
-                                   noise=DepthNoise())
+    scenes = make_cluttered_scenes(
+        meshes, n_scenes, n_objects=(4, 8), random_state=seed, noise=DepthNoise()
+    )
     X, y = [], []
     for sc in scenes:
         names = {o.label_id: o.name for o in sc.objects}
@@ -134,18 +150,24 @@ def load_meshes_names():
 def summarise(name, y, a, known):
     k = np.isin(y, known)
     s = calibration_summary(y[k], a["pred"][k], a["conf"][k], a["proba"][k], known)
-    row = {"set": name, **{key: s[key] for key in ("n", "accuracy", "ece", "brier",
-                                                    "wrong_confident")}}
+    row = {
+        "set": name,
+        **{key: s[key] for key in ("n", "accuracy", "ece", "brier", "wrong_confident")},
+    }
     # the same with the renormalised probability (predict_proba) as the answer's
     row["ece_renormalised"] = expected_calibration_error(
-        a["pred"][k] == y[k], a["proba"][k].max(axis=1))
+        a["pred"][k] == y[k], a["proba"][k].max(axis=1)
+    )
     row["acc@90"] = s["accuracy_at"][0.9]
     row["acc@80"] = s["accuracy_at"][0.8]
     unk = ~k
     for t in THRESHOLDS:
         row[f"cov@{t}"] = float(np.mean(a["conf"][k] >= t))
-        row[f"acc@{t}"] = (float(np.mean((a["pred"][k] == y[k])[a["conf"][k] >= t]))
-                           if np.any(a["conf"][k] >= t) else None)
+        row[f"acc@{t}"] = (
+            float(np.mean((a["pred"][k] == y[k])[a["conf"][k] >= t]))
+            if np.any(a["conf"][k] >= t)
+            else None
+        )
         row[f"unk_rej@{t}"] = float(np.mean(a["conf"][unk] < t)) if unk.any() else None
     row["n_unknown"] = int(unk.sum())
     return row
@@ -160,14 +182,17 @@ def size_sweep(lib, F, y, label):
             lib.set_params(size_check=alpha, size_tolerance=tol)
             pred = lib.predict(F)
             conf = lib.predict_confidence(F)
-            row = {"set": label, "tolerance": tol, "level": alpha,
-                   "accuracy": float(np.mean(pred[k] == y[k])),
-                   "size_rejects_known": float(np.mean(conf[k] == 0)),
-                   "size_rejects_unknown": float(np.mean(conf[~k] == 0)) if (~k).any() else None}
+            row = {
+                "set": label,
+                "tolerance": tol,
+                "level": alpha,
+                "accuracy": float(np.mean(pred[k] == y[k])),
+                "size_rejects_known": float(np.mean(conf[k] == 0)),
+                "size_rejects_unknown": float(np.mean(conf[~k] == 0)) if (~k).any() else None,
+            }
             for t in THRESHOLDS:
                 row[f"false_rejects@{t}"] = float(np.mean(conf[k] < t))
-                row[f"unknown_rejected@{t}"] = (float(np.mean(conf[~k] < t))
-                                                if (~k).any() else None)
+                row[f"unknown_rejected@{t}"] = float(np.mean(conf[~k] < t)) if (~k).any() else None
             out.append(row)
     lib.set_params(size_check=0.01, size_tolerance=0.2)
     return out
@@ -190,8 +215,12 @@ def main() -> None:
     ap.add_argument("--no-real", action="store_true")
     ap.add_argument("--no-synthetic", action="store_true")
     ap.add_argument("--out", default=None)
-    ap.add_argument("--methods", nargs="+", default=[str(m) for m in METHODS],
-                    help="calibrations to compare (None: uncalibrated)")
+    ap.add_argument(
+        "--methods",
+        nargs="+",
+        default=[str(m) for m in METHODS],
+        help="calibrations to compare (None: uncalibrated)",
+    )
     args = ap.parse_args()
     methods = [None if m == "None" else m for m in args.methods]
     warnings.filterwarnings("ignore")
@@ -205,8 +234,10 @@ def main() -> None:
         features, libs = fit_libraries(meshes, args.step, args.n_jobs, methods)
         Xv, yv = held_out_views(meshes)
         Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
-        tests = {"held-out views": (features.transform(Xv), yv),
-                 "scenes": (features.transform(Xs), ys)}
+        tests = {
+            "held-out views": (features.transform(Xv), yv),
+            "scenes": (features.transform(Xs), ys),
+        }
     sweeps = []
     for m, lib in libs.items():
         for size in (False, True):
@@ -232,26 +263,45 @@ def main() -> None:
                         for t, p, c in zip(y, a["pred"], a["conf"])
                     ]
                     rows.append({"calibration": str(m), "size_check": size, **row})
-    cols = ["calibration", "size_check", "set", "n", "accuracy", "ece", "ece_renormalised",
-            "brier", "acc@80",
-            "acc@90", "wrong_confident", "n_unknown"]
+    cols = [
+        "calibration",
+        "size_check",
+        "set",
+        "n",
+        "accuracy",
+        "ece",
+        "ece_renormalised",
+        "brier",
+        "acc@80",
+        "acc@90",
+        "wrong_confident",
+        "n_unknown",
+    ]
     print("| " + " | ".join(cols) + " |")
     print("|" + " --- |" * len(cols))
     for r in rows:
         print("| " + " | ".join(fmt(r.get(c)) for c in cols) + " |")
     print("\nthreshold sweep (coverage of known objects, their accuracy, unknowns rejected):")
     for r in rows:
-        print(f"{r['calibration']:>11s} size={r['size_check']!s:5s} {r['set']:<15s} " + "  ".join(
-            f"{t}: {fmt(r[f'cov@{t}'])}/{fmt(r[f'acc@{t}'])}/{fmt(r[f'unk_rej@{t}'])}"
-            for t in THRESHOLDS))
-    print("\nsize check settings (temperature scaling): accuracy, share rejected by size "
-          "(known / unknown), false rejects / unknowns rejected at thresholds 0.5 and 0.7:")
+        print(
+            f"{r['calibration']:>11s} size={r['size_check']!s:5s} {r['set']:<15s} "
+            + "  ".join(
+                f"{t}: {fmt(r[f'cov@{t}'])}/{fmt(r[f'acc@{t}'])}/{fmt(r[f'unk_rej@{t}'])}"
+                for t in THRESHOLDS
+            )
+        )
+    print(
+        "\nsize check settings (temperature scaling): accuracy, share rejected by size "
+        "(known / unknown), false rejects / unknowns rejected at thresholds 0.5 and 0.7:"
+    )
     for r in sweeps:
-        print(f"{r['set']:<15s} tol {r['tolerance']:<5} level {r['level']:<6} "
-              f"acc {fmt(r['accuracy'])} size-rejected {fmt(r['size_rejects_known'])}/"
-              f"{fmt(r['size_rejects_unknown'])}  @0.5 {fmt(r['false_rejects@0.5'])}/"
-              f"{fmt(r['unknown_rejected@0.5'])}  @0.7 {fmt(r['false_rejects@0.7'])}/"
-              f"{fmt(r['unknown_rejected@0.7'])}")
+        print(
+            f"{r['set']:<15s} tol {r['tolerance']:<5} level {r['level']:<6} "
+            f"acc {fmt(r['accuracy'])} size-rejected {fmt(r['size_rejects_known'])}/"
+            f"{fmt(r['size_rejects_unknown'])}  @0.5 {fmt(r['false_rejects@0.5'])}/"
+            f"{fmt(r['unknown_rejected@0.5'])}  @0.7 {fmt(r['false_rejects@0.7'])}/"
+            f"{fmt(r['unknown_rejected@0.7'])}"
+        )
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:
         Path(args.out).write_text(json.dumps({"rows": rows, "size": sweeps}, indent=1) + "\n")

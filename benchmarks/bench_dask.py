@@ -94,9 +94,12 @@ def on_dask(clouds, repeat, references):
     """
     from dask.distributed import Client, LocalCluster
 
-    with LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
-    ) as cluster, Client(cluster) as client:
+    with (
+        LocalCluster(
+            n_workers=2, threads_per_worker=1, processes=True, dashboard_address=None
+        ) as cluster,
+        Client(cluster) as client,
+    ):
         first = sorted(client.scheduler_info()["workers"])[:1]
         best_time("fused", clouds[:200], None, 1, None, backend="dask")  # warm-up: imports
         times = {}
@@ -143,9 +146,10 @@ def main() -> None:
         print(f"{name:26s}" + "".join(f"{row[p]:10.2f}" for p in PATHS))
     print(f"{'dask speed-up 1 -> 2':26s}" + "".join(f"{dask1[p] / dask2[p]:9.2f}x" for p in PATHS))
     print(f"{'dask 2 vs one process':26s}" + "".join(f"{one[p] / dask2[p]:9.2f}x" for p in PATHS))
-    print(f"{'ms per cloud, dask 2':26s}" + "".join(
-        f"{1e3 * dask2[p] / len(clouds):10.2f}" for p in PATHS
-    ))
+    print(
+        f"{'ms per cloud, dask 2':26s}"
+        + "".join(f"{1e3 * dask2[p] / len(clouds):10.2f}" for p in PATHS)
+    )
     print("target: dask speed-up 1 -> 2 workers >= 1.7x; every descriptor equal to one process")
     print(f"after: {load()}")
 

@@ -95,8 +95,10 @@ def stage_times(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
     data = [clouds]
     for step in steps:
         data.append(step.fit(data[-1]).transform(data[-1]))
-    out = {"points": float(np.mean([c.n_points for c in clouds])),
-           "slices": float(np.mean([len(c.diagrams) for c in data[3]]))}
+    out = {
+        "points": float(np.mean([c.n_points for c in clouds])),
+        "slices": float(np.mean([len(c.diagrams) for c in data[3]])),
+    }
     for name, step, x in zip(STAGES, steps, data):
         out[name] = best_of(lambda s=step, x=x: s.transform(x), repeat) / len(clouds)
 
@@ -109,10 +111,12 @@ def stage_times(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
     out["whole"] = best_of(whole, repeat) / len(clouds)
     features = np.asarray(data[-1])
     alone = np.vstack([np.asarray(whole_of(steps, [c])) for c in clouds])
-    chunks = np.vstack([np.asarray(whole_of(steps, clouds[a : a + 7]))
-                        for a in range(0, len(clouds), 7)])
-    out["bit_identical"] = bool(np.array_equal(alone, features)
-                                and np.array_equal(chunks, features))
+    chunks = np.vstack(
+        [np.asarray(whole_of(steps, clouds[a : a + 7])) for a in range(0, len(clouds), 7)]
+    )
+    out["bit_identical"] = bool(
+        np.array_equal(alone, features) and np.array_equal(chunks, features)
+    )
     return out
 
 
@@ -152,7 +156,9 @@ def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: in
     ours.fit(ex)
     t_ours = best_of(lambda: ours.transform(ex), repeat)
     pim = persim.PersistenceImager(
-        birth_range=br, pers_range=pr, pixel_size=pix,
+        birth_range=br,
+        pers_range=pr,
+        pixel_size=pix,
         kernel_params={"sigma": [[bw**2, 0.0], [0.0, bw**2]]},
     )
     flat = [d for dgms in ex for d in dgms]
@@ -168,8 +174,14 @@ def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: in
             at += 1
             err = max(err, np.abs(got - want).max() / max(np.abs(want).max(), 1e-300))
     n = len(clouds)
-    return {"exact": t_exact / n, "gudhi": t_gudhi / n, "bit_equal": bool(same),
-            "ours": t_ours / n, "persim": t_persim / n, "image_error": float(err)}
+    return {
+        "exact": t_exact / n,
+        "gudhi": t_gudhi / n,
+        "bit_equal": bool(same),
+        "ours": t_ours / n,
+        "persim": t_persim / n,
+        "image_error": float(err),
+    }
 
 
 TRAIN_CHILD = r"""
@@ -210,7 +222,9 @@ def train_25(src: Path, objects: list | None = None) -> dict:
     with tempfile.TemporaryDirectory() as tmp:
         run = subprocess.run(
             [sys.executable, "-c", TRAIN_CHILD, str(src), str(Path(tmp) / "lib.joblib"), *extra],
-            capture_output=True, text=True, check=False,
+            capture_output=True,
+            text=True,
+            check=False,
         )
     if run.returncode != 0:
         sys.exit(f"training with {src} failed:\n{run.stderr[-3000:]}")
@@ -219,9 +233,22 @@ def train_25(src: Path, objects: list | None = None) -> dict:
 
 def in_process(src: Path, what: str, args) -> dict:
     """Run one measurement in a fresh process importing skslice from ``src``."""
-    cmd = [sys.executable, __file__, "--child", what, "--src", str(src),
-           "--clouds", str(args.clouds), "--points", str(args.points),
-           "--seed", str(args.seed), "--repeat", str(args.repeat)]
+    cmd = [
+        sys.executable,
+        __file__,
+        "--child",
+        what,
+        "--src",
+        str(src),
+        "--clouds",
+        str(args.clouds),
+        "--points",
+        str(args.points),
+        "--seed",
+        str(args.seed),
+        "--repeat",
+        str(args.repeat),
+    ]
     run = subprocess.run(cmd, capture_output=True, text=True, check=False)
     if run.returncode != 0:
         sys.exit(f"{what} with {src} failed:\n{run.stderr[-3000:]}")
@@ -245,12 +272,17 @@ def report(args) -> None:
 def report_stages(trees: dict, args) -> None:
     stages = {k: in_process(src, "stages", args) for k, src in trees.items()}
     now = stages["now"]
-    print(f"{args.clouds} partial YCB clouds of {now['points']:.0f} points on average, "
-          f"{now['slices']:.1f} slices per cloud; one core; ms per cloud (best of {args.repeat})")
+    print(
+        f"{args.clouds} partial YCB clouds of {now['points']:.0f} points on average, "
+        f"{now['slices']:.1f} slices per cloud; one core; ms per cloud (best of {args.repeat})"
+    )
     print(f"{'':10}" + "".join(f"{k:>12}" for k in (*STAGES, "whole")))
     for k, s in stages.items():
-        print(f"{k:10}" + "".join(f"{_ms(s[n]):>12}" for n in (*STAGES, "whole"))
-              + f"   features bit-identical alone/batch/chunks: {s['bit_identical']}")
+        print(
+            f"{k:10}"
+            + "".join(f"{_ms(s[n]):>12}" for n in (*STAGES, "whole"))
+            + f"   features bit-identical alone/batch/chunks: {s['bit_identical']}"
+        )
     if "before" in stages:
         b = stages["before"]
         print(f"{'ratio':10}" + "".join(f"{b[n] / now[n]:>11.1f}x" for n in (*STAGES, "whole")))
@@ -258,25 +290,31 @@ def report_stages(trees: dict, args) -> None:
 
     for k, src in trees.items():
         r = in_process(src, "ratios", args)
-        print(f"{k}: diagrams exact {_ms(r['exact'])} ms/cloud, gudhi {_ms(r['gudhi'])}: "
-              f"{r['gudhi'] / r['exact']:.0f}x (target >= 150x), bit-equal {r['bit_equal']}; "
-              f"images ours {_ms(r['ours'])}, persim {_ms(r['persim'])}: "
-              f"{r['persim'] / r['ours']:.1f}x (target >= 10x), "
-              f"max error relative to image max {r['image_error']:.1e} (target <= 1e-10)")
+        print(
+            f"{k}: diagrams exact {_ms(r['exact'])} ms/cloud, gudhi {_ms(r['gudhi'])}: "
+            f"{r['gudhi'] / r['exact']:.0f}x (target >= 150x), bit-equal {r['bit_equal']}; "
+            f"images ours {_ms(r['ours'])}, persim {_ms(r['persim'])}: "
+            f"{r['persim'] / r['ours']:.1f}x (target >= 10x), "
+            f"max error relative to image max {r['image_error']:.1e} (target <= 1e-10)"
+        )
 
 
 def report_training(trees: dict, args) -> None:
     runs = {k: train_25(src, args.train_objects) for k, src in trees.items()}
     what = f"{len(args.train_objects)}-object" if args.train_objects else "25-object"
     for k, r in runs.items():
-        print(f"{k}: training the {what} library (skslice train, --n-jobs 1): "
-              f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
-              f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)")
+        print(
+            f"{k}: training the {what} library (skslice train, --n-jobs 1): "
+            f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
+            f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)"
+        )
     if "before" in runs:
         b, n = runs["before"], runs["now"]
-        print(f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
-              f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
-              f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller")
+        print(
+            f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
+            f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
+            f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller"
+        )
 
 
 def main() -> None:
@@ -287,8 +325,12 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=7)
     ap.add_argument("--baseline", metavar="DIR", help="a source tree to compare with")
     ap.add_argument("--train", action="store_true", help="also train the 25-object library")
-    ap.add_argument("--train-objects", nargs="+", metavar="NAME",
-                    help="train on these bundled objects instead of all 25 (a quick check)")
+    ap.add_argument(
+        "--train-objects",
+        nargs="+",
+        metavar="NAME",
+        help="train on these bundled objects instead of all 25 (a quick check)",
+    )
     ap.add_argument("--skip-stages", action="store_true", help="only the training (--train)")
     ap.add_argument("--child", choices=("stages", "ratios"), help=argparse.SUPPRESS)
     ap.add_argument("--src", help=argparse.SUPPRESS)

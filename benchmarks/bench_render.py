@@ -34,14 +34,24 @@ def main() -> None:
         ("clean, geometric view sets", None, "geometric"),
     ):
         t0 = time.perf_counter()
-        X, _ = make_training_views(meshes, azimuth_step=args.step, elevation_step=args.step,
-                                   distance=args.distance, mirror=False, noise=noise,
-                                   view_sets=view_sets, random_state=0, progress=False,
-                                   n_jobs=1)
+        X, _ = make_training_views(
+            meshes,
+            azimuth_step=args.step,
+            elevation_step=args.step,
+            distance=args.distance,
+            mirror=False,
+            noise=noise,
+            view_sets=view_sets,
+            random_state=0,
+            progress=False,
+            n_jobs=1,
+        )
         dt = time.perf_counter() - t0
         pts = np.mean([c.n_points for c in X])
-        print(f"{label}: {len(X)} views of {len(meshes)} meshes in {dt:.2f} s: "
-              f"{len(X) / dt:.0f} views/s on one core (mean {pts:.0f} points per view)")
+        print(
+            f"{label}: {len(X)} views of {len(meshes)} meshes in {dt:.2f} s: "
+            f"{len(X) / dt:.0f} views/s on one core (mean {pts:.0f} points per view)"
+        )
 
 
 if __name__ == "__main__":

@@ -15,15 +15,34 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = next((p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-             if p.is_dir()), ROOT.parent / "shared" / "data")
+DATA = next(
+    (
+        p
+        for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+        if p.is_dir()
+    ),
+    ROOT.parent / "shared" / "data",
+)
 
 # the objects of OCID's YCB10 subset and a few more household shapes
 NAMES = [
-    "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
-    "007_tuna_fish_can", "008_pudding_box", "009_gelatin_box", "010_potted_meat_can",
-    "019_pitcher_base", "021_bleach_cleanser", "024_bowl", "025_mug", "035_power_drill",
-    "036_wood_block", "055_baseball", "061_foam_brick", "071_nine_hole_peg_test",
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "007_tuna_fish_can",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "010_potted_meat_can",
+    "019_pitcher_base",
+    "021_bleach_cleanser",
+    "024_bowl",
+    "025_mug",
+    "035_power_drill",
+    "036_wood_block",
+    "055_baseball",
+    "061_foam_brick",
+    "071_nine_hole_peg_test",
     "077_rubiks_cube",
 ]
 
@@ -73,14 +92,20 @@ def main(n_scenes=200, seed=2):
     s = extraction_scores(scenes)
     t2 = time.perf_counter()
     hidden = np.array([o.hidden_fraction for sc in scenes for o in sc.objects])
-    print(f"{n_scenes} synthetic scenes (seed {seed}, {len(meshes)} YCB meshes, "
-          f"{hidden.size} objects): {t1 - t0:.1f} s to render, {t2 - t1:.1f} s to extract")
-    print(f"  hidden fraction: {np.mean(hidden > 0.1):.1%} of objects > 10 %, "
-          f"{np.mean(hidden > 0.5):.1%} > 50 %, {np.mean(hidden > 0.7):.1%} > 70 %")
+    print(
+        f"{n_scenes} synthetic scenes (seed {seed}, {len(meshes)} YCB meshes, "
+        f"{hidden.size} objects): {t1 - t0:.1f} s to render, {t2 - t1:.1f} s to extract"
+    )
+    print(
+        f"  hidden fraction: {np.mean(hidden > 0.1):.1%} of objects > 10 %, "
+        f"{np.mean(hidden > 0.5):.1%} > 50 %, {np.mean(hidden > 0.7):.1%} > 70 %"
+    )
     print(f"  found: {s['found']:.1%} of the {s['n_visible']} objects at least 30 % visible")
-    print(f"  occlusion flag = (hidden > 10 %): {s['flag_agreement']:.1%} of the "
-          f"{s['n_extracted']} extracted objects ({s['flag_agreement_visible']:.1%} of those "
-          "at least 30 % visible)")
+    print(
+        f"  occlusion flag = (hidden > 10 %): {s['flag_agreement']:.1%} of the "
+        f"{s['n_extracted']} extracted objects ({s['flag_agreement_visible']:.1%} of those "
+        "at least 30 % visible)"
+    )
     if (DATA / "ocid" / "YCB10").is_dir():
         agree, total, rows = real_agreement()
         print(f"real OCID frames: occlusion flag = annotation (partial/heavy): {agree}/{total}")

@@ -33,13 +33,28 @@ from skslice.evaluation import recognise_frame, recognise_segmented
 from skslice.scene import match_segments, segment_tabletop
 
 ROOT = Path(__file__).resolve().parents[1]
-DATA = Path(os.environ.get("SKSLICE_SHARED_DATA") or next(
-    (p for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
-     if p.is_dir()), ROOT.parent / "shared" / "data"))
+DATA = Path(
+    os.environ.get("SKSLICE_SHARED_DATA")
+    or next(
+        (
+            p
+            for p in (ROOT.parent / "shared" / "data", ROOT.parents[1] / "shared" / "data")
+            if p.is_dir()
+        ),
+        ROOT.parent / "shared" / "data",
+    )
+)
 OBJECTS = [
-    "003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
-    "008_pudding_box", "009_gelatin_box", "025_mug", "036_wood_block",
-    "071_nine_hole_peg_test", "077_rubiks_cube",
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "025_mug",
+    "036_wood_block",
+    "071_nine_hole_peg_test",
+    "077_rubiks_cube",
 ]
 BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.01)]
 SWEEP = {
@@ -86,9 +101,11 @@ def _summary(rows: list[dict]) -> str:
     if not rows:
         return "n=0"
     iou = np.array([r["iou"] for r in rows])
-    return (f"found {np.mean(iou >= 0.7):6.1%} (n={iou.size:4d})  mean IoU {iou.mean():.3f}  "
-            f"merged {np.mean([r['merged'] for r in rows]):5.1%}  "
-            f"split {np.mean([r['split'] for r in rows]):5.1%}")
+    return (
+        f"found {np.mean(iou >= 0.7):6.1%} (n={iou.size:4d})  mean IoU {iou.mean():.3f}  "
+        f"merged {np.mean([r['merged'] for r in rows]):5.1%}  "
+        f"split {np.mean([r['split'] for r in rows]):5.1%}"
+    )
 
 
 def report_quality(frames: list, scenes: list, method: str) -> None:
@@ -100,9 +117,11 @@ def report_quality(frames: list, scenes: list, method: str) -> None:
         part = [r for r in rows if lo <= r["hidden"] < hi]
         print(f"  hidden {lo:.0%}-{min(hi, 1):.0%}".ljust(32), _summary(part))
     t = np.array(times) * 1000
-    print(f"CPU time per frame: median {np.median(t):.0f} ms, 90th percentile "
-          f"{np.percentile(t, 90):.0f} ms, max {t.max():.0f} ms ({t.size} frames of "
-          f"{scenes[0].depth.shape[1]}x{scenes[0].depth.shape[0]})")
+    print(
+        f"CPU time per frame: median {np.median(t):.0f} ms, 90th percentile "
+        f"{np.percentile(t, 90):.0f} ms, max {t.max():.0f} ms ({t.size} frames of "
+        f"{scenes[0].depth.shape[1]}x{scenes[0].depth.shape[0]})"
+    )
     if frames:
         real = score_real(frames, method=method)
         print(f"real, all annotated instances   {_summary(real)}")
@@ -126,8 +145,9 @@ def sweep(frames: list, scenes: list) -> None:
             for key in ("seqC", "seqA"):
                 iou = np.array([r["iou"] for r in real if r["sequence"] == key])
                 cells.append(f"{np.mean(iou >= 0.7):5.1%} (n={iou.size})" if iou.size else "-")
-            print(f"{name:16s} {v!s:8s} {np.mean(vis >= 0.7):5.1%} (n={vis.size})".ljust(52),
-                  *cells)
+            print(
+                f"{name:16s} {v!s:8s} {np.mean(vis >= 0.7):5.1%} (n={vis.size})".ljust(52), *cells
+            )
 
 
 def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
@@ -158,28 +178,40 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
             meshes = load_meshes([n for n in names if n in BUNDLED_MESHES])
             t0 = time.perf_counter()
             pipe = train_library(meshes, config)
-            res = [r for f in fs for r in end_to_end(
-                pipe, f.depth, f.labels, {i: n for i, n in f.objects.items() if n in meshes})]
+            res = [
+                r
+                for f in fs
+                for r in end_to_end(
+                    pipe, f.depth, f.labels, {i: n for i, n in f.objects.items() if n in meshes}
+                )
+            ]
             g, o = sum(r[1] for r in res), sum(r[2] for r in res)
-            print(f"real {seq.name}: {len(meshes)} objects (library {time.perf_counter() - t0:.0f}"
-                  f" s), {len(res)} instances: given labels {g}/{len(res)} = "
-                  f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}")
+            print(
+                f"real {seq.name}: {len(meshes)} objects (library {time.perf_counter() - t0:.0f}"
+                f" s), {len(res)} instances: given labels {g}/{len(res)} = "
+                f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}"
+            )
     t0 = time.perf_counter()
     pipe = train_library(load_meshes(OBJECTS), config)
     res = []
     for sc in scenes:
         names = {o.label_id: o.name for o in sc.objects if o.hidden_fraction <= 0.7}
         hidden = {o.label_id: o.hidden_fraction for o in sc.objects}
-        res += [(*r, hidden[r[0]]) for r in end_to_end(pipe, sc.depth, sc.labels, names,
-                                                       sc.intrinsics)]
-    print(f"synthetic: library of {len(OBJECTS)} objects ({time.perf_counter() - t0:.0f} s), "
-          f"{len(res)} objects at least 30 % visible")
+        res += [
+            (*r, hidden[r[0]]) for r in end_to_end(pipe, sc.depth, sc.labels, names, sc.intrinsics)
+        ]
+    print(
+        f"synthetic: library of {len(OBJECTS)} objects ({time.perf_counter() - t0:.0f} s), "
+        f"{len(res)} objects at least 30 % visible"
+    )
     for lo, hi in [(0.0, 0.71)] + BINS[:3] + [(0.5, 0.71)]:
         part = [r for r in res if lo <= r[3] < hi]
         if part:
             g, o = np.mean([r[1] for r in part]), np.mean([r[2] for r in part])
-            print(f"  hidden {lo:.0%}-{min(hi, 0.7):.0%} (n={len(part)}): given labels {g:.1%}, "
-                  f"own segmentation {o:.1%}, difference {100 * (o - g):+.1f} points")
+            print(
+                f"  hidden {lo:.0%}-{min(hi, 0.7):.0%} (n={len(part)}): given labels {g:.1%}, "
+                f"own segmentation {o:.1%}, difference {100 * (o - g):+.1f} points"
+            )
 
 
 def main() -> None:
@@ -188,16 +220,22 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--sweep", action="store_true")
     ap.add_argument("--recognition", action="store_true")
-    ap.add_argument("--step", type=float, default=None,
-                    help="training grid step, degrees (default: the training defaults)")
+    ap.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help="training grid step, degrees (default: the training defaults)",
+    )
     ap.add_argument("--methods", nargs="+", default=["components", "dbscan"])
     args = ap.parse_args()
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(load_meshes(OBJECTS), args.scenes, random_state=args.seed)
     frames = real_frames()
     n_obj = sum(o.visible_pixels > 0 for sc in scenes for o in sc.objects)
-    print(f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view, "
-          f"{time.perf_counter() - t0:.0f} s to render); {len(frames)} real frames")
+    print(
+        f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view, "
+        f"{time.perf_counter() - t0:.0f} s to render); {len(frames)} real frames"
+    )
     for method in args.methods:
         report_quality(frames, scenes, method)
     if args.sweep:

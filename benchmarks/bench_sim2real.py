@@ -61,13 +61,25 @@ def registered(frames, meshes, K, quick=False):
         plane = fit_table_plane(frame.depth, frame.labels, K)
         for iid, name in sorted(wanted.items()):
             t = time.perf_counter()
-            m = match_mesh(frame.depth, frame.labels, iid, meshes[name], K, plane=plane,
-                           name=name, ignore=frame.ignore)
-            out.append({"seq": seq, "frame": frame, "match": m,
-                        "seconds": time.perf_counter() - t})
-            print(f"  {seq} {frame.stem[-8:]} {iid:2d} {name:24s} cost {m.cost * 1e3:5.2f} mm "
-                  f"support {m.support * 1e3:5.1f} mm{' tilted' if m.tilted else ''} "
-                  f"({out[-1]['seconds']:.1f} s)", flush=True)
+            m = match_mesh(
+                frame.depth,
+                frame.labels,
+                iid,
+                meshes[name],
+                K,
+                plane=plane,
+                name=name,
+                ignore=frame.ignore,
+            )
+            out.append(
+                {"seq": seq, "frame": frame, "match": m, "seconds": time.perf_counter() - t}
+            )
+            print(
+                f"  {seq} {frame.stem[-8:]} {iid:2d} {name:24s} cost {m.cost * 1e3:5.2f} mm "
+                f"support {m.support * 1e3:5.1f} mm{' tilted' if m.tilted else ''} "
+                f"({out[-1]['seconds']:.1f} s)",
+                flush=True,
+            )
     return out
 
 
@@ -124,8 +136,16 @@ def focal_scan(rows, meshes, focals):
             key = (id(frame), j)
             if key not in planes:
                 planes[key] = fit_table_plane(frame.depth, frame.labels, K)
-            mf = match_mesh(frame.depth, frame.labels, m.instance_id, meshes[m.name], K,
-                            plane=planes[key], init=m, ignore=frame.ignore)
+            mf = match_mesh(
+                frame.depth,
+                frame.labels,
+                m.instance_id,
+                meshes[m.name],
+                K,
+                plane=planes[key],
+                init=m,
+                ignore=frame.ignore,
+            )
             cost[i, j], dist[i, j] = mf.cost, mf.distance
         print(f"  f = {f:.0f} px: mean cost {np.nanmean(cost[:, j]) * 1e3:.3f} mm", flush=True)
     return cost, dist
@@ -173,9 +193,11 @@ def figure(rows, model, path, picks):
         model_z = np.where(modelled, d_model[v0:v1, u0:u1], np.nan)
         lo = np.nanmin([np.nanmin(real_z), np.nanmin(render_z)])
         hi = np.nanmax([np.nanmax(real_z), np.nanmax(render_z)])
-        for ax, img, title in zip(row_axes[:3], (real_z, render_z, model_z),
-                                  ("real (labelled, with depth)", "render",
-                                   "render + SensorModel")):
+        for ax, img, title in zip(
+            row_axes[:3],
+            (real_z, render_z, model_z),
+            ("real (labelled, with depth)", "render", "render + SensorModel"),
+        ):
             ax.imshow(img, cmap="viridis", vmin=lo, vmax=hi, interpolation="nearest")
             ax.set_title(title, fontsize=8)
         over = np.zeros(m.render.shape + (3,))
@@ -198,17 +220,22 @@ def fmt(x, nd=3):
 
 
 def summary_rows(per, variants, seqs):
-    lines = ["| variant | sequence | instances | " + " | ".join(KEYS)
-             + " | lowest real / render (mm, median) |",
-             "| --- | --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- |"]
+    lines = [
+        "| variant | sequence | instances | "
+        + " | ".join(KEYS)
+        + " | lowest real / render (mm, median) |",
+        "| --- | --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- |",
+    ]
     for v in variants:
         for s in seqs:
             rr = [p[v] for p in per if (s == "all" or p["seq"] == s) and p[v] is not None]
             low_r = np.median([x["lowest_real"] for x in rr]) * 1e3
             low_q = np.median([x["lowest_render"] for x in rr]) * 1e3
-            lines.append(f"| {v} | {s} | {len(rr)} | "
-                         + " | ".join(fmt(geo([x[k] for x in rr])) for k in KEYS)
-                         + f" | {low_r:.1f} / {low_q:.1f} |")
+            lines.append(
+                f"| {v} | {s} | {len(rr)} | "
+                + " | ".join(fmt(geo([x[k] for x in rr])) for k in KEYS)
+                + f" | {low_r:.1f} / {low_q:.1f} |"
+            )
     return lines
 
 
@@ -216,76 +243,126 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
     from skslice._sensor import FITTED
 
     total, sd, per_inst, ci = focal["estimate"]
-    L = ["# Sim-to-real: real OCID clouds against renders of their meshes", "",
-         "Written by `benchmarks/bench_sim2real.py` (numbers of one run; "
-         f"{len(rows)} instances of {n_frames} frames, two sequences: cuboid seqC, mixed seqA; "
-         f"bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; {elapsed:.0f} s).", "",
-         "Registration: `skslice.scene.match_mesh` — the mesh in one of its 6 likeliest stable "
-         "resting poses (convex hull faces) on the table plane of `fit_table_plane` or on a "
-         "support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over "
-         "yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all "
-         "points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), "
-         "rendered into the real frame (closer real objects hide the render) and scored by the "
-         "mean distance of the real points to the rendered visible surface plus 1 cm × the share "
-         "of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds "
-         "go through the same `extract_objects`.", "",
-         "Ratios are real / render, geometric means over instances; `extent_*`: range between "
-         "the 1st and 99th percentiles along the registered object's long and short horizontal "
-         "box axes and the table normal; `depth_range`: the same along the optical axis; "
-         "`lowest`: height above the support under which 1 % of the points lie.", "",
-         "## Overall", ""]
+    L = [
+        "# Sim-to-real: real OCID clouds against renders of their meshes",
+        "",
+        "Written by `benchmarks/bench_sim2real.py` (numbers of one run; "
+        f"{len(rows)} instances of {n_frames} frames, two sequences: cuboid seqC, mixed seqA; "
+        f"bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; {elapsed:.0f} s).",
+        "",
+        "Registration: `skslice.scene.match_mesh` — the mesh in one of its 6 likeliest stable "
+        "resting poses (convex hull faces) on the table plane of `fit_table_plane` or on a "
+        "support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over "
+        "yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all "
+        "points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), "
+        "rendered into the real frame (closer real objects hide the render) and scored by the "
+        "mean distance of the real points to the rendered visible surface plus 1 cm × the share "
+        "of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds "
+        "go through the same `extract_objects`.",
+        "",
+        "Ratios are real / render, geometric means over instances; `extent_*`: range between "
+        "the 1st and 99th percentiles along the registered object's long and short horizontal "
+        "box axes and the table normal; `depth_range`: the same along the optical axis; "
+        "`lowest`: height above the support under which 1 % of the points lie.",
+        "",
+        "## Overall",
+        "",
+    ]
     variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()"]
     L += summary_rows(per, variants, ["seqC", "seqA", "all"])
-    L += ["", "Within 5 % of 1 after the model: "
-          + ", ".join(f"{k} {'yes' if abs(geo([p['SensorModel()'][k] for p in per if p['SensorModel()']]) - 1) <= 0.05 else 'no'}"  # noqa: E501
-                      for k in KEYS) + ".", ""]
-    L += ["## Per instance (plain render → SensorModel())", "",
-          "| seq | frame | id | object | cost (mm) | support (mm) | tilted | "
-          + " | ".join(KEYS) + " | lowest real / render / model (mm) |",
-          "| --- | --- | --- | --- | --- | --- | --- | " + " | ".join("---" for _ in KEYS)
-          + " | --- |"]
+    L += [
+        "",
+        "Within 5 % of 1 after the model: "
+        + ", ".join(
+            f"{k} {'yes' if abs(geo([p['SensorModel()'][k] for p in per if p['SensorModel()']]) - 1) <= 0.05 else 'no'}"  # noqa: E501
+            for k in KEYS
+        )
+        + ".",
+        "",
+    ]
+    L += [
+        "## Per instance (plain render → SensorModel())",
+        "",
+        "| seq | frame | id | object | cost (mm) | support (mm) | tilted | "
+        + " | ".join(KEYS)
+        + " | lowest real / render / model (mm) |",
+        "| --- | --- | --- | --- | --- | --- | --- | "
+        + " | ".join("---" for _ in KEYS)
+        + " | --- |",
+    ]
     for r, p in zip(rows, per):
         m = r["match"]
         a, b = p["render"], p["SensorModel()"]
         cells = [f"{fmt(a[k], 2)} → {fmt(b[k], 2)}" if a and b else "–" for k in KEYS]
-        low = (f"{a['lowest_real'] * 1e3:.1f} / {a['lowest_render'] * 1e3:.1f} / "
-               f"{b['lowest_render'] * 1e3:.1f}" if a and b else "–")
-        L.append(f"| {r['seq']} | {r['frame'].stem[-8:]} | {m.instance_id} | {m.name} | "
-                 f"{m.cost * 1e3:.2f} | {m.support * 1e3:.1f} | {'yes' if m.tilted else ''} | "
-                 + " | ".join(cells) + f" | {low} |")
-    L += ["", "## Missing rendered surface", "",
-          "Share of the rendered pixels (not hidden by a closer real object) that are not "
-          "labelled as the instance with a depth reading in the real frame.", ""]
-    for name, unit, scale in (("angle", "incidence angle (°)", 1), ("height", "height above "
-                                                                     "the support (mm)", 1e3)):
-        L += [f"| {unit} | seqC pixels | seqC missing | seqA pixels | seqA missing | all pixels "
-              "| all missing |", "| --- | --- | --- | --- | --- | --- | --- |"]
+        low = (
+            f"{a['lowest_real'] * 1e3:.1f} / {a['lowest_render'] * 1e3:.1f} / "
+            f"{b['lowest_render'] * 1e3:.1f}"
+            if a and b
+            else "–"
+        )
+        L.append(
+            f"| {r['seq']} | {r['frame'].stem[-8:]} | {m.instance_id} | {m.name} | "
+            f"{m.cost * 1e3:.2f} | {m.support * 1e3:.1f} | {'yes' if m.tilted else ''} | "
+            + " | ".join(cells)
+            + f" | {low} |"
+        )
+    L += [
+        "",
+        "## Missing rendered surface",
+        "",
+        "Share of the rendered pixels (not hidden by a closer real object) that are not "
+        "labelled as the instance with a depth reading in the real frame.",
+        "",
+    ]
+    for name, unit, scale in (
+        ("angle", "incidence angle (°)", 1),
+        ("height", "height above the support (mm)", 1e3),
+    ):
+        L += [
+            f"| {unit} | seqC pixels | seqC missing | seqA pixels | seqA missing | all pixels "
+            "| all missing |",
+            "| --- | --- | --- | --- | --- | --- | --- |",
+        ]
         for lo, hi, cell in missing[name]:
-            L.append(f"| {lo * scale:g}–{hi * scale:g} | "
-                     + " | ".join(f"{n} | {fmt(x, 3)}" for n, x in cell) + " |")
+            L.append(
+                f"| {lo * scale:g}–{hi * scale:g} | "
+                + " | ".join(f"{n} | {fmt(x, 3)}" for n, x in cell)
+                + " |"
+            )
         L.append("")
-    L += ["## Focal length", "",
-          f"Registration cost (mean over the {len(rows)} instances) against the focal length "
-          "(fx = fy; principal point at the image centre), each instance re-extracted, its table "
-          "plane refitted and its registration refined from the 570.3 px pose:", "",
-          "| f (px) | " + " | ".join(f"{f:.0f}" for f in focal["focals"]) + " |",
-          "| --- | " + " | ".join("---" for _ in focal["focals"]) + " |",
-          "| mean cost (mm) | " + " | ".join(f"{c * 1e3:.3f}" for c in
-                                            np.nanmean(focal["cost"], axis=0)) + " |",
-          "| mean distance term (mm) | " + " | ".join(
-              f"{c * 1e3:.3f}" for c in np.nanmean(focal["distance"], axis=0)) + " |", "",
-          f"**Estimate: f = {total:.1f} px ± {sd:.1f} px** (minimum of the summed cost, parabola "
-          f"through the grid; ± the standard deviation of a bootstrap over the "
-          f"{len(set(p['object'] for p in per))} objects, instances of one object resampled "
-          f"together; 95 % interval {ci[0]:.1f}–{ci[1]:.1f} px). Per-instance minima: median "
-          f"{np.median(per_inst):.1f} px, interquartile range "
-          f"{np.percentile(per_inst, 25):.1f}–{np.percentile(per_inst, 75):.1f} px. "
-          f"From the distance term alone (no free-space term): "
-          f"{focal['estimate_distance'][0]:.1f} ± {focal['estimate_distance'][1]:.1f} px.", "",
-          "## The sensor model fitted on these frames", "",
-          f"`SensorModel().fit` on the same frames ({fitted.n_instances_} registrations with a "
-          "cost <= 5 mm) against the bundled defaults:", "",
-          "| parameter | fitted | bundled default |", "| --- | --- | --- |"]
+    L += [
+        "## Focal length",
+        "",
+        f"Registration cost (mean over the {len(rows)} instances) against the focal length "
+        "(fx = fy; principal point at the image centre), each instance re-extracted, its table "
+        "plane refitted and its registration refined from the 570.3 px pose:",
+        "",
+        "| f (px) | " + " | ".join(f"{f:.0f}" for f in focal["focals"]) + " |",
+        "| --- | " + " | ".join("---" for _ in focal["focals"]) + " |",
+        "| mean cost (mm) | "
+        + " | ".join(f"{c * 1e3:.3f}" for c in np.nanmean(focal["cost"], axis=0))
+        + " |",
+        "| mean distance term (mm) | "
+        + " | ".join(f"{c * 1e3:.3f}" for c in np.nanmean(focal["distance"], axis=0))
+        + " |",
+        "",
+        f"**Estimate: f = {total:.1f} px ± {sd:.1f} px** (minimum of the summed cost, parabola "
+        f"through the grid; ± the standard deviation of a bootstrap over the "
+        f"{len(set(p['object'] for p in per))} objects, instances of one object resampled "
+        f"together; 95 % interval {ci[0]:.1f}–{ci[1]:.1f} px). Per-instance minima: median "
+        f"{np.median(per_inst):.1f} px, interquartile range "
+        f"{np.percentile(per_inst, 25):.1f}–{np.percentile(per_inst, 75):.1f} px. "
+        f"From the distance term alone (no free-space term): "
+        f"{focal['estimate_distance'][0]:.1f} ± {focal['estimate_distance'][1]:.1f} px.",
+        "",
+        "## The sensor model fitted on these frames",
+        "",
+        f"`SensorModel().fit` on the same frames ({fitted.n_instances_} registrations with a "
+        "cost <= 5 mm) against the bundled defaults:",
+        "",
+        "| parameter | fitted | bundled default |",
+        "| --- | --- | --- |",
+    ]
     for k in FITTED:
         L.append(f"| {k} | {fitted.params_[k]:.4g} | {getattr(model, k):.4g} |")
     L.append("")
@@ -296,24 +373,28 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
 
 HOW = {
     "table_band": "per instance, the height above the support that best separates missing from "
-                  "present interior pixels (fewest misclassified) below 4 cm; the median",
+    "present interior pixels (fewest misclassified) below 4 cm; the median",
     "table_band_spread": "the interquartile range of those per-instance heights / 1.349",
     "incidence_angle": "maximum-likelihood logistic (with a floor) of missing against incidence "
-                       "angle, interior pixels above the band",
+    "angle, interior pixels above the band",
     "incidence_width": "the same fit",
     "dropout": "the same fit (its floor)",
     "erosion": "missing share beyond the drop-out curve in the 4 outer rings of the rendered "
-               "silhouette, summed, less the real share of the 4 rings outside it",
+    "silhouette, summed, less the real share of the 4 rings outside it",
     "sigma_coef": "1.4826 MAD of real − rendered depth on interior pixels (a plane per "
-                  "instance removed), less the quantisation, / mean z²",
+    "instance removed), less the quantisation, / mean z²",
 }
 
 
 def parameter_table(fitted):
     st = fitted.statistics_
     n_band = len(st["height"]["per_instance"])
-    L = ["## How each parameter was measured", "",
-         "| parameter | fitted value | how measured | instances |", "| --- | --- | --- | --- |"]
+    L = [
+        "## How each parameter was measured",
+        "",
+        "| parameter | fitted value | how measured | instances |",
+        "| --- | --- | --- | --- |",
+    ]
     for k in HOW:
         n = n_band if k.startswith("table_band") else fitted.n_instances_
         L.append(f"| {k} | {fitted.params_[k]:.4g} | {HOW[k]} | {n} |")
@@ -327,8 +408,11 @@ def md_to_rst(lines):
     def flush():
         if not table:
             return
-        rows = [[c.strip() for c in r.strip().strip("|").split("|")] for r in table
-                if not set(r.replace("|", "").strip()) <= {"-", " "}]
+        rows = [
+            [c.strip() for c in r.strip().strip("|").split("|")]
+            for r in table
+            if not set(r.replace("|", "").strip()) <= {"-", " "}
+        ]
         out.extend([".. list-table::", "   :header-rows: 1", ""])
         for row in rows:
             out.append("   * - " + (row[0] or " "))
@@ -366,9 +450,11 @@ def main(argv=None):
     fitted = SensorModel().fit_matches([r["match"] for r in rows])
     print("fitted:", {k: round(v, 5) for k, v in fitted.params_.items()}, flush=True)
     model = SensorModel()
-    variants = {"render": None, "DepthNoise(70°, 0.5)": DepthNoise(grazing_angle=70,
-                                                                    edge_dropout=0.5),
-                "SensorModel()": model}
+    variants = {
+        "render": None,
+        "DepthNoise(70°, 0.5)": DepthNoise(grazing_angle=70, edge_dropout=0.5),
+        "SensorModel()": model,
+    }
     per = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
@@ -384,24 +470,49 @@ def main(argv=None):
     objects = [p["object"] for p in per]
     est = focal_estimate(cost, focals, objects, np.random.default_rng(0))
     est_d = focal_estimate(dist, focals, objects, np.random.default_rng(0))
-    print(f"focal length {est[0]:.1f} +- {est[1]:.1f} px (distance only: {est_d[0]:.1f} +- "
-          f"{est_d[1]:.1f})", flush=True)
+    print(
+        f"focal length {est[0]:.1f} +- {est[1]:.1f} px (distance only: {est_d[0]:.1f} +- "
+        f"{est_d[1]:.1f})",
+        flush=True,
+    )
     RESULTS.mkdir(parents=True, exist_ok=True)
     suffix = "_quick" if args.quick else ""
-    figure(rows, model, RESULTS / f"sim2real{suffix}.png",
-           ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"])
-    lines = write_report(RESULTS / f"sim2real{suffix}.md", rows, per, missing,
-                 {"focals": focals, "cost": cost, "estimate": est, "distance": dist,
-                  "estimate_distance": est_d}, fitted, model,
-                 time.perf_counter() - t0, len({id(r["frame"]) for r in rows}))
+    figure(
+        rows,
+        model,
+        RESULTS / f"sim2real{suffix}.png",
+        ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"],
+    )
+    lines = write_report(
+        RESULTS / f"sim2real{suffix}.md",
+        rows,
+        per,
+        missing,
+        {
+            "focals": focals,
+            "cost": cost,
+            "estimate": est,
+            "distance": dist,
+            "estimate_distance": est_d,
+        },
+        fitted,
+        model,
+        time.perf_counter() - t0,
+        len({id(r["frame"]) for r in rows}),
+    )
     if not args.quick:
-        fig = ["Real, rendered and modelled pixels of a few instances (depth in colour; in the "
-               "last column, grey: rendered and real, red: rendered but not in the real "
-               "annotation with depth, blue: real only):", "",
-               ".. image:: ../benchmarks/results/sim2real.png",
-               "   :alt: real against rendered pixels of four instances", ""]
+        fig = [
+            "Real, rendered and modelled pixels of a few instances (depth in colour; in the "
+            "last column, grey: rendered and real, red: rendered but not in the real "
+            "annotation with depth, blue: real only):",
+            "",
+            ".. image:: ../benchmarks/results/sim2real.png",
+            "   :alt: real against rendered pixels of four instances",
+            "",
+        ]
         (ROOT / "docs" / "sim2real_results.inc").write_text(
-            "\n".join(fig + md_to_rst(lines)) + "\n")
+            "\n".join(fig + md_to_rst(lines)) + "\n"
+        )
     print((RESULTS / f"sim2real{suffix}.md").read_text())
 
 

@@ -43,8 +43,11 @@ ROOT = Path(__file__).resolve().parents[1]
 #: The real dev frames: ``$SKSLICE_SHARED_DATA/ocid``, else ``shared/data/ocid`` beside the
 #: repository or one level further up.
 _NEAR = [p / "shared" / "data" / "ocid" for p in (ROOT.parent, ROOT.parents[1])]
-OCID = (Path(os.environ["SKSLICE_SHARED_DATA"]) / "ocid" if "SKSLICE_SHARED_DATA" in os.environ
-        else next((p for p in _NEAR if p.is_dir()), _NEAR[0]))
+OCID = (
+    Path(os.environ["SKSLICE_SHARED_DATA"]) / "ocid"
+    if "SKSLICE_SHARED_DATA" in os.environ
+    else next((p for p in _NEAR if p.is_dir()), _NEAR[0])
+)
 
 #: The sensor model the configurations "+ sensor model" train with: drop-out at grazing angles
 #: and depth edges, and, for table views, the annotation stopping 10.5 mm above the table (the
@@ -58,10 +61,17 @@ CONFIGS = {
     "grid+sensor": {"views": "grid", "noise": SENSOR},
     "table+sensor": {"views": "table", "noise": SENSOR, "label_band": BAND},
     "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR, "label_band": BAND},
-    "table+occluders+noise": {"views": "table+occluders", "noise": DepthNoise(),
-                              "label_band": BAND},
-    "table+occluders+sensor+focal": {"views": "table+occluders", "noise": SENSOR,
-                                     "label_band": BAND, "focal_jitter": 0.03},
+    "table+occluders+noise": {
+        "views": "table+occluders",
+        "noise": DepthNoise(),
+        "label_band": BAND,
+    },
+    "table+occluders+sensor+focal": {
+        "views": "table+occluders",
+        "noise": SENSOR,
+        "label_band": BAND,
+        "focal_jitter": 0.03,
+    },
 }
 
 #: Focal-length scales the real frames are also read with (per-sequence protocol).
@@ -86,14 +96,23 @@ def held_out(meshes) -> tuple[list, np.ndarray]:
 
 def scene_objects(meshes, n_scenes: int, seed: int = 11):
     """Clouds, names and hidden fractions of the objects extracted from synthetic scenes."""
-    scenes = make_cluttered_scenes(meshes, n_scenes, n_objects=(4, min(10, len(meshes))),
-                                   random_state=seed, noise=DepthNoise())
+    scenes = make_cluttered_scenes(
+        meshes,
+        n_scenes,
+        n_objects=(4, min(10, len(meshes))),
+        random_state=seed,
+        noise=DepthNoise(),
+    )
     X, y, hidden = [], [], []
     for scene in scenes:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            found = {c.instance_id: c for c in extract_objects(
-                scene.depth, scene.labels, scene.intrinsics, ignore=scene.ignore)}
+            found = {
+                c.instance_id: c
+                for c in extract_objects(
+                    scene.depth, scene.labels, scene.intrinsics, ignore=scene.ignore
+                )
+            }
         for obj in scene.objects:
             if obj.label_id in found:
                 X.append(found[obj.label_id])
@@ -115,8 +134,10 @@ def real_objects(available, focal_scale: float = 1.0) -> dict:
         seq = frame.sequence.relative_to(OCID).as_posix()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
-            found = {c.instance_id: c for c in extract_objects(frame.depth, frame.labels, K,
-                                                               ignore=frame.ignore)}
+            found = {
+                c.instance_id: c
+                for c in extract_objects(frame.depth, frame.labels, K, ignore=frame.ignore)
+            }
         X, y = out.setdefault(seq, ([], []))
         for i, name in sorted(frame.objects.items()):
             if name in available and i in frame.instance_ids:
@@ -150,8 +171,12 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
         D = head.fit_transform(X)
     t_head = time.perf_counter() - t0
     _log(f"{name}: diagrams in {t_head:.0f} s")
-    row = {"config": name, "options": {k: repr(v) for k, v in options.items()},
-           "n_train": len(X), "render_s": round(t_render, 1)}
+    row = {
+        "config": name,
+        "options": {k: repr(v) for k, v in options.items()},
+        "n_train": len(X),
+        "render_s": round(t_render, 1),
+    }
     libraries = {"all": sorted(meshes)}
     for seq, (_, names) in tests["real"].items():
         libraries[seq] = sorted(set(names))
@@ -174,8 +199,9 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
             ps = _predict(head, tail, Xs)
             row["scenes"] = _score(ps, ys)
             bins = np.searchsorted([b[1] for b in HIDDEN_BINS[:-1]], hs, side="right")
-            row["scenes_by_hidden"] = [_score(ps[bins == b], ys[bins == b])
-                                       for b in range(len(HIDDEN_BINS))]
+            row["scenes_by_hidden"] = [
+                _score(ps[bins == b], ys[bins == b]) for b in range(len(HIDDEN_BINS))
+            ]
             for seq, (Xr, yr) in tests["real"].items():
                 row[f"real_all:{seq}"] = _score(_predict(head, tail, Xr), yr)
         else:
@@ -215,40 +241,59 @@ def table(rows, tests) -> str:
         cells += [_cell(r[f"real_seq:{s}"]) for s in seqs]
         cells += [_cell(r[f"real_all:{s}"]) for s in seqs]
         cells += [_cell(r[f"real_seq@{s}"]) for s in FOCAL_SHIFTS]
-        cells += [f"{r['train_s']:.0f} ({r['render_s']:.0f} + {r['describe_s']:.0f} + "
-                  f"{r['fit_s']:.0f})"]
+        cells += [
+            f"{r['train_s']:.0f} ({r['render_s']:.0f} + {r['describe_s']:.0f} + {r['fit_s']:.0f})"
+        ]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
 
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--objects", type=int, default=len(BUNDLED_MESHES),
-                    help="the first N bundled objects plus those of the real frames")
+    ap.add_argument(
+        "--objects",
+        type=int,
+        default=len(BUNDLED_MESHES),
+        help="the first N bundled objects plus those of the real frames",
+    )
     ap.add_argument("--scenes", type=int, default=300)
     ap.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
     ap.add_argument("--n-jobs", type=int, default=2)
-    ap.add_argument("--step", type=float, default=None,
-                    help="grid step of every configuration (default: the configuration's)")
-    ap.add_argument("--n-views", type=int, default=None,
-                    help="table views per mesh (default: the configuration's)")
+    ap.add_argument(
+        "--step",
+        type=float,
+        default=None,
+        help="grid step of every configuration (default: the configuration's)",
+    )
+    ap.add_argument(
+        "--n-views",
+        type=int,
+        default=None,
+        help="table views per mesh (default: the configuration's)",
+    )
     ap.add_argument("--out", type=Path, default=None, help="write the table (markdown) here")
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     real_names = set()
     for frame in read_ocid(OCID):
         real_names |= set(frame.objects.values())
-    names = [n for n in BUNDLED_MESHES
-             if n in list(BUNDLED_MESHES)[: args.objects] or n in real_names]
+    names = [
+        n for n in BUNDLED_MESHES if n in list(BUNDLED_MESHES)[: args.objects] or n in real_names
+    ]
     meshes = load_meshes(names)
     _log(f"{len(meshes)} objects; building the tests")
-    tests = {"held_out": held_out(meshes), "scenes": scene_objects(meshes, args.scenes),
-             "real": real_objects(set(meshes))}
+    tests = {
+        "held_out": held_out(meshes),
+        "scenes": scene_objects(meshes, args.scenes),
+        "real": real_objects(set(meshes)),
+    }
     for s in FOCAL_SHIFTS:
         tests[f"real@{s}"] = real_objects(set(meshes), s)
-    _log(f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} scene "
-         f"objects of {args.scenes} scenes, real: "
-         + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items()))
+    _log(
+        f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} scene "
+        f"objects of {args.scenes} scenes, real: "
+        + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items())
+    )
     size = {}
     if args.step is not None:
         size.update(azimuth_step=args.step, elevation_step=args.step)
@@ -268,7 +313,8 @@ def _write(args, rows, tests, meshes, t_start) -> None:
     if args.out is not None:
         cfgs = "\n".join(
             f"- `{c}`: `TrainingConfig("
-            + ", ".join(f"{k}={v!r}" for k, v in CONFIGS[c].items()) + ")`"
+            + ", ".join(f"{k}={v!r}" for k, v in CONFIGS[c].items())
+            + ")`"
             for c in [r["config"] for r in rows]
         )
         args.out.write_text(

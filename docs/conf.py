@@ -74,13 +74,20 @@ def _check_api_complete(app):
         listed = set(re.findall(r"^\s+([A-Za-z_][A-Za-z0-9_]*)\s*$", f.read(), re.M))
         f.seek(0)
         listed |= set(re.findall(r"^\.\. data:: ([A-Za-z_][A-Za-z0-9_]*)", f.read(), re.M))
-    for module in ("skslice", "skslice.datasets", "skslice.scene", "skslice.training",
-                   "skslice.evaluation"):
+    for module in (
+        "skslice",
+        "skslice.datasets",
+        "skslice.scene",
+        "skslice.training",
+        "skslice.evaluation",
+    ):
         for name in importlib.import_module(module).__all__:
             if name not in listed and not name.startswith("__"):
                 logging.getLogger(__name__).warning(
                     "%s.%s is public (in __all__) but not in docs/api.rst: add it there",
-                    module, name)
+                    module,
+                    name,
+                )
 
 
 def setup(app):

@@ -48,15 +48,20 @@ for label, method in (("uncalibrated", None), ("temperature scaling", "temperatu
     pipe = slicing_pipeline(library__calibration=method)
     libraries[label] = pipe.fit(X, y, library__groups=groups)
 models = libraries["temperature scaling"]["library"].estimators_
-print(f"{len(X)} training views; temperatures of the models (k: T): "
-      + ", ".join(f"{k[1]}: {m.temperature_:.2f}" for k, m in sorted(models.items())))
+print(
+    f"{len(X)} training views; temperatures of the models (k: T): "
+    + ", ".join(f"{k[1]}: {m.temperature_:.2f}" for k, m in sorted(models.items()))
+)
 
 # %%
 # Held-out views, whole and hidden in part
 # ----------------------------------------
 # Viewpoints between the training ones, each view also with 20–60 % hidden.
-views = [render_view(meshes[n], az, el, name=n) for n in names
-         for az, el in viewpoint_grid(40, 40, offset=(20, 20))]
+views = [
+    render_view(meshes[n], az, el, name=n)
+    for n in names
+    for az, el in viewpoint_grid(40, 40, offset=(20, 20))
+]
 views = views + occlude_views(views, random_state=3)
 truth = np.tile(np.repeat(names, len(views) // (2 * len(names))), 2)
 
@@ -75,13 +80,23 @@ for label, pipe in libraries.items():
     cov = np.linspace(0.05, 1.0, 40)
     axes[1].plot(cov, [accuracy_at_coverage(correct, conf, c) for c in cov], label=label)
     at90 = accuracy_at_coverage(correct, conf, 0.9)
-    print(f"{label}: accuracy {correct.mean():.3f}, mean probability {conf.mean():.3f}, "
-          f"ECE {ece:.3f}, accuracy at 90 % coverage {at90:.3f}")
+    print(
+        f"{label}: accuracy {correct.mean():.3f}, mean probability {conf.mean():.3f}, "
+        f"ECE {ece:.3f}, accuracy at 90 % coverage {at90:.3f}"
+    )
 axes[0].plot([0, 1], [0, 1], "k:", lw=1)
-axes[0].set(xlabel="probability of the answer (bin centre)", ylabel="accuracy in the bin",
-            title="reliability diagram", xlim=(0, 1), ylim=(0, 1.02))
-axes[1].set(xlabel="coverage (most confident answers kept)", ylabel="accuracy",
-            title="accuracy against coverage")
+axes[0].set(
+    xlabel="probability of the answer (bin centre)",
+    ylabel="accuracy in the bin",
+    title="reliability diagram",
+    xlim=(0, 1),
+    ylim=(0, 1.02),
+)
+axes[1].set(
+    xlabel="coverage (most confident answers kept)",
+    ylabel="accuracy",
+    title="accuracy against coverage",
+)
 for ax in axes:
     ax.legend(loc="lower right", fontsize=8)
 fig.tight_layout()

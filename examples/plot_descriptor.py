@@ -83,12 +83,32 @@ for j in shown_cols:
     first = j == shown_cols[0]
     ax.scatter(pts[:, 0], pts[:, 1], s=3, c="tab:blue", label="slice points" if first else None)
     ax.plot([xj, xj], [lo, hi], c="tab:red", lw=1)
-    ax.scatter([xj], [lo], marker="^", s=50, c="tab:green", zorder=3,
-               label="origin point" if first else None)
-    ax.scatter([xj], [hi], marker="s", s=40, c="tab:purple", zorder=3,
-               label="termination point" if first else None)
-    ax.annotate(f"$h_{{{j}}}$ = {100 * (hi - lo):.1f} cm", (xj, lo + 0.3 * (hi - lo)),
-                xytext=(4, 0), textcoords="offset points", fontsize=8, color="tab:red")
+    ax.scatter(
+        [xj],
+        [lo],
+        marker="^",
+        s=50,
+        c="tab:green",
+        zorder=3,
+        label="origin point" if first else None,
+    )
+    ax.scatter(
+        [xj],
+        [hi],
+        marker="s",
+        s=40,
+        c="tab:purple",
+        zorder=3,
+        label="termination point" if first else None,
+    )
+    ax.annotate(
+        f"$h_{{{j}}}$ = {100 * (hi - lo):.1f} cm",
+        (xj, lo + 0.3 * (hi - lo)),
+        xytext=(4, 0),
+        textcoords="offset points",
+        fontsize=8,
+        color="tab:red",
+    )
     ax.axvspan(j * 0.01, (j + 1) * 0.01, color="0.93" if j % 2 else "0.97", zorder=0)
 ax.set_xlabel("x (m)")
 ax.set_ylabel("y (m)")

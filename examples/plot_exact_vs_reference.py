@@ -30,12 +30,17 @@ from skslice import PersistenceImager, SlicePersistence, Slicer, ViewNormalizer,
 from skslice.datasets import load_meshes
 
 meshes = load_meshes(["003_cracker_box", "006_mustard_bottle", "025_mug", "035_power_drill"])
-clouds = [render_view(m, az, el, name=n) for n, m in meshes.items()
-          for az, el in [(0, 90), (60, 50), (200, 120)]]
+clouds = [
+    render_view(m, az, el, name=n)
+    for n, m in meshes.items()
+    for az, el in [(0, 90), (60, 50), (200, 120)]
+]
 sliced = Slicer().fit_transform(ViewNormalizer().fit_transform(clouds))
 n_slices = sum(c.n_slices for c in sliced)
-print(f"{len(clouds)} views, {n_slices} slices, "
-      f"{sum(len(s) for c in sliced for s in c.slices)} slice points")
+print(
+    f"{len(clouds)} views, {n_slices} slices, "
+    f"{sum(len(s) for c in sliced for s in c.slices)} slice points"
+)
 
 
 def best_of(f, repeat=3):
@@ -53,10 +58,13 @@ def best_of(f, repeat=3):
 # ---------------------------------------
 t_exact, exact = best_of(lambda: SlicePersistence(method="exact").fit_transform(sliced))
 t_gudhi, ref = best_of(lambda: SlicePersistence(method="gudhi").fit_transform(sliced), 1)
-same = all(np.array_equal(a, b) for e, r in zip(exact, ref)
-           for a, b in zip(e.diagrams, r.diagrams))
-print(f"diagrams equal: {same}; exact {1e3 * t_exact:.1f} ms, gudhi {1e3 * t_gudhi:.0f} ms, "
-      f"ratio {t_gudhi / t_exact:.0f}x")
+same = all(
+    np.array_equal(a, b) for e, r in zip(exact, ref) for a, b in zip(e.diagrams, r.diagrams)
+)
+print(
+    f"diagrams equal: {same}; exact {1e3 * t_exact:.1f} ms, gudhi {1e3 * t_gudhi:.0f} ms, "
+    f"ratio {t_gudhi / t_exact:.0f}x"
+)
 
 # %%
 # Images: ours against persim
@@ -68,9 +76,12 @@ imager = PersistenceImager().fit(exact)
 t_ours, batch = best_of(lambda: imager.transform(exact))
 ours = np.asarray(batch)
 bw = imager.bandwidth
-pim = persim.PersistenceImager(birth_range=imager.birth_range, pers_range=imager.persistence_range,
-                               pixel_size=imager.pixel_size,
-                               kernel_params={"sigma": [[bw**2, 0.0], [0.0, bw**2]]})
+pim = persim.PersistenceImager(
+    birth_range=imager.birth_range,
+    pers_range=imager.persistence_range,
+    pixel_size=imager.pixel_size,
+    kernel_params={"sigma": [[bw**2, 0.0], [0.0, bw**2]]},
+)
 flat = [d for rec in exact for d in rec.diagrams]
 
 
@@ -88,8 +99,10 @@ for i, rec in enumerate(exact):
         at += 1
 print(f"grids: ours {imager.image_shape_}, persim {tuple(pim.resolution)}")
 print(f"largest difference, relative to the image's maximum: {max(errors):.1e}")
-print(f"images: ours {1e3 * t_ours:.1f} ms, persim {1e3 * t_persim:.0f} ms, "
-      f"ratio {t_persim / t_ours:.0f}x")
+print(
+    f"images: ours {1e3 * t_ours:.1f} ms, persim {1e3 * t_persim:.0f} ms, "
+    f"ratio {t_persim / t_ours:.0f}x"
+)
 
 # %%
 # One slice, side by side

@@ -31,8 +31,9 @@ from skslice.datasets import load_meshes, make_training_views
 
 names = ["003_cracker_box", "005_tomato_soup_can", "025_mug"]
 meshes = load_meshes(names)
-X, y = make_training_views(meshes, azimuth_step=30, elevation_step=30, mirror=False,
-                           progress=False)
+X, y = make_training_views(
+    meshes, azimuth_step=30, elevation_step=30, mirror=False, progress=False
+)
 print(len(X), "training views of", len(meshes), "objects")
 
 # %%
@@ -64,8 +65,9 @@ thick = grid["slice__thickness"]
 width = grid["persistence__column_width"]
 scores = np.zeros((len(thick), len(width)))
 for params, score in zip(search.cv_results_["params"], search.cv_results_["mean_test_score"]):
-    scores[thick.index(params["slice__thickness"]),
-           width.index(params["persistence__column_width"])] = score
+    scores[
+        thick.index(params["slice__thickness"]), width.index(params["persistence__column_width"])
+    ] = score
 
 fig, ax = plt.subplots(figsize=(5, 4))
 im = ax.imshow(scores, cmap="viridis", vmin=max(0.0, scores.min() - 0.1), vmax=1.0)

@@ -46,8 +46,10 @@ y_aug = np.concatenate([y, y])
 
 t0 = time.perf_counter()
 augmented = slicing_pipeline().fit(X_aug, y_aug)
-print(f"{len(X_aug)} training views ({len(X)} whole, {len(X)} occluded), "
-      f"fitted in {time.perf_counter() - t0:.1f} s; K = {augmented['library'].n_slices_}")
+print(
+    f"{len(X_aug)} training views ({len(X)} whole, {len(X)} occluded), "
+    f"fitted in {time.perf_counter() - t0:.1f} s; K = {augmented['library'].n_slices_}"
+)
 t0 = time.perf_counter()
 whole_only = slicing_pipeline().fit(X, y)
 print(f"{len(X)} whole training views, fitted in {time.perf_counter() - t0:.1f} s")
@@ -76,8 +78,10 @@ for i, f in enumerate(fractions):
     for label, (pipe, rule) in curves.items():
         pipe.set_params(library__slice_rule=rule)
         accuracy[label].append(pipe.score(clouds, labels))
-    print(f"hidden {f:.0%}: " + ", ".join(
-        f"{label} {acc[-1]:.3f}" for label, acc in accuracy.items()))
+    print(
+        f"hidden {f:.0%}: "
+        + ", ".join(f"{label} {acc[-1]:.3f}" for label, acc in accuracy.items())
+    )
 augmented.set_params(library__slice_rule="occlusion")
 
 # %%

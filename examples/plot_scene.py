@@ -40,16 +40,24 @@ from skslice.datasets import (
 )
 from skslice.scene import extract_objects
 
-names = ["004_sugar_box", "008_pudding_box", "009_gelatin_box", "036_wood_block",
-         "071_nine_hole_peg_test", "077_rubiks_cube"]
+names = [
+    "004_sugar_box",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "036_wood_block",
+    "071_nine_hole_peg_test",
+    "077_rubiks_cube",
+]
 meshes = load_meshes(names)
 X, y = make_training_views(meshes, azimuth_step=30, elevation_step=30, progress=False)
 X = X + occlude_views(X, random_state=0)
 y = np.concatenate([y, y])
 t0 = time.perf_counter()
 pipe = slicing_pipeline().fit(X, y)
-print(f"{len(X)} training views (half of them occluded copies), "
-      f"fitted in {time.perf_counter() - t0:.1f} s")
+print(
+    f"{len(X)} training views (half of them occluded copies), "
+    f"fitted in {time.perf_counter() - t0:.1f} s"
+)
 
 
 def recognise(depth, labels, intrinsics=None, ignore=TABLE_IGNORE):
@@ -78,9 +86,19 @@ def show(image, labels, results, truth, title, ignore=TABLE_IGNORE):
         text = f"{name[4:]} {p:.2f}" + (" (occluded)" if cloud.occluded else "")
         if true != name:
             text += f"\ntrue: {true[4:]}"
-        ax.text(cols.mean() - c0, rows.mean() - r0, text, ha="center", va="center", fontsize=8,
-                bbox={"facecolor": "palegreen" if true == name else "salmon", "alpha": 0.85,
-                      "boxstyle": "round,pad=0.2"})
+        ax.text(
+            cols.mean() - c0,
+            rows.mean() - r0,
+            text,
+            ha="center",
+            va="center",
+            fontsize=8,
+            bbox={
+                "facecolor": "palegreen" if true == name else "salmon",
+                "alpha": 0.85,
+                "boxstyle": "round,pad=0.2",
+            },
+        )
     ax.set_axis_off()
     n_right = sum(truth.get(c.instance_id) == name for c, name, _ in results)
     ax.set_title(f"{title}: {n_right} of {len(results)} named right")
@@ -92,7 +110,7 @@ def show(image, labels, results, truth, title, ignore=TABLE_IGNORE):
 # -----------------
 # Five of the objects packed on a table, seen from about a metre. The ground
 # truth tells how much of each object is hidden.
-scene, = make_cluttered_scenes(meshes, 1, n_objects=5, random_state=3, rgb=True)
+(scene,) = make_cluttered_scenes(meshes, 1, n_objects=5, random_state=3, rgb=True)
 results = recognise(scene.depth, scene.labels, scene.intrinsics)
 truth = {o.label_id: o.name for o in scene.objects}
 for cloud, name, p in results:
@@ -121,8 +139,14 @@ if ocid.is_dir():
     for cloud, name, p in results:
         print(f"{frame.objects.get(cloud.instance_id, '?'):24s} ->  {name} ({p:.2f})")
     image = frame.rgb if frame.rgb is not None else frame.depth
-    show(image, frame.labels, results, dict(frame.objects), f"OCID {frame.stem}",
-         ignore=frame.ignore)
+    show(
+        image,
+        frame.labels,
+        results,
+        dict(frame.objects),
+        f"OCID {frame.stem}",
+        ignore=frame.ignore,
+    )
 else:
     print(f"no OCID frames in {ocid}: skipping the real scene")
 plt.show()

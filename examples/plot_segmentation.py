@@ -28,19 +28,33 @@ import numpy as np
 from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid
 from skslice.scene import match_segments, segment_tabletop
 
-meshes = load_meshes(["003_cracker_box", "004_sugar_box", "005_tomato_soup_can",
-                      "006_mustard_bottle", "009_gelatin_box", "025_mug", "036_wood_block",
-                      "077_rubiks_cube"])
-scene, = make_cluttered_scenes(meshes, 1, n_objects=7, random_state=5)
+meshes = load_meshes(
+    [
+        "003_cracker_box",
+        "004_sugar_box",
+        "005_tomato_soup_can",
+        "006_mustard_bottle",
+        "009_gelatin_box",
+        "025_mug",
+        "036_wood_block",
+        "077_rubiks_cube",
+    ]
+)
+(scene,) = make_cluttered_scenes(meshes, 1, n_objects=7, random_state=5)
 t0 = time.perf_counter()
 segments = segment_tabletop(scene.depth, scene.intrinsics)
-print(f"segmented in {1000 * (time.perf_counter() - t0):.0f} ms: "
-      f"{len(np.unique(segments[segments >= 3]))} objects found, {len(scene.objects)} placed")
+print(
+    f"segmented in {1000 * (time.perf_counter() - t0):.0f} ms: "
+    f"{len(np.unique(segments[segments >= 3]))} objects found, {len(scene.objects)} placed"
+)
 hidden = {o.label_id: o.hidden_fraction for o in scene.objects}
 names = {o.label_id: o.name for o in scene.objects}
 for m in match_segments(segments, scene.labels.astype(np.int64)):
-    print(f"{names[m['id']]:24s} hidden {hidden[m['id']]:4.0%}  IoU {m['iou']:.2f}"
-          + ("  merged" if m["merged"] else "") + ("  split" if m["split"] else ""))
+    print(
+        f"{names[m['id']]:24s} hidden {hidden[m['id']]:4.0%}  IoU {m['iou']:.2f}"
+        + ("  merged" if m["merged"] else "")
+        + ("  split" if m["split"] else "")
+    )
 
 
 def show(depth, truth, segments, title, ignore=(0, 1, 2)):
@@ -81,8 +95,12 @@ def show(depth, truth, segments, title, ignore=(0, 1, 2)):
     fig.tight_layout()
 
 
-show(scene.depth, scene.labels.astype(np.int64), segments,
-     "synthetic scene: table in brown, objects in colour")
+show(
+    scene.depth,
+    scene.labels.astype(np.int64),
+    segments,
+    "synthetic scene: table in brown, objects in colour",
+)
 
 # %%
 # A real OCID frame
@@ -96,17 +114,29 @@ try:
     repository = Path(__file__).resolve().parent.parent
 except NameError:  # run interactively from examples/
     repository = Path.cwd().resolve().parent
-ocid = next((p / "shared" / "data" / "ocid" for p in (repository.parent, repository.parents[1])
-             if (p / "shared" / "data" / "ocid").is_dir()), repository.parent / "shared")
+ocid = next(
+    (
+        p / "shared" / "data" / "ocid"
+        for p in (repository.parent, repository.parents[1])
+        if (p / "shared" / "data" / "ocid").is_dir()
+    ),
+    repository.parent / "shared",
+)
 if ocid.is_dir():
-    for frame in [max((f for f in read_ocid(ocid) if s in str(f.sequence)),
-                      key=lambda f: len(f.objects)) for s in ("cuboid", "mixed")]:
+    for frame in [
+        max((f for f in read_ocid(ocid) if s in str(f.sequence)), key=lambda f: len(f.objects))
+        for s in ("cuboid", "mixed")
+    ]:
         segments = segment_tabletop(frame.depth)
         ms = match_segments(segments, frame.labels.astype(np.int64), ignore=frame.ignore)
         found = sum(m["iou"] >= 0.7 for m in ms)
-        show(frame.depth, frame.labels.astype(np.int64), segments,
-             f"OCID {frame.sequence.name} {frame.stem}: {found} of {len(ms)} found "
-             "with IoU >= 0.7", ignore=frame.ignore)
+        show(
+            frame.depth,
+            frame.labels.astype(np.int64),
+            segments,
+            f"OCID {frame.sequence.name} {frame.stem}: {found} of {len(ms)} found with IoU >= 0.7",
+            ignore=frame.ignore,
+        )
 else:
     print(f"no OCID frames in {ocid}: skipping the real frames")
 plt.show()

@@ -76,15 +76,21 @@ def main() -> None:
         )
         path = args.out / f"{name}.ply"
         o3d.io.write_triangle_mesh(
-            str(path), out, write_ascii=False, write_vertex_normals=False,
-            write_vertex_colors=False, write_triangle_uvs=False,
+            str(path),
+            out,
+            write_ascii=False,
+            write_vertex_normals=False,
+            write_vertex_colors=False,
+            write_triangle_uvs=False,
         )
         size = path.stat().st_size
         total += size
         ext = np.ptp(np.asarray(out.vertices), axis=0)
-        print(f"{name}: {len(mesh.triangles)} -> {len(out.triangles)} faces, "
-              f"watertight {out.is_watertight()}, {size / 1e3:.0f} kB, "
-              f"extent {np.round(ext, 4)}")
+        print(
+            f"{name}: {len(mesh.triangles)} -> {len(out.triangles)} faces, "
+            f"watertight {out.is_watertight()}, {size / 1e3:.0f} kB, "
+            f"extent {np.round(ext, 4)}"
+        )
     print(f"total {total / 1e6:.2f} MB")
 
 

@@ -131,9 +131,7 @@ def brier_score(y_true, proba, classes) -> float:
     classes = np.asarray(classes)
     y = np.asarray(y_true)
     if P.ndim != 2 or P.shape != (y.size, classes.size):
-        raise ValueError(
-            f"proba must have shape ({y.size}, {classes.size}), got {P.shape}"
-        )
+        raise ValueError(f"proba must have shape ({y.size}, {classes.size}), got {P.shape}")
     if y.size == 0:
         return float("nan")
     target = (y[:, None] == classes[None, :]).astype(np.float64)
@@ -174,8 +172,15 @@ def accuracy_at_coverage(correct, confidence, coverage: float) -> float:
 
 
 def calibration_summary(
-    y_true, y_pred, confidence, proba=None, classes=None, *, n_bins: int = 10,
-    coverages=(0.5, 0.8, 0.9, 0.95, 1.0), threshold: float = 0.9,
+    y_true,
+    y_pred,
+    confidence,
+    proba=None,
+    classes=None,
+    *,
+    n_bins: int = 10,
+    coverages=(0.5, 0.8, 0.9, 0.95, 1.0),
+    threshold: float = 0.9,
 ) -> dict:
     """The calibration measures of a set of answers in one dict.
 
@@ -255,8 +260,7 @@ class TemperatureScaling:
             return -np.mean(np.log(np.clip(q[rows, y], 1e-300, None)))
 
         lo, hi = np.log(self.bounds[0]), np.log(self.bounds[1])
-        res = minimize_scalar(nll, bounds=(lo, hi), method="bounded",
-                              options={"xatol": 1e-4})
+        res = minimize_scalar(nll, bounds=(lo, hi), method="bounded", options={"xatol": 1e-4})
         self.temperature_ = float(np.exp(res.x))
         return self
 

@@ -13,7 +13,6 @@ __all__ = ["DeferredDescriptorBatch", "DescriptorBatch", "DiagramBatch"]
 ROW_CHUNK = 256
 
 
-
 def _sample_index(key: Any, n: int) -> np.ndarray:
     """The sample positions ``batch[key]`` selects (an int: a batch of that one sample).
 
@@ -27,6 +26,7 @@ def _sample_index(key: Any, n: int) -> np.ndarray:
     if isinstance(key, (int, np.integer)):
         key = [int(key)]
     return np.arange(n)[key]
+
 
 class DescriptorBatch:
     """Descriptors of a batch of clouds, with their slice counts and view information.
@@ -243,8 +243,9 @@ class DiagramBatch:
     (1, [2], [(1, 2), (0, 2)])
     """
 
-    def __init__(self, points, slice_sizes, n_slices, occluded, view_sets, face_areas,
-                 viewed_face):
+    def __init__(
+        self, points, slice_sizes, n_slices, occluded, view_sets, face_areas, viewed_face
+    ):
         self.points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         self.slice_sizes = np.asarray(slice_sizes, dtype=np.int64)
         self.n_slices = np.asarray(n_slices, dtype=np.int64)
@@ -258,13 +259,21 @@ class DiagramBatch:
     @classmethod
     def from_records(cls, records: list) -> DiagramBatch:
         """The diagrams and view information of records with a ``diagrams`` attribute."""
-        batch = DescriptorBatch.from_records(np.zeros((len(records), 1)), records,
-                                             [len(r.diagrams) for r in records], (1,))
+        batch = DescriptorBatch.from_records(
+            np.zeros((len(records), 1)), records, [len(r.diagrams) for r in records], (1,)
+        )
         flat = [d for r in records for d in r.diagrams]
         points = np.concatenate(flat) if flat else np.empty((0, 2))
         sizes = np.fromiter((d.shape[0] for d in flat), dtype=np.int64, count=len(flat))
-        return cls(points, sizes, batch.n_observed_slices, batch.occluded, batch.view_sets,
-                   batch.face_areas, batch.viewed_face)
+        return cls(
+            points,
+            sizes,
+            batch.n_observed_slices,
+            batch.occluded,
+            batch.view_sets,
+            batch.face_areas,
+            batch.viewed_face,
+        )
 
     @classmethod
     def concatenate(cls, parts: list) -> DiagramBatch:
@@ -302,8 +311,12 @@ class DiagramBatch:
         slices = np.concatenate(per_view) if per_view else np.empty(0, dtype=np.int64)
         pts = [self.points[self._first_point[s] : self._first_point[s + 1]] for s in slices]
         return DiagramBatch(
-            np.concatenate(pts) if pts else np.empty((0, 2)), self.slice_sizes[slices],
-            self.n_slices[idx], self.occluded[idx], self.view_sets[idx], self.face_areas[idx],
+            np.concatenate(pts) if pts else np.empty((0, 2)),
+            self.slice_sizes[slices],
+            self.n_slices[idx],
+            self.occluded[idx],
+            self.view_sets[idx],
+            self.face_areas[idx],
             self.viewed_face[idx],
         )
 
@@ -385,8 +398,9 @@ class DeferredDescriptorBatch(DescriptorBatch):
 
     def __getitem__(self, key) -> DeferredDescriptorBatch:
         idx = _sample_index(key, len(self))
-        new = DeferredDescriptorBatch(self.diagrams.take(idx), self.images, self._shape[1],
-                                      self.image_shape)
+        new = DeferredDescriptorBatch(
+            self.diagrams.take(idx), self.images, self._shape[1], self.image_shape
+        )
         if self._features is not None:
             new._features = self._features[idx]
         return new

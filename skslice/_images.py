@@ -69,8 +69,9 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     return out.reshape(len(diagrams), nb, npers)
 
 
-def _fill_images(diagrams: list, b_edges, p_edges, bandwidth: float, weight, out: np.ndarray,
-                 dest: np.ndarray) -> None:
+def _fill_images(
+    diagrams: list, b_edges, p_edges, bandwidth: float, weight, out: np.ndarray, dest: np.ndarray
+) -> None:
     """Add the flattened image of ``diagrams[i]`` to row ``dest[i]`` of ``out`` (zeros)."""
     n = len(diagrams)
     sizes = np.fromiter((d.shape[0] for d in diagrams), dtype=np.int64, count=n)
@@ -299,8 +300,15 @@ class PersistenceImager(RecordTransformer):
         work = self._worker()
         if isinstance(X, DiagramBatch):
             lazy = self.transform_deferred(X)
-            return DescriptorBatch(lazy.features, X.n_slices, self.image_shape_, X.occluded,
-                                   X.view_sets, X.face_areas, X.viewed_face)
+            return DescriptorBatch(
+                lazy.features,
+                X.n_slices,
+                self.image_shape_,
+                X.occluded,
+                X.view_sets,
+                X.face_areas,
+                X.viewed_face,
+            )
         items = self._diagrams(X)
         per_cloud = [d for _, d in items]
         if parallel_workers(self.n_jobs) == 0:
@@ -310,7 +318,6 @@ class PersistenceImager(RecordTransformer):
         return DescriptorBatch.from_records(
             features, [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
         )
-
 
     def _worker(self) -> _Images:
         b_edges, p_edges = self._grid()
@@ -352,8 +359,9 @@ class PersistenceImager(RecordTransformer):
             items = self._diagrams(X)
             X = DiagramBatch.from_records([_Record(rec, d) for rec, d in items])
         npix = int(np.prod(self.image_shape_))
-        return DeferredDescriptorBatch(X, self._worker().matrix, self.n_slices_ * npix,
-                                       self.image_shape_)
+        return DeferredDescriptorBatch(
+            X, self._worker().matrix, self.n_slices_ * npix, self.image_shape_
+        )
 
 
 class _Record:
@@ -389,6 +397,7 @@ class _Images:
         if flat:
             slots = np.asarray(slots)
             feats[slots] = 0.0
-            _fill_images(flat, self.b_edges, self.p_edges, self.bandwidth, self.weight, feats,
-                         slots)
+            _fill_images(
+                flat, self.b_edges, self.p_edges, self.bandwidth, self.weight, feats, slots
+            )
         return feats.reshape(len(per_cloud), k * npix)

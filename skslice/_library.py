@@ -604,8 +604,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.calibrated_ = False
         for (key, _, _, cal), est in zip(jobs, fitted):
             if cal.any() and np.unique(y[cal]).size >= 2:
-                est = _calibrate_one(est, self.calibration, features[cal, : key[1] * width],
-                                     y[cal])
+                est = _calibrate_one(
+                    est, self.calibration, features[cal, : key[1] * width], y[cal]
+                )
                 self.calibrated_ = True
             self.estimators_[key] = est
         self.view_sets_ = tuple(members)
@@ -715,8 +716,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if self.unknown_threshold is not None:
             unknown = rejected_all | (confidence < self.unknown_threshold)
         return {
-            "plans": plans, "probs": probs, "best": best, "proba": proba, "top": top,
-            "confidence": confidence, "size_pvalues": size_p, "rejected_all": rejected_all,
+            "plans": plans,
+            "probs": probs,
+            "best": best,
+            "proba": proba,
+            "top": top,
+            "confidence": confidence,
+            "size_pvalues": size_p,
+            "rejected_all": rejected_all,
             "unknown": unknown,
         }
 

@@ -72,8 +72,12 @@ class MeshScene:
         self.lo, self.hi = used.min(axis=0), used.max(axis=0)
         self.center = (self.lo + self.hi) / 2
         self.corners = np.array(
-            [[x, y, z] for x in (self.lo[0], self.hi[0]) for y in (self.lo[1], self.hi[1])
-             for z in (self.lo[2], self.hi[2])]
+            [
+                [x, y, z]
+                for x in (self.lo[0], self.hi[0])
+                for y in (self.lo[1], self.hi[1])
+                for z in (self.lo[2], self.hi[2])
+            ]
         )
         self.name = name
         tmesh = o3d.t.geometry.TriangleMesh()

@@ -21,8 +21,10 @@ GROUP_POINTS = 1 << 15
 
 def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """``A @ B`` for stacks of 3x3 matrices, element by element (the same bits at any position)."""
-    return A[:, :, 0, None] * B[:, None, 0, :] + A[:, :, 1, None] * B[:, None, 1, :] + (
-        A[:, :, 2, None] * B[:, None, 2, :]
+    return (
+        A[:, :, 0, None] * B[:, None, 0, :]
+        + A[:, :, 1, None] * B[:, None, 1, :]
+        + (A[:, :, 2, None] * B[:, None, 2, :])
     )
 
 
@@ -173,12 +175,25 @@ def _occluded_end_flips(clouds: list, x: np.ndarray, seg: _Segments, occlusion_e
 
 def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Row-wise cross products of (m, 3) arrays."""
-    return np.stack([a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1], a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
-                     a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]], axis=1)
+    return np.stack(
+        [
+            a[:, 1] * b[:, 2] - a[:, 2] * b[:, 1],
+            a[:, 2] * b[:, 0] - a[:, 0] * b[:, 2],
+            a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0],
+        ],
+        axis=1,
+    )
 
 
-def _frames(clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scale: float,
-            occlusion_end: float, proj: np.ndarray):
+def _frames(
+    clouds: list,
+    P: np.ndarray,
+    seg: _Segments,
+    bounding_box: str,
+    scale: float,
+    occlusion_end: float,
+    proj: np.ndarray,
+):
     """The box frame of each cloud: axes (m, 3, 3) as rows, means (m, 3), coordinates in ``proj``.
 
     ``P`` holds the (scaled) points and is centred in place.
@@ -269,8 +284,9 @@ def _viewed_faces(extent: np.ndarray, cam_box: np.ndarray) -> np.ndarray:
     return np.argmax(ratio, axis=1)
 
 
-def _normalize_group(clouds: list, alpha: float, bounding_box: str, scale: float,
-                     occlusion_end: float) -> list[ObjectCloud]:
+def _normalize_group(
+    clouds: list, alpha: float, bounding_box: str, scale: float, occlusion_end: float
+) -> list[ObjectCloud]:
     """Normalise clouds together: every step over all their points at once."""
     m = len(clouds)
     seg = _Segments(np.fromiter((c.n_points for c in clouds), dtype=np.int64, count=m))
@@ -318,15 +334,17 @@ def _normalize_group(clouds: list, alpha: float, bounding_box: str, scale: float
     out = []
     for i, c in enumerate(clouds):
         a = seg.starts[i]
-        out.append(c._evolve(
-            points=q[:, a : a + seg.sizes[i]].T,  # (n, 3), a view of the group's rows
-            camera=camera[i],
-            transform=transform[i],
-            box_extent=extent[i],
-            viewed_face=int(viewed_face[i]),
-            slices=None,
-            diagrams=None,
-        ))
+        out.append(
+            c._evolve(
+                points=q[:, a : a + seg.sizes[i]].T,  # (n, 3), a view of the group's rows
+                camera=camera[i],
+                transform=transform[i],
+                box_extent=extent[i],
+                viewed_face=int(viewed_face[i]),
+                slices=None,
+                diagrams=None,
+            )
+        )
     return out
 
 

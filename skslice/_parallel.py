@@ -14,9 +14,7 @@ import numpy as np
 from joblib import Parallel, delayed, effective_n_jobs
 from sklearn.utils.validation import check_is_fitted
 
-__all__ = [
-    "chunked_map", "drained", "fit_in_chunks", "parallel_workers", "transform_in_chunks"
-]
+__all__ = ["chunked_map", "drained", "fit_in_chunks", "parallel_workers", "transform_in_chunks"]
 
 
 def parallel_workers(n_jobs: int | None) -> int:
@@ -211,8 +209,7 @@ def transform_in_chunks(
     if workers == 0 or len(items) < 2 * min_chunk:
         return func(items)
     parts = Parallel(n_jobs=n_jobs, batch_size=1)(
-        delayed(_run)(func, _Chunk(items[a:b]))
-        for a, b in _bounds(len(items), workers, min_chunk)
+        delayed(_run)(func, _Chunk(items[a:b])) for a, b in _bounds(len(items), workers, min_chunk)
     )
     return _concatenate(parts)
 
@@ -262,8 +259,14 @@ def _diagrams_in_chunks(featurizer, X: Iterable, n_jobs, chunk_size: int):
 
 
 def fit_in_chunks(
-    pipeline, X: Iterable, y, n_jobs: int | None = None, *, chunk_size: int = 256,
-    verbose: bool = False, groups=None,
+    pipeline,
+    X: Iterable,
+    y,
+    n_jobs: int | None = None,
+    *,
+    chunk_size: int = 256,
+    verbose: bool = False,
+    groups=None,
 ):
     """Fit a :func:`~skslice.slicing_pipeline` on many clouds without holding their descriptors.
 
@@ -318,8 +321,11 @@ def fit_in_chunks(
     >>> bool(np.array_equal(pipe.predict_proba(X), ref.predict_proba(X)))
     True
     """
-    if isinstance(chunk_size, bool) or not isinstance(chunk_size, numbers.Integral) \
-            or chunk_size < 1:
+    if (
+        isinstance(chunk_size, bool)
+        or not isinstance(chunk_size, numbers.Integral)
+        or chunk_size < 1
+    ):
         raise ValueError(f"chunk_size must be a positive integer, got {chunk_size!r}")
     names = [name for name, _ in pipeline.steps]
     if names[-2:] != ["image", "library"] or len(names) != 5:
@@ -333,13 +339,17 @@ def fit_in_chunks(
     t0 = time.perf_counter()
     diagrams = _diagrams_in_chunks(featurizer, X, n_jobs, chunk_size)
     if verbose:
-        print(f"[fit_in_chunks] diagrams of {len(diagrams)} views: "
-              f"{time.perf_counter() - t0:.1f} s", file=sys.stderr)
+        print(
+            f"[fit_in_chunks] diagrams of {len(diagrams)} views: {time.perf_counter() - t0:.1f} s",
+            file=sys.stderr,
+        )
     t0 = time.perf_counter()
     imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
     imager.fit(diagrams)
     library.fit(imager.transform_deferred(diagrams), y, groups=groups)
     if verbose:
-        print(f"[fit_in_chunks] images and library: {time.perf_counter() - t0:.1f} s",
-              file=sys.stderr)
+        print(
+            f"[fit_in_chunks] images and library: {time.perf_counter() - t0:.1f} s",
+            file=sys.stderr,
+        )
     return pipeline

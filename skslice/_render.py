@@ -201,11 +201,7 @@ def render_views(
     prepared, rays, pos_z = [], [], []
     for view in views:
         pos, R, (v0, v1, u0, u1) = _prepare_view(ms, view, K)
-        d = (
-            xs[None, u0:u1, None] * R[0]
-            + ys[v0:v1, None, None] * R[1]
-            + R[2]
-        ).reshape(-1, 3)
+        d = (xs[None, u0:u1, None] * R[0] + ys[v0:v1, None, None] * R[1] + R[2]).reshape(-1, 3)
         r = np.empty((len(d), 6), dtype=np.float32)
         r[:, :3] = pos
         r[:, 3:] = d
@@ -239,9 +235,7 @@ def render_views(
             else:
                 depth, hit = noise._apply(depth, hit, cos, rngs[i])
             if not hit.any():
-                raise ValueError(
-                    f"{_where(ms.name, *view)}: the depth noise dropped every pixel"
-                )
+                raise ValueError(f"{_where(ms.name, *view)}: the depth noise dropped every pixel")
         start += n
         vv, uu = np.nonzero(hit)
         z = depth[vv, uu]
@@ -255,8 +249,10 @@ def render_views(
 def view_cloud(points: np.ndarray, boundary: np.ndarray, **fields: Any) -> ObjectCloud:
     occluded = bool(boundary.any())
     return ObjectCloud(
-        points, boundary=boundary if occluded else np.zeros(len(points), bool),
-        occluded=occluded, **fields,
+        points,
+        boundary=boundary if occluded else np.zeros(len(points), bool),
+        occluded=occluded,
+        **fields,
     )
 
 
@@ -330,7 +326,8 @@ def render_view(
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
     if noise is not None and not isinstance(noise, (DepthNoise, SensorModel)):
         raise TypeError(
-            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}")
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}"
+        )
     view = _check_viewpoint(azimuth, elevation, distance, name)
     ms = MeshScene.from_mesh(mesh, name)
     rngs = [as_generator(random_state)] if noise is not None else None

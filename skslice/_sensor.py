@@ -19,8 +19,15 @@ from ._random import as_generator
 __all__ = ["SensorModel"]
 
 #: The fitted parameters, in the order of ``SensorModel.params_``.
-FITTED = ("table_band", "table_band_spread", "incidence_angle", "incidence_width", "dropout",
-          "erosion", "sigma_coef")
+FITTED = (
+    "table_band",
+    "table_band_spread",
+    "incidence_angle",
+    "incidence_width",
+    "dropout",
+    "erosion",
+    "sigma_coef",
+)
 
 
 class SensorModel(BaseEstimator):
@@ -235,8 +242,11 @@ class SensorModel(BaseEstimator):
         """
         z, lab, K = _check(depth, labels, intrinsics)
         rng = as_generator(random_state)
-        ids = (sorted({int(i) for i in np.unique(lab)} - {int(i) for i in ignore})
-               if instances is None else [int(i) for i in instances])
+        ids = (
+            sorted({int(i) for i in np.unique(lab)} - {int(i) for i in ignore})
+            if instances is None
+            else [int(i) for i in instances]
+        )
         rays = K.pixel_rays()
         cos = None if normals is None else _cos_incidence(normals, rays)
         height = None
@@ -253,8 +263,9 @@ class SensorModel(BaseEstimator):
             z_out[dropped] = 0.0
             lab_out[dropped] = 0
             if eroded.any():  # labelled as the nearest pixel outside the silhouette
-                _, (ir, ic) = ndimage.distance_transform_cdt(silhouette, metric="taxicab",
-                                                             return_indices=True)
+                _, (ir, ic) = ndimage.distance_transform_cdt(
+                    silhouette, metric="taxicab", return_indices=True
+                )
                 outside = lab[ir[eroded], ic[eroded]]
                 lab_out[eroded] = np.where(outside == 0, table_label, outside)
             lab_out[band] = table_label
@@ -278,8 +289,12 @@ class SensorModel(BaseEstimator):
         if kept.any():
             from ._noise import DepthNoise
 
-            noise = DepthNoise(sigma_coef=v["sigma_coef"], disparity_step=v["disparity_step"],
-                               focal_baseline=v["focal_baseline"], depth_unit=v["depth_unit"])
+            noise = DepthNoise(
+                sigma_coef=v["sigma_coef"],
+                disparity_step=v["disparity_step"],
+                focal_baseline=v["focal_baseline"],
+                depth_unit=v["depth_unit"],
+            )
             zk, ok = noise(np.where(kept, z, 0.0), kept, random_state=rng)
             zn = np.where(kept, zk, zn)
             dropped |= kept & ~ok
@@ -294,8 +309,14 @@ class SensorModel(BaseEstimator):
             band = kept & (height < b)
         return zn, dropped, eroded, band
 
-    def apply_view(self, depth: np.ndarray, mask: np.ndarray, cos_incidence: Any,
-                   height: Any, random_state: Any = None) -> tuple[np.ndarray, np.ndarray]:
+    def apply_view(
+        self,
+        depth: np.ndarray,
+        mask: np.ndarray,
+        cos_incidence: Any,
+        height: Any,
+        random_state: Any = None,
+    ) -> tuple[np.ndarray, np.ndarray]:
         """The model on one object's rendered pixels, given incidence and height per pixel.
 
         The primitive behind :meth:`__call__` for renderers that know the
@@ -323,8 +344,9 @@ class SensorModel(BaseEstimator):
         """
         z = np.asarray(depth, dtype=np.float64)
         mask = np.asarray(mask, dtype=bool) & (z > 0)
-        zn, dropped, eroded, band = self._effects(z, mask, cos_incidence, height,
-                                                   as_generator(random_state))
+        zn, dropped, eroded, band = self._effects(
+            z, mask, cos_incidence, height, as_generator(random_state)
+        )
         keep = mask & ~dropped & ~eroded & ~band
         return np.where(keep, zn, 0.0), keep
 
@@ -377,8 +399,14 @@ class SensorModel(BaseEstimator):
 
     # -- fitting -------------------------------------------------------------------------------
     @_fit_context(prefer_skip_nested_validation=True)
-    def fit(self, frames: Iterable, meshes: dict, intrinsics: Intrinsics | None = None,
-            max_cost: float = 0.005, **match_params: Any) -> SensorModel:
+    def fit(
+        self,
+        frames: Iterable,
+        meshes: dict,
+        intrinsics: Intrinsics | None = None,
+        max_cost: float = 0.005,
+        **match_params: Any,
+    ) -> SensorModel:
         """Estimate the parameters from annotated real frames and the meshes of their objects.
 
         Every annotated instance whose object has a mesh is registered to its
@@ -415,7 +443,8 @@ class SensorModel(BaseEstimator):
                 if not hasattr(frame, attr):
                     raise TypeError(
                         f"frames must be annotated frames (OCIDFrame) with depth, labels and "
-                        f"objects; got {type(frame).__name__} without {attr!r}")
+                        f"objects; got {type(frame).__name__} without {attr!r}"
+                    )
             wanted = {i: n for i, n in frame.objects.items() if n in meshes}
             if not wanted:
                 continue
@@ -423,10 +452,19 @@ class SensorModel(BaseEstimator):
             for iid, name in sorted(wanted.items()):
                 if not (np.asarray(frame.labels) == iid).any():
                     continue
-                matches.append(match_mesh(frame.depth, frame.labels, iid, meshes[name],
-                                          intrinsics, plane=plane, name=name,
-                                          ignore=tuple(getattr(frame, "ignore", (0, 1, 2))),
-                                          **match_params))
+                matches.append(
+                    match_mesh(
+                        frame.depth,
+                        frame.labels,
+                        iid,
+                        meshes[name],
+                        intrinsics,
+                        plane=plane,
+                        name=name,
+                        ignore=tuple(getattr(frame, "ignore", (0, 1, 2))),
+                        **match_params,
+                    )
+                )
         return self._fit_matches(matches, max_cost)
 
     def fit_matches(self, matches: list, max_cost: float = 0.005) -> SensorModel:
@@ -467,7 +505,8 @@ class SensorModel(BaseEstimator):
         if not used:
             raise ValueError(
                 f"no registered instance to fit on ({len(matches)} given, none with a cost "
-                f"<= {max_cost} m)")
+                f"<= {max_cost} m)"
+            )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", RuntimeWarning)
             params, stats = estimate_parameters(used, self.values())
@@ -488,13 +527,17 @@ def _check(depth: Any, labels: Any, intrinsics: Intrinsics | None):
         raise TypeError(f"labels must hold integer instance ids, got dtype {lab.dtype}")
     z[~np.isfinite(z) | (z < 0)] = 0.0
     h, w = z.shape
-    K = (Intrinsics(cx=(w - 1) / 2, cy=(h - 1) / 2, width=w, height=h)
-         if intrinsics is None else intrinsics)
+    K = (
+        Intrinsics(cx=(w - 1) / 2, cy=(h - 1) / 2, width=w, height=h)
+        if intrinsics is None
+        else intrinsics
+    )
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be a skslice.Intrinsics, got {type(K).__name__}")
     if (K.height, K.width) != z.shape:
-        raise ValueError(f"the intrinsics describe a {K.width}x{K.height} image, depth has "
-                         f"shape {z.shape}")
+        raise ValueError(
+            f"the intrinsics describe a {K.width}x{K.height} image, depth has shape {z.shape}"
+        )
     return z, lab.astype(np.int64), K
 
 

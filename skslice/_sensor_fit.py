@@ -109,8 +109,12 @@ def _incidence(tables: list, band: float) -> tuple[tuple, dict]:
 
     best = None
     for a0 in (60.0, 70.0, 80.0, 88.0):
-        r = optimize.minimize(nll, [a0, np.log(5.0), -3.0], method="Nelder-Mead",
-                              options={"xatol": 1e-3, "fatol": 1e-3, "maxiter": 2000})
+        r = optimize.minimize(
+            nll,
+            [a0, np.log(5.0), -3.0],
+            method="Nelder-Mead",
+            options={"xatol": 1e-3, "fatol": 1e-3, "maxiter": 2000},
+        )
         if best is None or r.fun < best.fun:
             best = r
     angle = float(np.clip(best.x[0], 1.0, 90.0))
@@ -140,8 +144,11 @@ def _erosion(tables: list, drop) -> tuple[float, dict]:
     out = np.sum([t["outside"] for t in tables], axis=0)
     extra = out[:, 0] / np.maximum(out[:, 1], 1)
     value = float(max(np.sum(excess) - np.sum(extra), 0.0))
-    return value, {"inner_missing": np.array(inner), "inner_excess": np.array(excess),
-                   "outer_real": extra}
+    return value, {
+        "inner_missing": np.array(inner),
+        "inner_excess": np.array(excess),
+        "outer_real": extra,
+    }
 
 
 def _sigma(tables: list, values: dict) -> tuple[float, dict]:
@@ -196,9 +203,20 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
             t["base_ok"] = t["interior"] & (drop(t["angle"]) < 0.5)
     erosion, ero_stats = _erosion(tables, drop)
     sigma, sig_stats = _sigma(tables, values)
-    params = {"table_band": band, "table_band_spread": spread, "incidence_angle": angle,
-              "incidence_width": width, "dropout": floor, "erosion": erosion,
-              "sigma_coef": sigma}
-    stats = {"height": band_stats, "incidence": inc_stats, "rings": ero_stats,
-             "depth": sig_stats, "n_pixels": int(sum(len(t["missing"]) for t in tables))}
+    params = {
+        "table_band": band,
+        "table_band_spread": spread,
+        "incidence_angle": angle,
+        "incidence_width": width,
+        "dropout": floor,
+        "erosion": erosion,
+        "sigma_coef": sigma,
+    }
+    stats = {
+        "height": band_stats,
+        "incidence": inc_stats,
+        "rings": ero_stats,
+        "depth": sig_stats,
+        "n_pixels": int(sum(len(t["missing"]) for t in tables)),
+    }
     return params, stats

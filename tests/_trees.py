@@ -24,8 +24,15 @@ def synthetic_ocid(scenes, root, extra=(), rename=None):
         (row,) = [r for r in rows if r["frame"] == stems[i] and int(r["label_id"]) == lid]
         row["object"] = obj
     for i, lid, obj in extra:
-        rows.append({"frame": stems[i], "label_id": lid, "object": obj, "occlusion": "none",
-                     "hidden_fraction": "0"})
+        rows.append(
+            {
+                "frame": stems[i],
+                "label_id": lid,
+                "object": obj,
+                "occlusion": "none",
+                "hidden_fraction": "0",
+            }
+        )
     with open(tsv, "w", newline="") as fh:
         w = csv.DictWriter(fh, fields, delimiter="\t", lineterminator="\n")
         w.writeheader()

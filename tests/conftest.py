@@ -12,8 +12,10 @@ from _shared import DATA, OCID, YCB
 def shared_data() -> Path:
     """The shared data folder; the test is skipped, with the reason, when it is absent."""
     if not DATA.is_dir():
-        pytest.skip(f"the shared data are not available ({DATA} is absent; "
-                    "set SKSLICE_SHARED_DATA to its folder)")
+        pytest.skip(
+            f"the shared data are not available ({DATA} is absent; "
+            "set SKSLICE_SHARED_DATA to its folder)"
+        )
     return DATA
 
 

@@ -52,8 +52,23 @@ def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
     from benchmarks.baselines import run
 
     out = tmp_path / "baselines.md"
-    args = ["--quick", "--objects", "2", "--step", "90", "--test-step", "120", "--scenes", "3",
-            "--epochs", "1", "--ocid-step", "90", "--out", str(out)]
+    args = [
+        "--quick",
+        "--objects",
+        "2",
+        "--step",
+        "90",
+        "--test-step",
+        "120",
+        "--scenes",
+        "3",
+        "--epochs",
+        "1",
+        "--ocid-step",
+        "90",
+        "--out",
+        str(out),
+    ]
     args += ["--ocid-root", str(OCID)] if (OCID / "annotations.tsv").is_file() else ["--no-ocid"]
     assert run.main(args) == 0
     text = out.read_text()

@@ -61,7 +61,10 @@ def test_brier_and_coverage():
     correct = [True, False, True, False, True]
     conf = [0.9, 0.8, 0.7, 0.6, 0.5]
     assert [accuracy_at_coverage(correct, conf, c) for c in (0.2, 0.4, 0.6, 1.0)] == [
-        1.0, 0.5, pytest.approx(2 / 3), 0.6
+        1.0,
+        0.5,
+        pytest.approx(2 / 3),
+        0.6,
     ]
     s = calibration_summary(["a"] * 5, ["a", "b", "a", "b", "a"], conf)
     assert s["wrong_confident"] == 0 and s["accuracy"] == 0.6
@@ -117,8 +120,9 @@ def test_sorted_extents_and_size_model():
     # an occluded view is only an upper bound: smaller is fine, larger is not
     assert p_occl[2] == 1.0 and p_occl[1] < 1e-4
     # occluded training views do not enter the distribution
-    m2 = SizeModel(0.1).fit(areas_of(np.vstack([train, probe[1:2]])), [False] * 200 + [True],
-                            ["box"] * 201, ["box"])
+    m2 = SizeModel(0.1).fit(
+        areas_of(np.vstack([train, probe[1:2]])), [False] * 200 + [True], ["box"] * 201, ["box"]
+    )
     assert m2.log_extents_[0].shape == (200, 3)
 
 
@@ -129,12 +133,15 @@ def _boxes(n_per_class=40, seed=0, scale=1.0, occluded=None):
     code = (y == "large").astype(float)
     feats = rng.normal(scale=0.8, size=(y.size, 8)) + 1.5 * code[:, None]
     size = (0.1 + 0.1 * code) * scale
-    ext = size[:, None] * np.array([1.0, 0.6, 0.3]) * np.exp(
-        rng.normal(scale=0.03, size=(y.size, 3))
+    ext = (
+        size[:, None]
+        * np.array([1.0, 0.6, 0.3])
+        * np.exp(rng.normal(scale=0.03, size=(y.size, 3)))
     )
     areas = np.column_stack([ext[:, 1] * ext[:, 2], ext[:, 0] * ext[:, 2], ext[:, 0] * ext[:, 1]])
-    batch = DescriptorBatch(feats, [2] * y.size, (2, 2), occluded=occluded, face_areas=areas,
-                            viewed_face=[2] * y.size)
+    batch = DescriptorBatch(
+        feats, [2] * y.size, (2, 2), occluded=occluded, face_areas=areas, viewed_face=[2] * y.size
+    )
     return batch, y
 
 
@@ -159,8 +166,9 @@ def test_library_calibrates_and_abstains():
     assert why[i][0]["answer"] == "unknown"
     assert "below the unknown threshold" in why[i][0]["reason"]
     # integer classes: -1; an explicit label
-    lib_int = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
-                                 unknown_threshold=0.9).fit(X, (y == "large").astype(int))
+    lib_int = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, unknown_threshold=0.9
+    ).fit(X, (y == "large").astype(int))
     assert set(lib_int.predict(Xt)) <= {-1, 0, 1} and -1 in lib_int.predict(Xt)
     lib.set_params(unknown_label="?")
     assert "?" in set(lib.predict(Xt))
@@ -171,8 +179,9 @@ def test_library_calibrates_and_abstains():
 
 def test_size_check_rejects_objects_of_no_known_size():
     X, y = _boxes(200)
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_tolerance=0.1,
-                             unknown_threshold=0.5).fit(X, y)
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, size_tolerance=0.1, unknown_threshold=0.5
+    ).fit(X, y)
     huge, _ = _boxes(20, seed=4, scale=3.0)  # three times larger than anything trained
     assert (lib.predict(huge) == "unknown").all()
     why = lib.explain(huge)
@@ -180,8 +189,9 @@ def test_size_check_rejects_objects_of_no_known_size():
     assert set(why[0][0]["size_rejected"]) == {"small", "large"}
     # predict_proba keeps the model's probabilities when every class is rejected
     lib.set_params(size_check=None)
-    np.testing.assert_allclose(lib.predict_proba(huge), lib.set_params(size_check=0.01)
-                               .predict_proba(huge))
+    np.testing.assert_allclose(
+        lib.predict_proba(huge), lib.set_params(size_check=0.01).predict_proba(huge)
+    )
     # the same views occluded are only upper bounds: smaller ones pass
     tiny, _ = _boxes(20, seed=5, scale=0.3, occluded=[True] * 40)
     assert (lib.predict_confidence(tiny) > 0).all()
@@ -191,13 +201,15 @@ def test_size_check_rejects_objects_of_no_known_size():
 
 def test_size_check_picks_the_class_of_the_right_size():
     X, y = _boxes(200)
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None,
-                             size_tolerance=0.1).fit(X, y)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_tolerance=0.1).fit(
+        X, y
+    )
     # features of "large", size of "small": the size check overrules the features
     Xl, _ = _boxes(20, seed=6)
     Xs, _ = _boxes(20, seed=6, scale=0.5)
-    mixed = DescriptorBatch(Xl.features[20:], [2] * 20, (2, 2), face_areas=Xs.face_areas[20:],
-                            viewed_face=[2] * 20)
+    mixed = DescriptorBatch(
+        Xl.features[20:], [2] * 20, (2, 2), face_areas=Xs.face_areas[20:], viewed_face=[2] * 20
+    )
     assert (lib.predict(mixed) == "small").all()
     assert lib.explain(mixed)[0][0]["reason"] == "the size check rejects large"
     lib.set_params(size_check=None)

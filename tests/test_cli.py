@@ -58,8 +58,12 @@ def scenes():
 # ---------------------------------------------------------------------------
 @pytest.mark.parametrize(
     "command, option",
-    [("demo", "--out"), ("train", "--meshes"), ("recognize", "--intrinsics"),
-     ("evaluate-ocid", "--protocol")],
+    [
+        ("demo", "--out"),
+        ("train", "--meshes"),
+        ("recognize", "--intrinsics"),
+        ("evaluate-ocid", "--protocol"),
+    ],
 )
 def test_help_of_each_command(capsys, command, option):
     with pytest.raises(SystemExit) as exc:
@@ -100,9 +104,23 @@ def test_train_writes_a_versioned_library(library):
 
 def test_train_descriptor_options_reach_the_pipeline(tmp_path, capsys):
     path = tmp_path / "lib.skops"
-    code, _, _ = run(capsys, "train", "--objects", "058_golf_ball,077_rubiks_cube", "--out", path,
-                     "-q", "--no-mirror", "--view-sets", "none", "--thickness", "0.05",
-                     "--param", "library__area_tolerance=0.3", *GRID)
+    code, _, _ = run(
+        capsys,
+        "train",
+        "--objects",
+        "058_golf_ball,077_rubiks_cube",
+        "--out",
+        path,
+        "-q",
+        "--no-mirror",
+        "--view-sets",
+        "none",
+        "--thickness",
+        "0.05",
+        "--param",
+        "library__area_tolerance=0.3",
+        *GRID,
+    )
     assert code == 0
     data = load_library(path)
     params = data.pipeline.get_params()
@@ -110,8 +128,10 @@ def test_train_descriptor_options_reach_the_pipeline(tmp_path, capsys):
     assert params["library__area_tolerance"] == 0.3
     assert data.training["mirror"] is False
     assert data.training["view_sets"] is None
-    assert data.training["pipeline_params"] == {"slice__thickness": "0.05",
-                                                "library__area_tolerance": "0.3"}
+    assert data.training["pipeline_params"] == {
+        "slice__thickness": "0.05",
+        "library__area_tolerance": "0.3",
+    }
     assert data.pipeline[-1].view_sets_ == ("all",)
 
 
@@ -121,8 +141,9 @@ def test_train_from_a_mesh_folder(tmp_path, capsys):
     src = Path(skslice.__file__).parent / "datasets" / "data" / "meshes"
     for name in ("058_golf_ball", "077_rubiks_cube"):
         shutil.copy(src / f"{name}.ply", folder / f"{name}.ply")
-    code, _, _ = run(capsys, "train", "--meshes", folder, "--out", tmp_path / "l.skops", "-q",
-                     *GRID)
+    code, _, _ = run(
+        capsys, "train", "--meshes", folder, "--out", tmp_path / "l.skops", "-q", *GRID
+    )
     assert code == 0
     assert load_library(tmp_path / "l.skops").objects == ["058_golf_ball", "077_rubiks_cube"]
 
@@ -135,8 +156,17 @@ def test_train_errors(tmp_path, capsys):
     assert_one_line_error(code, err, "at least two")
     code, _, err = run(capsys, "train", "--meshes", tmp_path / "none", "--out", out)
     assert_one_line_error(code, err, "none")
-    code, _, err = run(capsys, "train", "--objects", *OBJECTS[:2], "--out", out,
-                       "--param", "nosuchstep__x=1", *GRID)
+    code, _, err = run(
+        capsys,
+        "train",
+        "--objects",
+        *OBJECTS[:2],
+        "--out",
+        out,
+        "--param",
+        "nosuchstep__x=1",
+        *GRID,
+    )
     assert_one_line_error(code, err, "nosuchstep__x")
     assert not out.exists()
 
@@ -153,8 +183,18 @@ def frame_files(scenes, tmp_path):
 
 def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     frame, depth, labels = frame_files(scenes, tmp_path)
-    code, out, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
-                       "--labels", labels, "--json", "-q")
+    code, out, _ = run(
+        capsys,
+        "recognize",
+        "--library",
+        library,
+        "--depth",
+        depth,
+        "--labels",
+        labels,
+        "--json",
+        "-q",
+    )
     assert code == 0
     results = [json.loads(line) for line in out.splitlines()]
     # the same answers as the library itself gives on the same clouds
@@ -174,8 +214,9 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     assert all(r.pop("frame") == str(depth) for r in results)
     assert recognise_clouds(pipe, clouds) == results
 
-    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
-                        "--labels", labels, "-q")
+    code, text, _ = run(
+        capsys, "recognize", "--library", library, "--depth", depth, "--labels", labels, "-q"
+    )
     assert code == 0
     rows = [line.split("\t") for line in text.splitlines()]
     assert {r[0] for r in rows} == {str(depth)}
@@ -188,26 +229,42 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
         assert names == [n for n, _ in r["candidates"]] and names[0] == r["object"]
         assert len(names) == 3
     # threshold 1: every answer not certain is unknown, with the reason
-    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", depth,
-                        "--labels", labels, "-q", "--unknown-threshold", "1.0", "--json")
+    code, text, _ = run(
+        capsys,
+        "recognize",
+        "--library",
+        library,
+        "--depth",
+        depth,
+        "--labels",
+        labels,
+        "-q",
+        "--unknown-threshold",
+        "1.0",
+        "--json",
+    )
     unknown = [json.loads(line) for line in text.splitlines()]
     assert code == 0 and any(u["unknown"] for u in unknown)
     assert all((u["object"] == "unknown") == u["unknown"] for u in unknown)
     assert all(u["unknown"] or u["probability"] >= 1.0 for u in unknown)
     assert [u["candidates"] for u in unknown] == [r["candidates"] for r in results]
-    assert all("threshold" in u["reason"] or "size" in u["reason"]
-               for u in unknown if u["unknown"])
+    assert all(
+        "threshold" in u["reason"] or "size" in u["reason"] for u in unknown if u["unknown"]
+    )
 
 
 def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
     write_ocid(scenes, tmp_path / "ocid")
     frames = list(read_ocid(tmp_path / "ocid"))
     pipe = load_library(library).pipeline
-    expected = [(f"{f.sequence.relative_to(tmp_path / 'ocid').as_posix()}/{f.stem}", r)
-                for f in frames
-                for r in recognise_clouds(pipe, extract_objects(f.depth, f.labels))]
-    code, out, _ = run(capsys, "recognize", "--library", library, "--frames", tmp_path / "ocid",
-                       "--json", "-q")
+    expected = [
+        (f"{f.sequence.relative_to(tmp_path / 'ocid').as_posix()}/{f.stem}", r)
+        for f in frames
+        for r in recognise_clouds(pipe, extract_objects(f.depth, f.labels))
+    ]
+    code, out, _ = run(
+        capsys, "recognize", "--library", library, "--frames", tmp_path / "ocid", "--json", "-q"
+    )
     assert code == 0
     got = [json.loads(line) for line in out.splitlines()]
     assert [(g.pop("frame"), g) for g in got] == expected
@@ -215,24 +272,35 @@ def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
     # the same frames as depth/label pairs
     depths = [f.sequence / "depth" / f"{f.stem}.png" for f in frames]
     labels = [f.sequence / "label" / f"{f.stem}.png" for f in frames]
-    code, text, _ = run(capsys, "recognize", "--library", library, "--depth", *depths,
-                        "--labels", *labels, "-q")
+    code, text, _ = run(
+        capsys, "recognize", "--library", library, "--depth", *depths, "--labels", *labels, "-q"
+    )
     assert code == 0
     rows = [line.split("\t") for line in text.splitlines()]
     assert [(r[1], r[2]) for r in rows] == [(str(r["id"]), r["object"]) for _, r in expected]
     assert [r[0] for r in rows] == [str(depths[0])] * sum(
-        n.endswith(frames[0].stem) for n, _ in expected) + [str(depths[1])] * sum(
-        n.endswith(frames[1].stem) for n, _ in expected)
-    code, _, err = run(capsys, "recognize", "--library", library, "--depth", *depths,
-                       "--labels", labels[0])
+        n.endswith(frames[0].stem) for n, _ in expected
+    ) + [str(depths[1])] * sum(n.endswith(frames[1].stem) for n, _ in expected)
+    code, _, err = run(
+        capsys, "recognize", "--library", library, "--depth", *depths, "--labels", labels[0]
+    )
     assert_one_line_error(code, err, "2 depth and 1 label")
 
 
 def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, capsys):
     frame, depth, _ = frame_files(scenes, tmp_path)
     saved = tmp_path / "used.png"
-    code, out, err = run(capsys, "recognize", "--library", library, "--depth", depth,
-                         "--save-labels", saved, "--json")
+    code, out, err = run(
+        capsys,
+        "recognize",
+        "--library",
+        library,
+        "--depth",
+        depth,
+        "--save-labels",
+        saved,
+        "--json",
+    )
     assert code == 0
     assert "segmenting the table top" in err
     used = np.asarray(Image.open(saved))
@@ -243,11 +311,21 @@ def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, 
     assert [r["id"] for r in results] == [c.instance_id for c in clouds]
     assert len(results) >= 1 and all(r["id"] >= 3 for r in results)
     assert [r["object"] for r in results] == [
-        str(p) for p in load_library(library).pipeline.predict(clouds)]
+        str(p) for p in load_library(library).pipeline.predict(clouds)
+    ]
     # with the labels given, nothing is segmented and --save-labels writes them unchanged
-    code, _, err = run(capsys, "recognize", "--library", library, "--depth", depth,
-                       "--labels", frame.sequence / "label" / f"{frame.stem}.png",
-                       "--save-labels", saved)
+    code, _, err = run(
+        capsys,
+        "recognize",
+        "--library",
+        library,
+        "--depth",
+        depth,
+        "--labels",
+        frame.sequence / "label" / f"{frame.stem}.png",
+        "--save-labels",
+        saved,
+    )
     assert code == 0 and "segmenting" not in err
     np.testing.assert_array_equal(np.asarray(Image.open(saved)), frame.labels)
 
@@ -294,9 +372,21 @@ def test_main_returns_one_on_error_as_a_subprocess_would(tmp_path):
     import sys
 
     proc = subprocess.run(
-        [sys.executable, "-m", "skslice.cli", "recognize", "--library", str(tmp_path / "x"),
-         "--depth", "d.png", "--labels", "l.png"],
-        capture_output=True, text=True, cwd=tmp_path,
+        [
+            sys.executable,
+            "-m",
+            "skslice.cli",
+            "recognize",
+            "--library",
+            str(tmp_path / "x"),
+            "--depth",
+            "d.png",
+            "--labels",
+            "l.png",
+        ],
+        capture_output=True,
+        text=True,
+        cwd=tmp_path,
     )
     assert proc.returncode == 1
     assert proc.stderr.count("\n") == 1 and "does not exist" in proc.stderr
@@ -312,11 +402,13 @@ def test_evaluate_ocid_on_a_synthetic_tree(scenes, tmp_path, capsys):
     # an object in sight in the second frame becomes a timer (no mesh: skipped), and the
     # first frame gets a timer that is absent from its label image (not counted)
     timer = present[1][0]
-    tsv = synthetic_ocid(scenes, root, extra=[(0, 40, "076_timer")],
-                         rename=(1, timer, "076_timer"))
+    tsv = synthetic_ocid(
+        scenes, root, extra=[(0, 40, "076_timer")], rename=(1, timer, "076_timer")
+    )
     out = tmp_path / "out"
-    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
-                        "--out", out, *GRID)
+    code, text, _ = run(
+        capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q", "--out", out, *GRID
+    )
     assert code == 0
     report = json.loads(text)
     check_schema(report)
@@ -324,13 +416,21 @@ def test_evaluate_ocid_on_a_synthetic_tree(scenes, tmp_path, capsys):
     assert [s["n"] for s in report["sequences"]] == [len(present[0]), len(present[1]) - 1]
     assert [s["skipped"] for s in report["sequences"]] == [0, 1]
     assert [s["absent"] for s in report["sequences"]] == [
-        len(scenes[0].objects) - len(present[0]) + 1, len(scenes[1].objects) - len(present[1])]
-    assert report["per_object"]["076_timer"] == {"n": 0, "correct": 0, "accuracy": None,
-                                                 "skipped": 1}
+        len(scenes[0].objects) - len(present[0]) + 1,
+        len(scenes[1].objects) - len(present[1]),
+    ]
+    assert report["per_object"]["076_timer"] == {
+        "n": 0,
+        "correct": 0,
+        "accuracy": None,
+        "skipped": 1,
+    }
     assert report["config"]["protocol"] == "sequence"
     assert report["config"]["training"]["azimuth_step"] == 90.0
     assert sorted(p.name for p in out.iterdir()) == [
-        "ocid_sequence.json", "ocid_sequence_instances.tsv"]
+        "ocid_sequence.json",
+        "ocid_sequence_instances.tsv",
+    ]
     assert json.loads((out / "ocid_sequence.json").read_text())["overall"] == report["overall"]
     lines = (out / "ocid_sequence_instances.tsv").read_text().splitlines()
     assert len(lines) == 1 + report["overall"]["n"]
@@ -350,8 +450,18 @@ def test_evaluate_ocid_protocol_all_with_a_mesh_folder(scenes, tmp_path, capsys)
     src = Path(skslice.__file__).parent / "datasets" / "data" / "meshes"
     for name in [*OBJECTS, "025_mug"]:
         shutil.copy(src / f"{name}.ply", folder / f"{name}.ply")
-    code, text, _ = run(capsys, "evaluate-ocid", root, "--meshes", folder, "--protocol", "all",
-                        "--json", "-q", *GRID)
+    code, text, _ = run(
+        capsys,
+        "evaluate-ocid",
+        root,
+        "--meshes",
+        folder,
+        "--protocol",
+        "all",
+        "--json",
+        "-q",
+        *GRID,
+    )
     assert code == 0
     report = json.loads(text)
     check_schema(report)
@@ -363,13 +473,15 @@ def test_evaluate_ocid_protocol_all_with_a_mesh_folder(scenes, tmp_path, capsys)
 def test_evaluate_ocid_segment(scenes, tmp_path, capsys):
     root = tmp_path / "ocid"
     tsv = synthetic_ocid(scenes, root)
-    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
-                        "--segment", *GRID)
+    code, text, _ = run(
+        capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q", "--segment", *GRID
+    )
     assert code == 0
     report = json.loads(text)
     check_schema(report)
-    given = json.loads(run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q",
-                           *GRID)[1])
+    given = json.loads(
+        run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q", *GRID)[1]
+    )
     assert "segmentation" not in given and given["config"]["segment"] is False
     # the same annotated instances are counted; the label images only score the segmentation
     assert report["overall"]["n"] == given["overall"]["n"]
@@ -377,10 +489,10 @@ def test_evaluate_ocid_segment(scenes, tmp_path, capsys):
     q = report["segmentation"]["overall"]
     assert q["n"] == report["overall"]["n"] + report["overall"]["skipped"]
     assert q["found"] >= q["n"] // 2 and 0.4 <= q["mean_iou"] <= 1.0
-    assert sorted(report["segmentation"]["sequences"]) == [s["path"] for s in
-                                                           report["sequences"]]
-    code, text, _ = run(capsys, "evaluate-ocid", root, "--annotations", tsv, "-q",
-                        "--segment", *GRID)
+    assert sorted(report["segmentation"]["sequences"]) == [s["path"] for s in report["sequences"]]
+    code, text, _ = run(
+        capsys, "evaluate-ocid", root, "--annotations", tsv, "-q", "--segment", *GRID
+    )
     assert code == 0 and "own segmentation" in text and "found with IoU >= 0.7" in text
 
 
@@ -414,8 +526,9 @@ def test_demo_small(tmp_path, capsys, monkeypatch):
     cwd.mkdir()
     monkeypatch.chdir(cwd)
     out = tmp_path / "out"
-    code, text, _ = run(capsys, "demo", "--out", out, "--objects", *OBJECTS, "--scenes", "2",
-                        "--step", "90", "-q")
+    code, text, _ = run(
+        capsys, "demo", "--out", out, "--objects", *OBJECTS, "--scenes", "2", "--step", "90", "-q"
+    )
     assert code == 0
     assert list(cwd.iterdir()) == []  # nothing written outside --out
     assert sorted(p.name for p in out.iterdir()) == ["skslice_demo.png", "skslice_demo.tsv"]

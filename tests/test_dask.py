@@ -137,8 +137,9 @@ def test_fit_in_chunks(client, views):
     local = slicing_pipeline(library__view_sets=None).fit(X, y)
 
     def fit():
-        return fit_in_chunks(slicing_pipeline(library__view_sets=None), X, y, n_jobs=2,
-                             chunk_size=16)
+        return fit_in_chunks(
+            slicing_pipeline(library__view_sets=None), X, y, n_jobs=2, chunk_size=16
+        )
 
     dask, workers = on_cluster(client, fit)
     check_ran_on(client, workers, len(X) // 16)  # one task per chunk of views

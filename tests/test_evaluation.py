@@ -49,7 +49,12 @@ def test_frame_intrinsics():
     assert frame_intrinsics((480, 640)) == Intrinsics.ocid()
     small = frame_intrinsics((100, 200))
     assert (small.fx, small.cx, small.cy, small.width, small.height) == (
-        Intrinsics.ocid().fx, 99.5, 49.5, 200, 100)
+        Intrinsics.ocid().fx,
+        99.5,
+        49.5,
+        200,
+        100,
+    )
     given = frame_intrinsics((10, 20), [100, 110, 9, 4])
     assert (given.fx, given.fy, given.cx, given.cy) == (100, 110, 9, 4)
     with pytest.raises(ValueError, match="200x100"):
@@ -76,8 +81,9 @@ def test_recognise_frame_is_the_pipeline_on_the_extracted_clouds(pipe, scenes):
 def test_frame_clouds_collects_notes(scenes):
     scene = scenes[0]
     clouds, notes = frame_clouds(scene.depth, scene.labels, scene.intrinsics)
-    assert sorted(clouds) == sorted(c.instance_id for c in extract_objects(
-        scene.depth, scene.labels, scene.intrinsics))
+    assert sorted(clouds) == sorted(
+        c.instance_id for c in extract_objects(scene.depth, scene.labels, scene.intrinsics)
+    )
     labels = scene.labels.copy()
     labels[0, 0] = 99  # a one-pixel instance: too small, a note instead of a warning
     with __import__("warnings").catch_warnings():
@@ -108,8 +114,9 @@ def test_a_cloud_that_cannot_be_described_gets_an_error_record(pipe, scenes, mon
 # ---------------------------------------------------------------------------
 def test_score_scenes_against_the_ground_truth(pipe, scenes):
     rows = score_scenes(pipe, scenes)
-    visible = [(s, o.label_id) for s, sc in enumerate(scenes) for o in sc.objects
-               if o.visible_pixels > 0]
+    visible = [
+        (s, o.label_id) for s, sc in enumerate(scenes) for o in sc.objects if o.visible_pixels > 0
+    ]
     assert [(r["scene"], r["label_id"]) for r in rows] == visible
     for r in rows:
         scene = scenes[r["scene"]]
@@ -135,8 +142,9 @@ def test_evaluate_ocid_counts(scenes, tmp_path):
     root = tmp_path / "ocid"
     present = [[o.label_id for o in s.objects if (s.labels == o.label_id).any()] for s in scenes]
     timer = present[1][0]
-    tsv = synthetic_ocid(scenes, root, extra=[(0, 40, "076_timer")],
-                         rename=(1, timer, "076_timer"))
+    tsv = synthetic_ocid(
+        scenes, root, extra=[(0, 40, "076_timer")], rename=(1, timer, "076_timer")
+    )
     report = evaluate_ocid(root, tsv, config=CONFIG)
     assert isinstance(report, OCIDReport)
     data = report.to_dict()
@@ -144,8 +152,7 @@ def test_evaluate_ocid_counts(scenes, tmp_path):
     assert json.loads(report.to_json()) == data
     assert [s["n"] for s in report.sequences] == [len(present[0]), len(present[1]) - 1]
     assert [s["skipped"] for s in report.sequences] == [0, 1]
-    assert report.per_object["076_timer"] == {"n": 0, "correct": 0, "accuracy": None,
-                                              "skipped": 1}
+    assert report.per_object["076_timer"] == {"n": 0, "correct": 0, "accuracy": None, "skipped": 1}
     assert report.config["training"] == CONFIG.to_dict()
     assert len(report.instances) == report.overall["n"]
     assert sum(i["correct"] for i in report.instances) == report.overall["correct"]
@@ -166,8 +173,7 @@ def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
     assert plain.unknown is None and "unknown" not in plain.to_dict()
     assert plain.overall["abstained"] == 0
     # threshold 1: every answer not certain is unknown; the timer is right when unknown
-    report = evaluate_ocid(root, tsv, config=CONFIG, unknown_threshold=1.0,
-                           include_unknown=True)
+    report = evaluate_ocid(root, tsv, config=CONFIG, unknown_threshold=1.0, include_unknown=True)
     check_schema(report.to_dict())
     n_known = plain.overall["n"]
     assert report.overall["n"] == n_known + 1 and report.overall["skipped"] == 0
@@ -175,8 +181,10 @@ def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
     (timer_row,) = [r for r in rows if not r["known"]]
     assert timer_row["correct"] == timer_row["abstained"] == (timer_row["predicted"] == "unknown")
     assert report.unknown == {
-        "n": 1, "rejected": int(timer_row["abstained"]),
-        "false_rejects": sum(r["abstained"] for r in rows if r["known"])}
+        "n": 1,
+        "rejected": int(timer_row["abstained"]),
+        "false_rejects": sum(r["abstained"] for r in rows if r["known"]),
+    }
     assert report.overall["abstained"] == sum(r["abstained"] for r in rows) > 0
     assert all(r["probability"] < 1.0 or not r["abstained"] for r in rows if r["known"])
     assert report.per_object["076_timer"]["correct"] == int(timer_row["abstained"])
@@ -217,8 +225,12 @@ def test_evaluate_ocid_errors(scenes, tmp_path):
 
 @pytest.mark.slow
 def test_evaluate_ocid_on_the_real_frames(ocid_root):
-    report = evaluate_ocid(ocid_root, ocid_root / "annotations.tsv",
-                           config=TrainingConfig(azimuth_step=30, elevation_step=30), n_jobs=2)
+    report = evaluate_ocid(
+        ocid_root,
+        ocid_root / "annotations.tsv",
+        config=TrainingConfig(azimuth_step=30, elevation_step=30),
+        n_jobs=2,
+    )
     check_schema(report.to_dict())
     seq_c, seq_a = report.sequences
     assert seq_c["path"] == "YCB10/table/top/cuboid/seqC"
@@ -226,13 +238,24 @@ def test_evaluate_ocid_on_the_real_frames(ocid_root):
     # seqC: 24 annotated instances, the two of 076_timer have no mesh; seqA: 10, all with a mesh
     assert (seq_c["n"], seq_c["skipped"]) == (22, 2)
     assert (seq_a["n"], seq_a["skipped"]) == (10, 0)
-    assert sorted(seq_c["objects"]) == ["004_sugar_box", "008_pudding_box", "009_gelatin_box",
-                                        "036_wood_block", "071_nine_hole_peg_test",
-                                        "077_rubiks_cube"]
-    assert sorted(seq_a["objects"]) == ["002_master_chef_can", "008_pudding_box",
-                                        "051_large_clamp", "052_extra_large_clamp",
-                                        "053_mini_soccer_ball", "056_tennis_ball",
-                                        "057_racquetball", "071_nine_hole_peg_test"]
+    assert sorted(seq_c["objects"]) == [
+        "004_sugar_box",
+        "008_pudding_box",
+        "009_gelatin_box",
+        "036_wood_block",
+        "071_nine_hole_peg_test",
+        "077_rubiks_cube",
+    ]
+    assert sorted(seq_a["objects"]) == [
+        "002_master_chef_can",
+        "008_pudding_box",
+        "051_large_clamp",
+        "052_extra_large_clamp",
+        "053_mini_soccer_ball",
+        "056_tennis_ball",
+        "057_racquetball",
+        "071_nine_hole_peg_test",
+    ]
     assert report.overall["n"] == 32
     print("real OCID frames, 30 degree grid:", [(s["correct"], s["n"]) for s in report.sequences])
     # a coarse 30 degree grid: well above chance (1/6 and 1/8) on both sequences

@@ -1,6 +1,5 @@
 """Object clouds from a depth frame and its labels; the table plane."""
 
-
 import numpy as np
 import pytest
 from _shared import OCID
@@ -187,8 +186,11 @@ def _ocid_frames():
 
     stems = sorted(p.stem for p in (OCID_SEQ / "depth").glob("*.png"))
     for stem in stems:
-        yield (stem, read_png(OCID_SEQ / "depth" / f"{stem}.png"),
-               read_png(OCID_SEQ / "label" / f"{stem}.png", "label"))
+        yield (
+            stem,
+            read_png(OCID_SEQ / "depth" / f"{stem}.png"),
+            read_png(OCID_SEQ / "label" / f"{stem}.png", "label"),
+        )
 
 
 def test_table_plane_on_real_frames():

@@ -19,8 +19,9 @@ OBJECTS = ["004_sugar_box", "005_tomato_soup_can", "025_mug"]
 
 @pytest.fixture(scope="module")
 def views():
-    X, y = make_training_views(load_meshes(OBJECTS), azimuth_step=60, elevation_step=40,
-                               random_state=0, progress=False)
+    X, y = make_training_views(
+        load_meshes(OBJECTS), azimuth_step=60, elevation_step=40, random_state=0, progress=False
+    )
     X = X + occlude_views(X, random_state=1)
     return X, np.concatenate([y, y])
 
@@ -92,9 +93,11 @@ def _peak_bytes(func) -> int:
 
 def test_memory_does_not_grow_with_the_views_beyond_their_descriptors(monkeypatch):
     monkeypatch.setattr(_descriptor, "ROW_CHUNK", 32)  # images made 32 views at a time
+
     def pipe():
-        return slicing_pipeline(library__estimator=LogisticRegression(max_iter=500),
-                                library__max_pca_samples=100)
+        return slicing_pipeline(
+            library__estimator=LogisticRegression(max_iter=500), library__max_pca_samples=100
+        )
 
     def train(n):
         y = np.arange(n) % 2

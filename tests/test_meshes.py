@@ -114,8 +114,14 @@ def test_bad_files(tmp_path):
 # The decimation check. Objects whose principal axes are well defined (balls are
 # left out: any change, even a 5 degree turn, can swap their box axes).
 FIDELITY_MESHES = (
-    "003_cracker_box", "006_mustard_bottle", "019_pitcher_base", "025_mug",
-    "035_power_drill", "051_large_clamp", "071_nine_hole_peg_test", "005_tomato_soup_can",
+    "003_cracker_box",
+    "006_mustard_bottle",
+    "019_pitcher_base",
+    "025_mug",
+    "035_power_drill",
+    "051_large_clamp",
+    "071_nine_hole_peg_test",
+    "005_tomato_soup_can",
 )
 FIDELITY_GRID = viewpoint_grid(90, 40, offset=(7, 3))  # 16 viewpoints, none on a symmetry
 

@@ -1,6 +1,5 @@
 """The OCID reader and writer."""
 
-
 import numpy as np
 import pytest
 from _shared import OCID
@@ -69,8 +68,9 @@ def test_real_frames_without_annotations():
 
 
 def test_round_trip(tmp_path):
-    scenes = make_cluttered_scenes(boxes(), 3, n_objects=(2, 3), random_state=1, intrinsics=K,
-                                   rgb=True)
+    scenes = make_cluttered_scenes(
+        boxes(), 3, n_objects=(2, 3), random_state=1, intrinsics=K, rgb=True
+    )
     write_ocid(scenes, tmp_path)
     frames = list(read_ocid(tmp_path))
     assert len(frames) == 3

@@ -1,6 +1,5 @@
 """Synthetic cluttered scenes: conventions, ground truth, determinism, extraction targets."""
 
-
 import numpy as np
 import pytest
 from _shared import YCB
@@ -28,8 +27,9 @@ def simple_meshes():
 
 @pytest.fixture(scope="module")
 def scenes():
-    return make_cluttered_scenes(simple_meshes(), 6, n_objects=(3, 4), random_state=7,
-                                 intrinsics=K)
+    return make_cluttered_scenes(
+        simple_meshes(), 6, n_objects=(3, 4), random_state=7, intrinsics=K
+    )
 
 
 def test_label_convention_and_types(scenes):
@@ -50,10 +50,12 @@ def test_label_convention_and_types(scenes):
 
 
 def test_deterministic_for_a_seed(scenes):
-    again = make_cluttered_scenes(simple_meshes(), 6, n_objects=(3, 4), random_state=7,
-                                  intrinsics=K)
-    other = make_cluttered_scenes(simple_meshes(), 6, n_objects=(3, 4), random_state=8,
-                                  intrinsics=K)
+    again = make_cluttered_scenes(
+        simple_meshes(), 6, n_objects=(3, 4), random_state=7, intrinsics=K
+    )
+    other = make_cluttered_scenes(
+        simple_meshes(), 6, n_objects=(3, 4), random_state=8, intrinsics=K
+    )
     for a, b in zip(scenes, again):
         np.testing.assert_array_equal(a.depth, b.depth)
         np.testing.assert_array_equal(a.labels, b.labels)
@@ -78,8 +80,10 @@ def test_poses_rest_on_the_table_and_match_the_depth(scenes):
     upright = 0
     n = 0
     for s in scenes:
-        clouds = {c.instance_id: c for c in extract_objects(s.depth, s.labels, s.intrinsics,
-                                                            min_points=20)}
+        clouds = {
+            c.instance_id: c
+            for c in extract_objects(s.depth, s.labels, s.intrinsics, min_points=20)
+        }
         for o in s.objects:
             v = np.asarray(meshes[o.name].vertices)
             cam = v @ o.pose[:3, :3].T + o.pose[:3, 3]
@@ -123,8 +127,9 @@ def test_resting_poses_of_a_box():
 
     tri = np.array([[0.0, 0.0], [0.1, 0.0], [0.3, 0.05]])
     v = np.array([[x, y, z] for z in (0.0, 0.04) for x, y in tri])
-    prism = o3d.geometry.TriangleMesh(o3d.utility.Vector3dVector(v),
-                                      o3d.utility.Vector3iVector(ConvexHull(v).simplices))
+    prism = o3d.geometry.TriangleMesh(
+        o3d.utility.Vector3dVector(v), o3d.utility.Vector3iVector(ConvexHull(v).simplices)
+    )
     poses = resting_poses(prism)
     assert len(poses) == 4  # two caps and the two long faces
     down = [R.T @ np.array([0.0, 0.0, -1.0]) for R, _ in poses]  # the face normal put down
@@ -152,10 +157,22 @@ def test_noise():
 
     meshes = simple_meshes()
     clean = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K)
-    noisy = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K,
-                                  noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5))
-    again = make_cluttered_scenes(meshes, 2, n_objects=3, random_state=4, intrinsics=K,
-                                  noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5))
+    noisy = make_cluttered_scenes(
+        meshes,
+        2,
+        n_objects=3,
+        random_state=4,
+        intrinsics=K,
+        noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5),
+    )
+    again = make_cluttered_scenes(
+        meshes,
+        2,
+        n_objects=3,
+        random_state=4,
+        intrinsics=K,
+        noise=DepthNoise(grazing_angle=80.0, edge_dropout=0.5),
+    )
     for c, n, a in zip(clean, noisy, again):
         np.testing.assert_array_equal(n.depth, a.depth)
         both = (c.depth > 0) & (n.depth > 0)
@@ -171,8 +188,16 @@ def test_extraction_targets_on_synthetic_scenes():
     """Issue 5's measure on 20 scenes of YCB meshes (benchmarks/bench_scenes.py does 200)."""
     import open3d as o3d
 
-    names = ["003_cracker_box", "004_sugar_box", "005_tomato_soup_can", "006_mustard_bottle",
-             "025_mug", "036_wood_block", "077_rubiks_cube", "061_foam_brick"]
+    names = [
+        "003_cracker_box",
+        "004_sugar_box",
+        "005_tomato_soup_can",
+        "006_mustard_bottle",
+        "025_mug",
+        "036_wood_block",
+        "077_rubiks_cube",
+        "061_foam_brick",
+    ]
     paths = [YCB / f"{n}.ply" for n in names]
     if not all(p.is_file() for p in paths):
         pytest.skip(f"the YCB meshes are not available under {YCB}")

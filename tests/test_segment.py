@@ -33,8 +33,10 @@ def test_boxes_on_a_flat_table_are_found_exactly():
     assert labels.dtype == np.uint16 and labels.shape == depth.shape
     assert sorted(np.unique(labels).tolist()) == [2, 3, 4]
     # ids in raster order, every pixel of each box and nothing else
-    np.testing.assert_array_equal(np.argwhere(labels == 3), np.argwhere(
-        np.pad(np.ones((30, 40), bool), ((20, 70), (20, 100)))))
+    np.testing.assert_array_equal(
+        np.argwhere(labels == 3),
+        np.argwhere(np.pad(np.ones((30, 40), bool), ((20, 70), (20, 100)))),
+    )
     assert int((labels == 4).sum()) == 40 * 50
 
 
@@ -132,10 +134,13 @@ def test_empty_table_gives_no_objects():
     assert set(np.unique(labels).tolist()) <= {1, 2} and (labels == 2).mean() > 0.99
 
 
-@pytest.mark.parametrize("depth", [
-    np.random.default_rng(0).uniform(0.5, 3.0, (120, 160)),  # no plane
-    np.pad(np.ones((10, 10)), ((0, 110), (0, 150))),          # a few pixels only
-])
+@pytest.mark.parametrize(
+    "depth",
+    [
+        np.random.default_rng(0).uniform(0.5, 3.0, (120, 160)),  # no plane
+        np.pad(np.ones((10, 10)), ((0, 110), (0, 150))),  # a few pixels only
+    ],
+)
 def test_no_table_in_view_is_a_clear_error(depth):
     with pytest.raises(ValueError, match="no table in view"):
         segment_tabletop(depth, K)
@@ -167,9 +172,11 @@ def test_cluttered_synthetic_scenes_match_their_exact_labels():
 
     from skslice.datasets import make_cluttered_scenes
 
-    meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.08, 0.05, 0.1),
-              "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.11, resolution=40),
-              "slab": o3d.geometry.TriangleMesh.create_box(0.12, 0.09, 0.04)}
+    meshes = {
+        "box": o3d.geometry.TriangleMesh.create_box(0.08, 0.05, 0.1),
+        "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.11, resolution=40),
+        "slab": o3d.geometry.TriangleMesh.create_box(0.12, 0.09, 0.04),
+    }
     scenes = make_cluttered_scenes(meshes, 6, n_objects=(2, 4), random_state=0)
     found = total = 0
     for sc in scenes:
@@ -191,8 +198,11 @@ def test_real_ocid_frames(ocid_root):
     seg = segment_tabletop(empty.depth)
     assert not (seg >= 3).any()
     assert (seg[empty.labels == 2] == 2).mean() > 0.99
-    ious = [m["iou"] for f in frames
-            for m in match_segments(segment_tabletop(f.depth), f.labels.astype(np.int64))]
+    ious = [
+        m["iou"]
+        for f in frames
+        for m in match_segments(segment_tabletop(f.depth), f.labels.astype(np.int64))
+    ]
     assert len(ious) == 34
     # a regression floor under the measured figure (see benchmarks/bench_segmentation.py)
     assert np.mean(np.array(ious) >= 0.7) >= 0.65
@@ -209,8 +219,10 @@ def test_match_segments_counts_merges_and_splits():
     assert [r["pixels"] for r in m.values()] == [4, 4, 5]
     # perfect segmentation, other ids
     perfect = np.where(truth >= 3, truth + 10, truth)
-    assert all(r["iou"] == 1.0 and not r["merged"] and not r["split"]
-               for r in match_segments(perfect, truth))
+    assert all(
+        r["iou"] == 1.0 and not r["merged"] and not r["split"]
+        for r in match_segments(perfect, truth)
+    )
     assert match_segments(truth, np.ones_like(truth)) == []
 
 

@@ -42,8 +42,10 @@ def scene_normals(scene, mesh_dict):
     for obj in scene.objects:
         m = mesh_dict[obj.name]
         v = np.asarray(m.vertices) @ obj.pose[:3, :3].T + obj.pose[:3, 3]
-        rc.add_triangles(o3d.core.Tensor(v.astype(np.float32)),
-                         o3d.core.Tensor(np.asarray(m.triangles).astype(np.uint32)))
+        rc.add_triangles(
+            o3d.core.Tensor(v.astype(np.float32)),
+            o3d.core.Tensor(np.asarray(m.triangles).astype(np.uint32)),
+        )
     rays = scene.intrinsics.pixel_rays().reshape(-1, 3)
     r = np.concatenate([np.zeros_like(rays), rays], axis=1).astype(np.float32)
     n = rc.cast_rays(o3d.core.Tensor(r))["primitive_normals"].numpy()
@@ -58,20 +60,39 @@ def scene_plane(scene):
 
 def sensor_frames(model, n_scenes=3, seed=3):
     mesh_dict = meshes()
-    scenes = make_cluttered_scenes(mesh_dict, n_scenes, n_objects=3, random_state=seed,
-                                   intrinsics=K)
+    scenes = make_cluttered_scenes(
+        mesh_dict, n_scenes, n_objects=3, random_state=seed, intrinsics=K
+    )
     frames = []
     for i, s in enumerate(scenes):
         depth = s.depth.astype(np.float64) / 1000.0
-        z, lab = model.apply_frame(depth, s.labels, normals=scene_normals(s, mesh_dict),
-                                   plane=scene_plane(s), intrinsics=K, random_state=i)
-        frames.append(Frame(np.round(z * 1000).astype(np.uint16), lab.astype(np.uint16),
-                            {o.label_id: o.name for o in s.objects if o.hidden_fraction < 0.3}))
+        z, lab = model.apply_frame(
+            depth,
+            s.labels,
+            normals=scene_normals(s, mesh_dict),
+            plane=scene_plane(s),
+            intrinsics=K,
+            random_state=i,
+        )
+        frames.append(
+            Frame(
+                np.round(z * 1000).astype(np.uint16),
+                lab.astype(np.uint16),
+                {o.label_id: o.name for o in s.objects if o.hidden_fraction < 0.3},
+            )
+        )
     return frames, mesh_dict
 
 
-TRUE = dict(table_band=0.015, table_band_spread=0.0, incidence_angle=75.0, incidence_width=4.0,
-            dropout=0.05, erosion=2.0, sigma_coef=3e-3)
+TRUE = dict(
+    table_band=0.015,
+    table_band_spread=0.0,
+    incidence_angle=75.0,
+    incidence_width=4.0,
+    dropout=0.05,
+    erosion=2.0,
+    sigma_coef=3e-3,
+)
 
 
 @pytest.mark.slow
@@ -104,23 +125,33 @@ def flat_frame():
 
 def test_erosion_band_and_dropout_do_what_they_say():
     depth, labels, normals, plane, Ks = flat_frame()
-    off = dict(table_band=0.0, incidence_angle=None, dropout=0.0, sigma_coef=0.0,
-               disparity_step=0.0, depth_unit=0.0)
-    _, lab = SensorModel(erosion=3.0, **off).apply_frame(depth, labels, normals=normals,
-                                                         plane=plane, intrinsics=Ks)
+    off = dict(
+        table_band=0.0,
+        incidence_angle=None,
+        dropout=0.0,
+        sigma_coef=0.0,
+        disparity_step=0.0,
+        depth_unit=0.0,
+    )
+    _, lab = SensorModel(erosion=3.0, **off).apply_frame(
+        depth, labels, normals=normals, plane=plane, intrinsics=Ks
+    )
     assert (lab == 3).sum() == 14 * 24  # three rings off a 20 x 30 rectangle
     assert (lab[20:40, 20:50] == 2).sum() == 600 - 14 * 24  # eroded pixels become the table
     # fractional erosion: the next ring with that probability
-    _, lab = SensorModel(erosion=0.5, **off).apply_frame(depth, labels, normals=normals,
-                                                         plane=plane, intrinsics=Ks,
-                                                         random_state=0)
+    _, lab = SensorModel(erosion=0.5, **off).apply_frame(
+        depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=0
+    )
     ring = 600 - 18 * 28
     assert abs((600 - (lab == 3).sum()) - ring / 2) < 4 * np.sqrt(ring / 4)
     # the band: the object is 5 cm above the plane; a band of 6 cm takes it all, 4 cm nothing
     for band, left in ((0.06, 0), (0.04, 600)):
-        _, lab = SensorModel(table_band=band, table_band_spread=0.0, erosion=0.0,
-                             **{k: v for k, v in off.items() if k != "table_band"}).apply_frame(
-            depth, labels, normals=normals, plane=plane, intrinsics=Ks)
+        _, lab = SensorModel(
+            table_band=band,
+            table_band_spread=0.0,
+            erosion=0.0,
+            **{k: v for k, v in off.items() if k != "table_band"},
+        ).apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks)
         assert (lab == 3).sum() == left
     # drop-out: a surface facing the camera loses `dropout` of its pixels, depth and label
     model = SensorModel(erosion=0.0, **{**off, "dropout": 0.3})
@@ -148,17 +179,22 @@ def test_deterministic_for_a_seed():
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     assert not np.array_equal(a[1], c[1])
     # a single view: the same as a frame with one instance
-    d1, m1 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks,
-               random_state=5)
-    d2, m2 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks,
-               random_state=5)
+    d1, m1 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks, random_state=5)
+    d2, m2 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks, random_state=5)
     assert np.array_equal(d1, d2) and np.array_equal(m1, m2)
     assert m1.sum() < 600 and (d1[~m1] == 0).all()
 
 
 def test_depth_noise_grows_with_z_squared():
-    off = dict(table_band=0.0, incidence_angle=None, dropout=0.0, erosion=0.0,
-               disparity_step=0.0, depth_unit=0.0, sigma_coef=2e-3)
+    off = dict(
+        table_band=0.0,
+        incidence_angle=None,
+        dropout=0.0,
+        erosion=0.0,
+        disparity_step=0.0,
+        depth_unit=0.0,
+        sigma_coef=2e-3,
+    )
     sd = []
     for z0 in (0.5, 1.0, 2.0):
         depth = np.full((100, 100), z0)
@@ -194,9 +230,8 @@ def test_bad_input():
 def test_match_mesh_recovers_a_synthetic_pose():
     mesh_dict = meshes()
     box = {"box": mesh_dict["box"]}
-    scene, = make_cluttered_scenes(box, 1, n_objects=1, random_state=4, intrinsics=K)
-    m = match_mesh(scene.depth, scene.labels, 3, box["box"], K, n_yaw=8,
-                   name="box")
+    (scene,) = make_cluttered_scenes(box, 1, n_objects=1, random_state=4, intrinsics=K)
+    m = match_mesh(scene.depth, scene.labels, 3, box["box"], K, n_yaw=8, name="box")
     assert m.cost < 0.002 and m.support < 0.003 and not m.tilted
     # the rendered depth is the scene's depth (whole millimetres) where both see the box
     v0, v1, u0, u1 = m.window
@@ -209,8 +244,9 @@ def test_match_mesh_recovers_a_synthetic_pose():
     assert stats["real"]["n_points"] == pytest.approx(stats["render"]["n_points"], rel=0.03)
     for key in ("extent_long", "extent_short", "extent_up", "depth_range"):
         assert stats["real"][key] == pytest.approx(stats["render"][key], abs=0.004)
-    dims = sorted([stats["real"]["extent_long"], stats["real"]["extent_short"],
-                   stats["real"]["extent_up"]])
+    dims = sorted(
+        [stats["real"]["extent_long"], stats["real"]["extent_short"], stats["real"]["extent_up"]]
+    )
     assert dims[-1] == pytest.approx(0.14, abs=0.006)
     # a DepthNoise model goes through too, deterministically
     a = m.compare(DepthNoise(), random_state=0)
@@ -254,10 +290,13 @@ def test_training_views_through_the_model_do_not_depend_on_jobs():
 
     from skslice.datasets import make_training_views
 
-    meshes_ = {"tall": o3d.geometry.TriangleMesh.create_box(0.1, 0.15, 0.25),
-               "flat": o3d.geometry.TriangleMesh.create_box(0.2, 0.12, 0.04)}
-    kw = dict(azimuth_step=60, elevation_step=40, noise=SensorModel(), progress=False,
-              mirror=False)
+    meshes_ = {
+        "tall": o3d.geometry.TriangleMesh.create_box(0.1, 0.15, 0.25),
+        "flat": o3d.geometry.TriangleMesh.create_box(0.2, 0.12, 0.04),
+    }
+    kw = dict(
+        azimuth_step=60, elevation_step=40, noise=SensorModel(), progress=False, mirror=False
+    )
     a, ya = make_training_views(meshes_, random_state=3, **kw)
     b, yb = make_training_views(meshes_, random_state=3, n_jobs=2, **kw)
     clean, _ = make_training_views(meshes_, **{**kw, "noise": None})

@@ -28,8 +28,11 @@ def views(meshes=MESHES, n=4, **kw):
 
 def same(a, b):
     return len(a) == len(b) and all(
-        np.array_equal(p.points, q.points) and np.array_equal(p.boundary, q.boundary)
-        and p.occluded == q.occluded and p.view_set == q.view_set for p, q in zip(a, b)
+        np.array_equal(p.points, q.points)
+        and np.array_equal(p.boundary, q.boundary)
+        and p.occluded == q.occluded
+        and p.view_set == q.view_set
+        for p, q in zip(a, b)
     )
 
 
@@ -78,8 +81,9 @@ def _hull(mesh):
 
 
 def test_label_band_leaves_the_foot_of_the_object_unlabelled():
-    X, y, info = views(meshes={"box": MESHES["box"], "tall": MESHES["tall"]}, n=4,
-                       label_band=0.015)
+    X, y, info = views(
+        meshes={"box": MESHES["box"], "tall": MESHES["tall"]}, n=4, label_band=0.015
+    )
     for cloud, i in zip(X, info):
         p = to_table(cloud.points, i["camera_pose"])
         assert 0.015 - 1e-6 <= p[:, 2].min() < 0.02
@@ -98,12 +102,16 @@ def _alone_pixels(mesh, T, camera_pose, K):
     """Independent count: pixels of the posed mesh alone, raycast over the whole image."""
     scene = o3d.t.geometry.RaycastingScene()
     v = (np.asarray(mesh.vertices) @ T[:3, :3].T + T[:3, 3]).astype(np.float32)
-    scene.add_triangles(o3d.core.Tensor(v), o3d.core.Tensor(
-        np.asarray(mesh.triangles).astype(np.uint32)))
+    scene.add_triangles(
+        o3d.core.Tensor(v), o3d.core.Tensor(np.asarray(mesh.triangles).astype(np.uint32))
+    )
     d = K.pixel_rays().reshape(-1, 3) @ camera_pose[:3, :3].T
     rays = np.concatenate([np.broadcast_to(camera_pose[:3, 3], d.shape), d], axis=1)
-    return int(np.isfinite(scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))[
-        "t_hit"].numpy()).sum())
+    return int(
+        np.isfinite(
+            scene.cast_rays(o3d.core.Tensor(rays.astype(np.float32)))["t_hit"].numpy()
+        ).sum()
+    )
 
 
 def _footprint_centre(mesh, T):
@@ -150,8 +158,9 @@ def test_focal_jitter_stretches_across_the_optical_axis():
 
 
 def test_deterministic_for_a_seed_and_any_n_jobs():
-    kw = dict(occluders=0.5, noise=DepthNoise(grazing_angle=70, edge_dropout=0.5),
-              focal_jitter=0.03)
+    kw = dict(
+        occluders=0.5, noise=DepthNoise(grazing_angle=70, edge_dropout=0.5), focal_jitter=0.03
+    )
     a, ya, _ = views(n=5, **kw)
     b, yb, _ = views(n=5, n_jobs=2, **kw)
     assert same(a, b) and list(ya) == list(yb)

@@ -46,7 +46,11 @@ def saved(pipe, tmp_path_factory):
 def test_config_defaults_and_conversions():
     cfg = TrainingConfig()
     assert (cfg.azimuth_step, cfg.elevation_step, cfg.mirror, cfg.occluded_copies) == (
-        20.0, 20.0, True, 1)
+        20.0,
+        20.0,
+        True,
+        1,
+    )
     assert cfg.noise is None and cfg.view_sets == "viewpoint" and cfg.random_state == 0
     assert TrainingConfig(noise=True).noise == DepthNoise()
     assert TrainingConfig(noise=False).noise is None
@@ -59,16 +63,19 @@ def test_config_defaults_and_conversions():
     assert cfg.replace(mirror=False) == TrainingConfig(mirror=False)
 
 
-@pytest.mark.parametrize("kwargs, words", [
-    ({"azimuth_step": 0}, "azimuth_step"),
-    ({"distance": -1}, "distance"),
-    ({"occluded_copies": -1}, "occluded_copies"),
-    ({"occluded_copies": 1.5}, "occluded_copies"),
-    ({"view_sets": "random"}, "view_sets"),
-    ({"random_state": -3}, "random_state"),
-    ({"noise": "yes"}, "noise"),
-    ({"pipeline_params": [1]}, "pipeline_params"),
-])
+@pytest.mark.parametrize(
+    "kwargs, words",
+    [
+        ({"azimuth_step": 0}, "azimuth_step"),
+        ({"distance": -1}, "distance"),
+        ({"occluded_copies": -1}, "occluded_copies"),
+        ({"occluded_copies": 1.5}, "occluded_copies"),
+        ({"view_sets": "random"}, "view_sets"),
+        ({"random_state": -3}, "random_state"),
+        ({"noise": "yes"}, "noise"),
+        ({"pipeline_params": [1]}, "pipeline_params"),
+    ],
+)
 def test_config_rejects_bad_values(kwargs, words):
     with pytest.raises((TypeError, ValueError), match=words):
         TrainingConfig(**kwargs)
@@ -80,9 +87,20 @@ def test_config_to_dict_is_json_and_names_the_noise():
     assert d["noise"].startswith("DepthNoise(")
     assert d["pipeline_params"] == {"slice__thickness": "0.05"}
     assert list(TrainingConfig().to_dict()) == [
-        "occluded_copies", "azimuth_step", "elevation_step", "mirror", "noise", "view_sets",
-        "distance", "random_state", "views", "n_views", "occluders", "focal_jitter",
-        "label_band"]
+        "occluded_copies",
+        "azimuth_step",
+        "elevation_step",
+        "mirror",
+        "noise",
+        "view_sets",
+        "distance",
+        "random_state",
+        "views",
+        "n_views",
+        "occluders",
+        "focal_jitter",
+        "label_band",
+    ]
 
 
 # ---------------------------------------------------------------------------
@@ -95,7 +113,7 @@ def test_training_set_is_the_views_and_their_occluded_copies(meshes):
     assert len(X) == 3 * len(views)
     assert list(y) == list(names) * 3
     assert all(np.array_equal(a.points, b.points) for a, b in zip(X, views))
-    assert sum(c.occluded is True for c in X[len(views):]) == 2 * len(views)
+    assert sum(c.occluded is True for c in X[len(views) :]) == 2 * len(views)
 
 
 def test_train_library_fits_the_pipeline_as_pipeline_fit_does(meshes, pipe):
@@ -158,8 +176,11 @@ def test_a_tampered_library_is_refused(saved, tmp_path):
     def swap(data):
         text = data.decode()
         assert '"__module__": "skslice._slicing"' in text
-        return text.replace('"__class__": "Slicer",\n', '"__class__": "Popen",\n').replace(
-            '"__module__": "skslice._slicing"', '"__module__": "subprocess"').encode()
+        return (
+            text.replace('"__class__": "Slicer",\n', '"__class__": "Popen",\n')
+            .replace('"__module__": "skslice._slicing"', '"__module__": "subprocess"')
+            .encode()
+        )
 
     bad = _rewrite(saved, tmp_path / "bad.skops", "schema.json", swap)
     with pytest.raises(ValueError, match=r"subprocess\.Popen.*tampered"):
@@ -179,8 +200,16 @@ def test_another_version_names_both(saved, tmp_path):
 
 def test_a_joblib_library_loads_only_when_trusted(pipe, tmp_path):
     path = tmp_path / "old.joblib"
-    joblib.dump({"format": LIBRARY_FORMAT, "skslice_version": skslice.__version__,
-                 "pipeline": pipe, "objects": OBJECTS, "training": TINY.to_dict()}, path)
+    joblib.dump(
+        {
+            "format": LIBRARY_FORMAT,
+            "skslice_version": skslice.__version__,
+            "pipeline": pipe,
+            "objects": OBJECTS,
+            "training": TINY.to_dict(),
+        },
+        path,
+    )
     with pytest.raises(ValueError, match="not a skops file.*trusted"):
         load_library(path)
     lib = load_library(path, trusted=True)

@@ -54,8 +54,13 @@ def test_authors_grid_size():
 
 def test_no_mirror_no_view_sets_distance():
     X, y = make_training_views(
-        MESHES, azimuth_step=120, elevation_step=80, mirror=False, view_sets=None,
-        distance=1.5, progress=False,
+        MESHES,
+        azimuth_step=120,
+        elevation_step=80,
+        mirror=False,
+        view_sets=None,
+        distance=1.5,
+        progress=False,
     )
     assert len(X) == 2 * 3 * 3 and all(c.view_set is None and c.mirror == 0 for c in X)
     # at 1.5 m the nearest face of the tall box seen from the side is 1.5 - 0.05 away
@@ -65,8 +70,12 @@ def test_no_mirror_no_view_sets_distance():
 
 def test_geometric_view_sets():
     X, _ = make_training_views(
-        {"tall": MESHES["tall"]}, azimuth_step=90, elevation_step=40, view_sets="geometric",
-        mirror=False, progress=False,
+        {"tall": MESHES["tall"]},
+        azimuth_step=90,
+        elevation_step=40,
+        view_sets="geometric",
+        mirror=False,
+        progress=False,
     )
     for c in X:
         n = normalize_cloud(c)
@@ -79,14 +88,20 @@ def test_geometric_view_sets():
 
 
 def test_list_of_names_loads_bundled_meshes():
-    X, y = make_training_views(["025_mug"], azimuth_step=180, elevation_step=160,
-                               mirror=False, progress=False)
+    X, y = make_training_views(
+        ["025_mug"], azimuth_step=180, elevation_step=160, mirror=False, progress=False
+    )
     assert len(X) == 4 and set(y) == {"025_mug"}
 
 
 def test_deterministic_with_noise_and_jobs():
-    kw = dict(azimuth_step=60, elevation_step=40, noise=DepthNoise(edge_dropout=0.3),
-              progress=False, mirror=False)
+    kw = dict(
+        azimuth_step=60,
+        elevation_step=40,
+        noise=DepthNoise(edge_dropout=0.3),
+        progress=False,
+        mirror=False,
+    )
     a, ya = make_training_views(MESHES, random_state=3, **kw)
     b, yb = make_training_views(MESHES, random_state=3, n_jobs=2, **kw)
     c, _ = make_training_views(MESHES, random_state=4, **kw)

@@ -32,8 +32,13 @@ def training_views(meshes: Mapping, **options) -> tuple[list, np.ndarray, Traini
     return X, y, cfg
 
 
-def held_out_views(meshes: Mapping, azimuth_step: float = 30.0, elevation_step: float = 30.0,
-                   offset=(10.0, 10.0), distance: float = 1.0) -> tuple[list, np.ndarray]:
+def held_out_views(
+    meshes: Mapping,
+    azimuth_step: float = 30.0,
+    elevation_step: float = 30.0,
+    offset=(10.0, 10.0),
+    distance: float = 1.0,
+) -> tuple[list, np.ndarray]:
     """Views of every mesh from ``viewpoint_grid(azimuth_step, elevation_step, offset=offset)``."""
     X, y = [], []
     for name, mesh in meshes.items():

@@ -36,8 +36,11 @@ def _mlp1d(widths: list[int]) -> nn.Sequential:
 
 def _head(width: int, n_classes: int, dropout: float = 0.5) -> nn.Sequential:
     return nn.Sequential(
-        nn.Linear(width, 128, bias=False), nn.BatchNorm1d(128), nn.ReLU(),
-        nn.Dropout(dropout), nn.Linear(128, n_classes),
+        nn.Linear(width, 128, bias=False),
+        nn.BatchNorm1d(128),
+        nn.ReLU(),
+        nn.Dropout(dropout),
+        nn.Linear(128, n_classes),
     )
 
 
@@ -111,11 +114,10 @@ class DGCNN(nn.Module):
     def __init__(self, n_classes: int, k: int = 16):
         super().__init__()
         widths = [3, 32, 32, 64, 128]
-        self.convs = nn.ModuleList(
-            _EdgeConv(a, b, k) for a, b in zip(widths[:-1], widths[1:])
-        )
+        self.convs = nn.ModuleList(_EdgeConv(a, b, k) for a, b in zip(widths[:-1], widths[1:]))
         self.lift = nn.Sequential(
-            nn.Conv1d(sum(widths[1:]), 256, 1, bias=False), nn.BatchNorm1d(256),
+            nn.Conv1d(sum(widths[1:]), 256, 1, bias=False),
+            nn.BatchNorm1d(256),
             nn.LeakyReLU(0.2),
         )
         self.head = _head(512, n_classes)
@@ -161,9 +163,11 @@ class _Block(nn.Module):
         self.c2 = nn.Conv2d(c_out, c_out, 3, 1, 1, bias=False)
         self.b2 = nn.BatchNorm2d(c_out)
         self.skip = (
-            nn.Identity() if stride == 1 and c_in == c_out
-            else nn.Sequential(nn.Conv2d(c_in, c_out, 1, stride, bias=False),
-                               nn.BatchNorm2d(c_out))
+            nn.Identity()
+            if stride == 1 and c_in == c_out
+            else nn.Sequential(
+                nn.Conv2d(c_in, c_out, 1, stride, bias=False), nn.BatchNorm2d(c_out)
+            )
         )
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:

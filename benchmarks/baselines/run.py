@@ -45,15 +45,36 @@ from ..bench_library import OBJECTS  # the ten objects of bench_library
 # 32 clouds of 256 points, PointNet ~0.07-0.09 s, DGCNN ~0.6 s, SimpleView ~0.19 s).
 PRESETS = {
     # few objects, coarse grids: about 2.5 minutes on two idle cores (tested)
-    "quick": dict(objects=4, step=60.0, test_step=60.0, ocid_step=60.0, points=256,
-                  epochs={"PointNet": 8, "DGCNN": 2, "SimpleView": 4}, scenes=20),
+    "quick": dict(
+        objects=4,
+        step=60.0,
+        test_step=60.0,
+        ocid_step=60.0,
+        points=256,
+        epochs={"PointNet": 8, "DGCNN": 2, "SimpleView": 4},
+        scenes=20,
+    ),
     # the quick training views, more epochs, bench_library's held-out grid
-    "medium": dict(objects=4, step=60.0, test_step=30.0, ocid_step=60.0, points=256,
-                   epochs={"PointNet": 30, "DGCNN": 6, "SimpleView": 15}, scenes=60),
+    "medium": dict(
+        objects=4,
+        step=60.0,
+        test_step=30.0,
+        ocid_step=60.0,
+        points=256,
+        epochs={"PointNet": 30, "DGCNN": 6, "SimpleView": 15},
+        scenes=60,
+    ),
     # the library's own defaults (20 degree grid, 12,960 views of the ten objects) and
     # bench_library's held-out grid; about 75 minutes on two idle cores
-    "full": dict(objects=10, step=20.0, test_step=30.0, ocid_step=20.0, points=256,
-                 epochs={"PointNet": 25, "DGCNN": 4, "SimpleView": 12}, scenes=400),
+    "full": dict(
+        objects=10,
+        step=20.0,
+        test_step=30.0,
+        ocid_step=20.0,
+        points=256,
+        epochs={"PointNet": 25, "DGCNN": 4, "SimpleView": 12},
+        scenes=400,
+    ),
 }
 #: Hidden-fraction bins of the cluttered-scene test (left-closed, the last one closed).
 HIDDEN_BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.0)]
@@ -92,13 +113,19 @@ def fit_network(name, X, y, classes, cfg):
             a = torch.from_numpy(rng.uniform(0.0, 2 * np.pi, len(X))).float()
             c, s_ = torch.cos(a), torch.sin(a)
             x, y_ = pts[:, :, 0], pts[:, :, 1]
-            pts = torch.stack([c[:, None] * x - s_[:, None] * y_,
-                               s_[:, None] * x + c[:, None] * y_, pts[:, :, 2]], dim=2)
+            pts = torch.stack(
+                [
+                    c[:, None] * x - s_[:, None] * y_,
+                    s_[:, None] * x + c[:, None] * y_,
+                    pts[:, :, 2],
+                ],
+                dim=2,
+            )
         pts = pts + 0.01 * torch.randn_like(pts)
         order = torch.randperm(len(X))
         total = 0.0
         for s in range(0, len(X), bs):
-            b = order[s: s + bs]
+            b = order[s : s + bs]
             if len(b) < 2:  # batch norm needs two samples
                 continue
             opt.zero_grad()
@@ -107,8 +134,10 @@ def fit_network(name, X, y, classes, cfg):
             opt.step()
             sched.step()
             total += float(loss.detach()) * len(b)
-        _log(f"  {name} epoch {epoch + 1}/{epochs}: loss {total / len(X):.3f} "
-             f"({time.perf_counter() - t0:.0f} s)")
+        _log(
+            f"  {name} epoch {epoch + 1}/{epochs}: loss {total / len(X):.3f} "
+            f"({time.perf_counter() - t0:.0f} s)"
+        )
     return model, time.perf_counter() - t0
 
 
@@ -126,7 +155,7 @@ def predict_network(model, X, classes, cfg) -> tuple[np.ndarray, float]:
     out = []
     with torch.no_grad():
         for s in range(0, len(X), 64):
-            out.append(model(pts[s: s + 64]).argmax(dim=1).numpy())
+            out.append(model(pts[s : s + 64]).argmax(dim=1).numpy())
     pred = np.asarray(classes, dtype=object)[np.concatenate(out)]
     return pred, (time.perf_counter() - t0) / len(X)
 
@@ -138,8 +167,9 @@ def fit_library(meshes, cfg):
     from skslice.training import TrainingConfig, train_library
 
     t0 = time.perf_counter()
-    config = TrainingConfig(azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"],
-                            random_state=cfg["seed"])
+    config = TrainingConfig(
+        azimuth_step=cfg["step_used"], elevation_step=cfg["step_used"], random_state=cfg["seed"]
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         pipe = train_library(meshes, config)
@@ -165,8 +195,9 @@ def train_all(meshes, cfg, step):
     from .data import training_views
 
     t0 = time.perf_counter()
-    X, y, tcfg = training_views(meshes, azimuth_step=step, elevation_step=step,
-                                random_state=cfg["seed"])
+    X, y, tcfg = training_views(
+        meshes, azimuth_step=step, elevation_step=step, random_state=cfg["seed"]
+    )
     render_s = time.perf_counter() - t0
     classes = sorted(meshes)
     _log(f"  {len(X)} training views of {len(classes)} objects ({render_s:.0f} s to render)")
@@ -180,8 +211,7 @@ def train_all(meshes, cfg, step):
         _log("  skslice library")
         pipe, secs = fit_library(meshes, dict(cfg, step_used=step))
         # train_library renders the same views itself: count only its fitting
-        fitted["skslice library"] = (lambda Z: predict_library(pipe, Z),
-                                     max(secs - render_s, 0.0))
+        fitted["skslice library"] = (lambda Z: predict_library(pipe, Z), max(secs - render_s, 0.0))
     return fitted, len(X), render_s, tcfg
 
 
@@ -205,8 +235,14 @@ def synthetic_tests(cfg, results):
         r["train_s"] = secs
         r["infer_ms"] = dt * 1e3
     scenes = scene_tests(cfg, results, meshes, fitted) if cfg["scenes"] else None
-    return {"objects": names, "n_train_views": n_train, "render_s": round(render_s, 1),
-            "n_test_views": len(yt), "training_config": tcfg.to_dict(), "scenes": scenes}
+    return {
+        "objects": names,
+        "n_train_views": n_train,
+        "render_s": round(render_s, 1),
+        "n_test_views": len(yt),
+        "training_config": tcfg.to_dict(),
+        "scenes": scenes,
+    }
 
 
 def hidden_bins(hidden: np.ndarray) -> np.ndarray:
@@ -232,8 +268,11 @@ def scene_clouds(meshes, n_scenes: int, seed: int):
 
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(
-        meshes, n_scenes, n_objects=(min(4, len(meshes)), len(meshes)),
-        random_state=seed, noise=DepthNoise(),
+        meshes,
+        n_scenes,
+        n_objects=(min(4, len(meshes)), len(meshes)),
+        random_state=seed,
+        noise=DepthNoise(),
     )
     found = scene_instances(scenes)
     extracted = [i for i in found if i.cloud is not None]
@@ -241,8 +280,13 @@ def scene_clouds(meshes, n_scenes: int, seed: int):
     names = [i.object for i in extracted]
     hidden = [i.hidden_fraction for i in extracted]
     visible, missed = len(found), len(found) - len(extracted)
-    info = {"scenes": n_scenes, "seed": seed, "visible_objects": visible,
-            "not_extracted": missed, "seconds": round(time.perf_counter() - t0, 1)}
+    info = {
+        "scenes": n_scenes,
+        "seed": seed,
+        "visible_objects": visible,
+        "not_extracted": missed,
+        "seconds": round(time.perf_counter() - t0, 1),
+    }
     return clouds, np.asarray(names, dtype=object), np.asarray(hidden, dtype=float), info
 
 
@@ -251,16 +295,20 @@ def scene_tests(cfg, results, meshes, fitted):
     clouds, truth, hidden, info = scene_clouds(meshes, cfg["scenes"], seed=cfg["seed"] + 11)
     bins = hidden_bins(hidden)
     info["per_bin"] = [int(np.sum(bins == i)) for i in range(len(HIDDEN_BINS))]
-    _log(f"  scenes: {len(clouds)} objects extracted from {cfg['scenes']} scenes "
-         f"(by hidden fraction: {info['per_bin']}, {info['not_extracted']} not extracted)")
+    _log(
+        f"  scenes: {len(clouds)} objects extracted from {cfg['scenes']} scenes "
+        f"(by hidden fraction: {info['per_bin']}, {info['not_extracted']} not extracted)"
+    )
     for method, (predict, _) in fitted.items():
         pred, _ = predict(clouds)
         ok = pred == truth
         r = results.setdefault(method, {})
         r["scenes"] = (float(np.mean(ok)), len(ok))
         r["scenes_by_hidden"] = [
-            (float(np.mean(ok[bins == i])) if np.any(bins == i) else float("nan"),
-             int(np.sum(bins == i)))
+            (
+                float(np.mean(ok[bins == i])) if np.any(bins == i) else float("nan"),
+                int(np.sum(bins == i)),
+            )
             for i in range(len(HIDDEN_BINS))
         ]
     return info
@@ -308,10 +356,16 @@ def ocid_tests(cfg, results, root: Path):
             totals[method][0] += int(np.sum(pred == truth))
             totals[method][1] += len(truth)
             train_s[method] += secs
-        info.append({"sequence": rel, "objects": meshed, "n_train_views": n_train,
-                     "instances": len(truth), "not_extracted": int((~mask).sum()),
-                     "skipped_unmeshed": sorted(set(names) - set(meshed)
-                                                & set(UNMESHED_OBJECTS))})
+        info.append(
+            {
+                "sequence": rel,
+                "objects": meshed,
+                "n_train_views": n_train,
+                "instances": len(truth),
+                "not_extracted": int((~mask).sum()),
+                "skipped_unmeshed": sorted(set(names) - set(meshed) & set(UNMESHED_OBJECTS)),
+            }
+        )
     for m in cfg["methods"]:
         k, n = totals[m]
         results.setdefault(m, {})["ocid"] = (k / n if n else float("nan"), n)
@@ -322,8 +376,12 @@ def ocid_tests(cfg, results, root: Path):
 # ---------------------------------------------------------------------------
 # the report
 # ---------------------------------------------------------------------------
-TESTS = [("clean", "held-out views"), ("occluded", "held-out, 30-50 % hidden"),
-         ("scenes", "cluttered scenes"), ("ocid", "OCID frames")]
+TESTS = [
+    ("clean", "held-out views"),
+    ("occluded", "held-out, 30-50 % hidden"),
+    ("scenes", "cluttered scenes"),
+    ("ocid", "OCID frames"),
+]
 
 
 def _cell(acc_n) -> str:
@@ -332,15 +390,20 @@ def _cell(acc_n) -> str:
 
 
 def table(results) -> str:
-    head = ("| method | " + " | ".join(t for _, t in TESTS)
-            + " | training s (synthetic) | training s (OCID) | inference ms/object |")
+    head = (
+        "| method | "
+        + " | ".join(t for _, t in TESTS)
+        + " | training s (synthetic) | training s (OCID) | inference ms/object |"
+    )
     lines = [head, "|" + "---|" * (len(TESTS) + 4)]
     for m in METHODS:
         r = results.get(m, {})
         cells = [_cell(r[key]) if key in r else "-" for key, _ in TESTS]
-        cells += [f"{r['train_s']:.0f}" if "train_s" in r else "-",
-                  f"{r['ocid_train_s']:.0f}" if "ocid_train_s" in r else "-",
-                  f"{r['infer_ms']:.1f}" if "infer_ms" in r else "-"]
+        cells += [
+            f"{r['train_s']:.0f}" if "train_s" in r else "-",
+            f"{r['ocid_train_s']:.0f}" if "ocid_train_s" in r else "-",
+            f"{r['infer_ms']:.1f}" if "infer_ms" in r else "-",
+        ]
         lines.append(f"| {m} | " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -367,8 +430,11 @@ def findings(results) -> list[str]:
     ours = results.get("skslice library", {})
     compared = [(key, title, (lambda r, k=key: r.get(k))) for key, title in TESTS]
     compared += [
-        (f"bin{i}", f"cluttered scenes, {_bin_title(i)}",
-         (lambda r, i=i: r["scenes_by_hidden"][i] if "scenes_by_hidden" in r else None))
+        (
+            f"bin{i}",
+            f"cluttered scenes, {_bin_title(i)}",
+            (lambda r, i=i: r["scenes_by_hidden"][i] if "scenes_by_hidden" in r else None),
+        )
         for i in range(len(HIDDEN_BINS))
     ]
     out = []
@@ -379,22 +445,29 @@ def findings(results) -> list[str]:
         for m in METHODS[:-1]:
             theirs = get(results.get(m, {}))
             if theirs and theirs[1] and theirs[0] > mine[0]:
-                out.append(f"**{m} beats the skslice library on {title}: "
-                           f"{100 * theirs[0]:.1f} % against {100 * mine[0]:.1f} % "
-                           f"(n={theirs[1]}).**")
+                out.append(
+                    f"**{m} beats the skslice library on {title}: "
+                    f"{100 * theirs[0]:.1f} % against {100 * mine[0]:.1f} % "
+                    f"(n={theirs[1]}).**"
+                )
     if not out:
-        out.append("No baseline beats the skslice library on the accuracy of any test "
-                   "of this run.")
-    for key, what in (("infer_ms", "inference time per object"),
-                      ("train_s", "training time (synthetic)")):
+        out.append(
+            "No baseline beats the skslice library on the accuracy of any test of this run."
+        )
+    for key, what in (
+        ("infer_ms", "inference time per object"),
+        ("train_s", "training time (synthetic)"),
+    ):
         if key not in ours:
             continue
         for m in METHODS[:-1]:
             theirs = results.get(m, {}).get(key)
             if theirs is not None and theirs < ours[key]:
                 unit = "ms" if key == "infer_ms" else "s"
-                out.append(f"**{m} beats the skslice library on {what}: {theirs:.1f} {unit} "
-                           f"against {ours[key]:.1f} {unit}.**")
+                out.append(
+                    f"**{m} beats the skslice library on {what}: {theirs:.1f} {unit} "
+                    f"against {ours[key]:.1f} {unit}.**"
+                )
     return out
 
 
@@ -418,13 +491,13 @@ CAVEATS = [
 
 
 def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__,
-                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     g = ap.add_mutually_exclusive_group()
     g.add_argument("--quick", action="store_const", const="quick", dest="preset")
     g.add_argument("--medium", action="store_const", const="medium", dest="preset")
-    g.add_argument("--full", action="store_const", const="full", dest="preset",
-                   help="the default")
+    g.add_argument("--full", action="store_const", const="full", dest="preset", help="the default")
     ap.add_argument("--objects", type=int, help="how many of the ten objects (synthetic tests)")
     ap.add_argument("--step", type=float, help="training viewpoint grid step, degrees")
     ap.add_argument("--test-step", type=float, help="held-out grid step, degrees")
@@ -432,15 +505,24 @@ def main(argv=None) -> int:
     ap.add_argument("--epochs", type=int, help="training epochs of every network")
     ap.add_argument("--scenes", type=int, help="cluttered scenes (0: no scene test)")
     ap.add_argument("--points", type=int, help="points per cloud (baselines)")
-    ap.add_argument("--methods", nargs="+", choices=["PointNet", "DGCNN", "SimpleView", "library"],
-                    help="run only these methods (default: all four)")
-    ap.add_argument("--rotate", action="store_true",
-                    help="augment the networks' training views with random turns about the "
-                         "optical axis")
+    ap.add_argument(
+        "--methods",
+        nargs="+",
+        choices=["PointNet", "DGCNN", "SimpleView", "library"],
+        help="run only these methods (default: all four)",
+    )
+    ap.add_argument(
+        "--rotate",
+        action="store_true",
+        help="augment the networks' training views with random turns about the optical axis",
+    )
     ap.add_argument("--threads", type=int, default=2, help="torch threads")
-    ap.add_argument("--ocid-root", default=None,
-                    help="OCID-layout folder with annotations.tsv (default: "
-                    "$SKSLICE_SHARED_DATA/ocid, else ../shared/data/ocid)")
+    ap.add_argument(
+        "--ocid-root",
+        default=None,
+        help="OCID-layout folder with annotations.tsv (default: "
+        "$SKSLICE_SHARED_DATA/ocid, else ../shared/data/ocid)",
+    )
     ap.add_argument("--no-ocid", action="store_true")
     ap.add_argument("--out", default="benchmarks/results/baselines.md")
     args = ap.parse_args(argv)
@@ -456,8 +538,9 @@ def main(argv=None) -> int:
         if getattr(args, key) is not None:
             cfg[key] = getattr(args, key)
     cfg["rotate"] = bool(args.rotate)
-    cfg["methods"] = [("skslice library" if m == "library" else m)
-                      for m in (args.methods or METHODS)]
+    cfg["methods"] = [
+        ("skslice library" if m == "library" else m) for m in (args.methods or METHODS)
+    ]
     if args.epochs is not None:
         cfg["epochs"] = {m: args.epochs for m in cfg["epochs"]}
     if not 2 <= cfg["objects"] <= len(OBJECTS):
@@ -486,27 +569,47 @@ def main(argv=None) -> int:
     notes = findings(results)
     for n in notes:
         print(n)
-    config = {"preset": preset, **cfg, "synthetic": synth, "ocid": ocid,
-              "ocid_root": str(root), "seconds": round(total, 1),
-              "torch": torch.__version__, "python": platform.python_version(),
-              "machine": f"{platform.machine()}, {args.threads} torch threads"}
+    config = {
+        "preset": preset,
+        **cfg,
+        "synthetic": synth,
+        "ocid": ocid,
+        "ocid_root": str(root),
+        "seconds": round(total, 1),
+        "torch": torch.__version__,
+        "python": platform.python_version(),
+        "machine": f"{platform.machine()}, {args.threads} torch threads",
+    }
     if args.out:
         out = Path(args.out)
         out.parent.mkdir(parents=True, exist_ok=True)
         flag = "" if preset == "full" else " --" + preset
         text = [
-            f"# Baselines against the skslice library ({preset} configuration)", "",
+            f"# Baselines against the skslice library ({preset} configuration)",
+            "",
             f"Produced by `python -m benchmarks.baselines.run{flag}` "
             f"in {total / 60:.1f} min. Accuracy with the number of test objects; training time "
             "excludes rendering the training views (shared by all methods); inference time "
             "per object on the held-out views, from the object cloud (sampling and "
-            "normalisation, or the descriptor, included).", "",
-            tab, "",
-            *(["## Cluttered scenes by hidden fraction", "", by_hidden, ""] if by_hidden
-              else []),
-            "## Findings", "", *notes, "", "## Caveats", "", *CAVEATS, "",
-            "## Configuration", "", "```json", json.dumps(config, indent=2, default=str),
-            "```", "",
+            "normalisation, or the descriptor, included).",
+            "",
+            tab,
+            "",
+            *(["## Cluttered scenes by hidden fraction", "", by_hidden, ""] if by_hidden else []),
+            "## Findings",
+            "",
+            *notes,
+            "",
+            "## Caveats",
+            "",
+            *CAVEATS,
+            "",
+            "## Configuration",
+            "",
+            "```json",
+            json.dumps(config, indent=2, default=str),
+            "```",
+            "",
         ]
         out.write_text("\n".join(text))
         _log(f"written {out}")

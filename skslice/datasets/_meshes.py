@@ -16,12 +16,30 @@ MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
 
 #: The bundled meshes: the YCB objects of OCID's YCB10 scenes that have a mesh.
 BUNDLED_MESHES = (
-    "002_master_chef_can", "003_cracker_box", "004_sugar_box", "005_tomato_soup_can",
-    "006_mustard_bottle", "007_tuna_fish_can", "008_pudding_box", "009_gelatin_box",
-    "019_pitcher_base", "021_bleach_cleanser", "025_mug", "035_power_drill",
-    "036_wood_block", "050_medium_clamp", "051_large_clamp", "052_extra_large_clamp",
-    "053_mini_soccer_ball", "054_softball", "055_baseball", "056_tennis_ball",
-    "057_racquetball", "058_golf_ball", "061_foam_brick", "071_nine_hole_peg_test",
+    "002_master_chef_can",
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "007_tuna_fish_can",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "019_pitcher_base",
+    "021_bleach_cleanser",
+    "025_mug",
+    "035_power_drill",
+    "036_wood_block",
+    "050_medium_clamp",
+    "051_large_clamp",
+    "052_extra_large_clamp",
+    "053_mini_soccer_ball",
+    "054_softball",
+    "055_baseball",
+    "056_tennis_ball",
+    "057_racquetball",
+    "058_golf_ball",
+    "061_foam_brick",
+    "071_nine_hole_peg_test",
     "077_rubiks_cube",
 )
 
@@ -158,9 +176,7 @@ def _load_folder(folder: Path, names: list | None, where: str) -> dict:
     files = _mesh_files(folder)
     if names is None:
         if not files:
-            raise FileNotFoundError(
-                f"no mesh files ({', '.join(MESH_SUFFIXES)}) in {where}"
-            )
+            raise FileNotFoundError(f"no mesh files ({', '.join(MESH_SUFFIXES)}) in {where}")
         names = list(files)
     missing = [n for n in names if n not in files]
     if missing:

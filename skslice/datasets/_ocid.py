@@ -354,8 +354,13 @@ def write_ocid(
             Image.fromarray(np.asarray(rgb, dtype=np.uint8)).save(seq / "rgb" / f"{stem}.png")
         for obj in scene.objects:
             rows.append(
-                (stem, obj.label_id, obj.name, occlusion_level(obj.hidden_fraction),
-                 f"{obj.hidden_fraction:.4f}")
+                (
+                    stem,
+                    obj.label_id,
+                    obj.name,
+                    occlusion_level(obj.hidden_fraction),
+                    f"{obj.hidden_fraction:.4f}",
+                )
             )
         n += 1
     with open(root / "annotations.tsv", "w", newline="", encoding="utf-8") as fh:

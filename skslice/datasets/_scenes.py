@@ -17,7 +17,6 @@ from .._mesh import mesh_arrays
 __all__ = ["Scene", "SceneObject", "make_cluttered_scenes", "resting_poses"]
 
 
-
 @dataclass(frozen=True)
 class SceneObject:
     """Ground truth of one object of a synthetic scene.
@@ -134,8 +133,10 @@ def _hull_centroid(hull: ConvexHull) -> np.ndarray:
     pts = hull.points
     ref = pts[hull.vertices].mean(axis=0)
     tri = pts[hull.simplices]
-    vol = np.abs(np.einsum("ij,ij->i", tri[:, 0] - ref, np.cross(tri[:, 1] - ref,
-                                                              tri[:, 2] - ref))) / 6.0
+    vol = (
+        np.abs(np.einsum("ij,ij->i", tri[:, 0] - ref, np.cross(tri[:, 1] - ref, tri[:, 2] - ref)))
+        / 6.0
+    )
     cen = (tri.sum(axis=1) + ref) / 4.0
     return (vol[:, None] * cen).sum(axis=0) / vol.sum()
 
@@ -320,8 +321,9 @@ def _solids(meshes: dict, names: list) -> dict:
     out = {}
     for nm in names:
         v, t = _mesh_arrays(meshes[nm], nm)
-        out[nm] = _Solid(v, t.astype(np.uint32), v[ConvexHull(v).vertices],
-                         resting_poses(meshes[nm], name=nm))
+        out[nm] = _Solid(
+            v, t.astype(np.uint32), v[ConvexHull(v).vertices], resting_poses(meshes[nm], name=nm)
+        )
     return out
 
 
@@ -333,7 +335,8 @@ def _find_spot(rng, placed: list, footprint: np.ndarray, radius: float, min_gap:
         ang = rng.uniform(0, 2 * np.pi, 64)
         reach = (placed[j].radius + radius) * rng.uniform(0.3, 1.0, 64) * (1 + 0.25 * attempt)
         cand = placed[j].position[:2] + reach[:, None] * np.stack(
-            [np.cos(ang), np.sin(ang)], axis=1)
+            [np.cos(ang), np.sin(ang)], axis=1
+        )
         order = np.argsort(np.linalg.norm(cand - centre, axis=1))
         for c in cand[order]:
             if all(_separated(footprint + c, p.footprint, min_gap) for p in placed):
@@ -350,8 +353,7 @@ def _place_objects(rng, chosen: list, solids: dict, min_gap: float) -> list[_Pla
         yaw = Rotation.from_euler("z", rng.uniform(0, 2 * np.pi)).as_matrix()
         R = yaw @ solid.poses[k][0]
         hv = solid.hull @ R.T
-        base = np.array([*(hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2,
-                         hv[:, 2].min()])
+        base = np.array([*(hv[:, :2].min(axis=0) + hv[:, :2].max(axis=0)) / 2, hv[:, 2].min()])
         poly0 = _polygon(hv[:, :2] - base[:2])
         radius = float(np.linalg.norm(poly0, axis=1).max())
         if not placed:
@@ -416,15 +418,21 @@ def _depth_and_labels(rng, cast: _Raycast, n_obj: int, noise, cam_pose, K):
     """Depth (uint16 mm), labels, the clean labels, and the pixels with a reading."""
     th = cast.t_hit
     ok = np.isfinite(th) & (th > 0) & (th < 60.0)
-    lut = np.r_[np.arange(FIRST_OBJECT_LABEL, FIRST_OBJECT_LABEL + n_obj),
-                TABLE_LABEL, BACKGROUND_LABEL]
+    lut = np.r_[
+        np.arange(FIRST_OBJECT_LABEL, FIRST_OBJECT_LABEL + n_obj), TABLE_LABEL, BACKGROUND_LABEL
+    ]
     labels = np.zeros(th.shape, dtype=np.uint16)
     labels[ok] = lut[cast.geometry[ok]]
     clean_labels = labels
     if noise is not None:
         normals_cam = cast.normals @ cam_pose[:3, :3]
-        th, ok = noise(np.where(ok, th, 0.0), ok, normals=normals_cam, intrinsics=K,
-                       random_state=int(rng.randint(2**31 - 1)))
+        th, ok = noise(
+            np.where(ok, th, 0.0),
+            ok,
+            normals=normals_cam,
+            intrinsics=K,
+            random_state=int(rng.randint(2**31 - 1)),
+        )
         labels = np.where(ok, labels, 0).astype(np.uint16)
     depth = np.zeros(th.shape, dtype=np.uint16)
     depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
@@ -436,9 +444,13 @@ def _shade(cast: _Raycast, labels: np.ndarray, ok: np.ndarray) -> np.ndarray:
     """Flat-coloured Lambertian shading, one colour per label."""
     d = cast.directions / np.linalg.norm(cast.directions, axis=2, keepdims=True)
     shade = np.where(ok, 0.3 + 0.7 * np.abs((cast.normals * d).sum(axis=2)), 0.0)
-    palette = np.array([[0, 0, 0], [90, 90, 110], [170, 150, 120]]
-                       + [[(53 * i) % 200 + 55, (97 * i) % 200 + 55, (151 * i) % 200 + 55]
-                          for i in range(3, 256)], dtype=np.float64)
+    palette = np.array(
+        [[0, 0, 0], [90, 90, 110], [170, 150, 120]]
+        + [
+            [(53 * i) % 200 + 55, (97 * i) % 200 + 55, (151 * i) % 200 + 55] for i in range(3, 256)
+        ],
+        dtype=np.float64,
+    )
     return (palette[np.minimum(labels, 255)] * shade[:, :, None]).astype(np.uint8)
 
 
@@ -473,15 +485,23 @@ def _ground_truth(placed, solids, cast, clean_labels, cam_pose, Kp, rays_pad) ->
     for k, p in enumerate(placed):
         lid = FIRST_OBJECT_LABEL + k
         visible = int((clean_labels == lid).sum())
-        full = _full_pixels(cast.object_vertices[k], solids[p.name].triangles, cam_pose, Kp,
-                            rays_pad)
+        full = _full_pixels(
+            cast.object_vertices[k], solids[p.name].triangles, cam_pose, Kp, rays_pad
+        )
         full = max(full, visible)
         hidden = 1.0 - visible / full if full > 0 else 1.0
         Two = np.eye(4)
         Two[:3, :3], Two[:3, 3] = p.rotation, p.translation
-        objs.append(SceneObject(label_id=lid, name=p.name, pose=Tcw @ Two,
-                                hidden_fraction=float(hidden), visible_pixels=visible,
-                                full_pixels=full))
+        objs.append(
+            SceneObject(
+                label_id=lid,
+                name=p.name,
+                pose=Tcw @ Two,
+                hidden_fraction=float(hidden),
+                visible_pixels=visible,
+                full_pixels=full,
+            )
+        )
     return tuple(objs)
 
 
@@ -592,8 +612,14 @@ def make_cluttered_scenes(
     names = sorted(meshes)
     solids = _solids(meshes, names)
     rays_cam = K.pixel_rays().reshape(-1, 3)
-    Kp = Intrinsics(fx=K.fx, fy=K.fy, cx=K.cx + pad, cy=K.cy + pad,
-                    width=K.width + 2 * pad, height=K.height + 2 * pad)
+    Kp = Intrinsics(
+        fx=K.fx,
+        fy=K.fy,
+        cx=K.cx + pad,
+        cy=K.cy + pad,
+        width=K.width + 2 * pad,
+        height=K.height + 2 * pad,
+    )
     rays_pad = Kp.pixel_rays().reshape(-1, 3)
     scenes = []
     for _ in range(int(n_scenes)):
@@ -602,10 +628,19 @@ def make_cluttered_scenes(
         placed = _place_objects(rng, chosen, solids, min_gap)
         cluster, cam_pose = _camera(rng, placed, camera_height, camera_tilt)
         cast = _raycast(rng, placed, solids, cluster, cam_pose, rays_cam, (K.height, K.width))
-        depth, labels, clean_labels, ok = _depth_and_labels(rng, cast, len(placed), noise,
-                                                            cam_pose, K)
+        depth, labels, clean_labels, ok = _depth_and_labels(
+            rng, cast, len(placed), noise, cam_pose, K
+        )
         image = _shade(cast, labels, ok) if rgb else None
         objects = _ground_truth(placed, solids, cast, clean_labels, cam_pose, Kp, rays_pad)
-        scenes.append(Scene(depth=depth, labels=labels, rgb=image, intrinsics=K,
-                            objects=objects, camera_pose=cam_pose))
+        scenes.append(
+            Scene(
+                depth=depth,
+                labels=labels,
+                rgb=image,
+                intrinsics=K,
+                objects=objects,
+                camera_pose=cam_pose,
+            )
+        )
     return scenes

@@ -237,13 +237,27 @@ def _finish(render, K, K_render, pose, win, rng, opts):
         from ..scene import TablePlane
 
         v0, v1, u0, u1 = win
-        Kw = Intrinsics(K_render.fx, K_render.fy, K_render.cx - u0, K_render.cy - v0,
-                        u1 - u0, v1 - v0)
+        Kw = Intrinsics(
+            K_render.fx, K_render.fy, K_render.cx - u0, K_render.cy - v0, u1 - u0, v1 - v0
+        )
         h = float(pose[2, 3])
-        plane = TablePlane(pose[2, :3].copy(), h, n_inliers=0, height=h,
-                           tilt=float(np.degrees(np.arccos(-pose[2, 2]))), rms=0.0)
-        depth, labels = noise.apply_frame(depth, labels, normals=normals, plane=plane,
-                                          intrinsics=Kw, table_label=_TABLE, random_state=rng)
+        plane = TablePlane(
+            pose[2, :3].copy(),
+            h,
+            n_inliers=0,
+            height=h,
+            tilt=float(np.degrees(np.arccos(-pose[2, 2]))),
+            rms=0.0,
+        )
+        depth, labels = noise.apply_frame(
+            depth,
+            labels,
+            normals=normals,
+            plane=plane,
+            intrinsics=Kw,
+            table_label=_TABLE,
+            random_state=rng,
+        )
     elif noise is not None:
         depth, keep = noise._apply(depth, depth > 0, cos, rng)
         labels = np.where(keep, labels, 0)
@@ -262,8 +276,13 @@ def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict)
     for _ in range(_ATTEMPTS):
         xy = rng.uniform(-1.0, 1.0, 2) * opts["position"]
         R, t, poly = target.place(rng, xy)
-        pose = _camera(rng, opts["camera_height"], opts["camera_tilt"], opts["roll"],
-                       xy + rng.uniform(-1.0, 1.0, 2) * opts["position"])
+        pose = _camera(
+            rng,
+            opts["camera_height"],
+            opts["camera_tilt"],
+            opts["roll"],
+            xy + rng.uniform(-1.0, 1.0, 2) * opts["position"],
+        )
         scale = np.exp(rng.uniform(-1.0, 1.0) * opts["focal_jitter"])
         K_render = Intrinsics(K.fx * scale, K.fy * scale, K.cx, K.cy, K.width, K.height)
         win = _window(target.hull @ R.T + t, pose, K_render)
@@ -272,7 +291,8 @@ def _one_view(target: _Mesh, meshes: dict, rng: np.random.Generator, opts: dict)
         occluder, hidden, miss = None, 0.0, 0.0
         if want_occluder:
             render, occluder, hidden, miss = _occlude(
-                target, (R, t), poly, pose, K_render, win, meshes, rng, opts)
+                target, (R, t), poly, pose, K_render, win, meshes, rng, opts
+            )
         else:
             render = _render(target, (R, t), None, pose, K_render, win)
         info = {
@@ -332,9 +352,7 @@ def _place_occluder(occ: _Mesh, target_poly: np.ndarray, pose: np.ndarray, rng, 
     return occ, (R, np.r_[xy, t[2]])
 
 
-def _render_chunk(
-    packed: tuple, name: str, index: np.ndarray, opts: dict, entropy: int
-) -> list:
+def _render_chunk(packed: tuple, name: str, index: np.ndarray, opts: dict, entropy: int) -> list:
     vertices, triangles, offsets, names, poses = packed
     cache: dict = {}
 
@@ -532,8 +550,12 @@ def make_table_views(
         occluder_meshes = _as_meshes(occluder_meshes, "occluder_meshes")
     if isinstance(n_views, bool) or not isinstance(n_views, numbers.Integral) or n_views < 1:
         raise ValueError(f"n_views must be a positive integer, got {n_views!r}")
-    for label, value, hi in (("occluders", occluders, 1.0), ("focal_jitter", focal_jitter, 0.5),
-                             ("position", position, 1.0), ("min_gap", min_gap, 1.0)):
+    for label, value, hi in (
+        ("occluders", occluders, 1.0),
+        ("focal_jitter", focal_jitter, 0.5),
+        ("position", position, 1.0),
+        ("min_gap", min_gap, 1.0),
+    ):
         if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= hi:
             raise ValueError(f"{label} must be a number in [0, {hi:g}], got {value!r}")
     if view_sets not in ("viewpoint", None):
@@ -571,8 +593,14 @@ def make_table_views(
         for name in meshes
         for idx in np.array_split(np.arange(n_views), -(-n_views // CHUNK_SIZE))
     ]
-    results = run_render_tasks(tasks, parallel_workers(n_jobs), n_jobs, progress,
-                               n_views * len(meshes), desc="table views")
+    results = run_render_tasks(
+        tasks,
+        parallel_workers(n_jobs),
+        n_jobs,
+        progress,
+        n_views * len(meshes),
+        desc="table views",
+    )
     clouds = [c for c, _ in results]
     info = [i for _, i in results]
     if view_sets == "viewpoint":

@@ -68,8 +68,9 @@ def _render_chunk(
     return clouds
 
 
-def run_render_tasks(tasks: list, n_workers: int, n_jobs, progress: bool, total: int,
-                     desc: str = "rendering views") -> list:
+def run_render_tasks(
+    tasks: list, n_workers: int, n_jobs, progress: bool, total: int, desc: str = "rendering views"
+) -> list:
     """The results of ``(n_views, delayed task)`` pairs, in order, here or on joblib's workers.
 
     Each task returns a list; the lists are concatenated, and the progress bar
@@ -197,14 +198,13 @@ def make_training_views(
     if not meshes:
         raise ValueError("meshes is empty")
     if view_sets not in ("viewpoint", "geometric", None):
-        raise ValueError(
-            f"view_sets must be 'viewpoint', 'geometric' or None, got {view_sets!r}"
-        )
+        raise ValueError(f"view_sets must be 'viewpoint', 'geometric' or None, got {view_sets!r}")
     if not isinstance(distance, numbers.Real) or not np.isfinite(distance) or distance <= 0:
         raise ValueError(f"distance must be a positive number of metres, got {distance!r}")
     if noise is not None and not isinstance(noise, (DepthNoise, SensorModel)):
         raise TypeError(
-            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}")
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}"
+        )
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
@@ -222,10 +222,22 @@ def make_training_views(
         for start in range(0, len(views), CHUNK_SIZE):
             idx = np.arange(start, min(start + CHUNK_SIZE, len(views)))
             tasks.append(
-                (len(idx), delayed(_render_chunk)(
-                    vertices, triangles, str(name), views[idx], idx, m, K, noise, entropy,
-                    nthreads, view_sets == "geometric",
-                ))
+                (
+                    len(idx),
+                    delayed(_render_chunk)(
+                        vertices,
+                        triangles,
+                        str(name),
+                        views[idx],
+                        idx,
+                        m,
+                        K,
+                        noise,
+                        entropy,
+                        nthreads,
+                        view_sets == "geometric",
+                    ),
+                )
             )
     clouds = run_render_tasks(tasks, n_workers, n_jobs, progress, len(views) * len(arrays))
     if view_sets == "viewpoint":

@@ -59,9 +59,15 @@ def scene_figure(scene, rows: list[dict], path: str | os.PathLike, title: str = 
             ok = r["predicted"] == r["object"]
             text = f"{r['predicted'] or '(not extracted)'}\ntrue: {r['object']}"
             ax.annotate(
-                text, xy=(x, y), xycoords="data",
-                xytext=(x_text, 1 - (k + 0.5) / max(len(group), 1)), textcoords="axes fraction",
-                ha=ha, va="center", fontsize=8, color="white",
+                text,
+                xy=(x, y),
+                xycoords="data",
+                xytext=(x_text, 1 - (k + 0.5) / max(len(group), 1)),
+                textcoords="axes fraction",
+                ha=ha,
+                va="center",
+                fontsize=8,
+                color="white",
                 bbox={"facecolor": "green" if ok else "red", "alpha": 0.85, "pad": 2},
                 arrowprops={"arrowstyle": "->", "color": "black", "lw": 0.8},
             )

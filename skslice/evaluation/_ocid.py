@@ -132,8 +132,10 @@ class OCIDReport:
         cfg, o = self.config, self.overall
         what = {"sequence": "one library per sequence", "all": "one library of all"}
         what = what[cfg["protocol"]]
-        lines = [f"protocol: {cfg['protocol']} ({what})"
-                 + (", own segmentation of every frame" if self.segmentation else "")]
+        lines = [
+            f"protocol: {cfg['protocol']} ({what})"
+            + (", own segmentation of every frame" if self.segmentation else "")
+        ]
         width = max([len("overall")] + [len(s["path"]) for s in self.sequences])
         lines.append(f"{'sequence':<{width}}  instances  correct  accuracy  skipped")
         for s in [*self.sequences, {**o, "path": "overall"}]:
@@ -144,36 +146,50 @@ class OCIDReport:
         if len(self.sequences) > 1:
             lines.append(f"mean over sequences: {percent(o['mean_sequence_accuracy']).strip()}")
         if o["missed"]:
-            lines.append(f"{o['missed']} annotated instance(s) could not be extracted "
-                         "(counted wrong)")
+            lines.append(
+                f"{o['missed']} annotated instance(s) could not be extracted (counted wrong)"
+            )
         if o["absent"]:
-            lines.append(f"{o['absent']} annotated id(s) absent from their label image "
-                         "(not counted)")
-        lines.append(f"probabilities: ECE {o['ece']}, {o['wrong_confident']} wrong answer(s) "
-                     f"with probability >= {WRONG_CONFIDENT}, {o['abstained']} answered unknown")
+            lines.append(
+                f"{o['absent']} annotated id(s) absent from their label image (not counted)"
+            )
+        lines.append(
+            f"probabilities: ECE {o['ece']}, {o['wrong_confident']} wrong answer(s) "
+            f"with probability >= {WRONG_CONFIDENT}, {o['abstained']} answered unknown"
+        )
         if self.unknown is not None:
             u = self.unknown
-            lines.append(f"objects without a mesh: {u['rejected']}/{u['n']} answered unknown; "
-                         f"{u['false_rejects']} known object(s) answered unknown")
+            lines.append(
+                f"objects without a mesh: {u['rejected']}/{u['n']} answered unknown; "
+                f"{u['false_rejects']} known object(s) answered unknown"
+            )
         flag = self.by_occlusion["flag"]
-        lines.append("by occlusion flag: " + ", ".join(
-            f"{k.replace('_', ' ')} {v['correct']}/{v['n']} ({percent(v['accuracy']).strip()})"
-            for k, v in flag.items()
-        ))
+        lines.append(
+            "by occlusion flag: "
+            + ", ".join(
+                f"{k.replace('_', ' ')} {v['correct']}/{v['n']} ({percent(v['accuracy']).strip()})"
+                for k, v in flag.items()
+            )
+        )
         lines.append("per object:")
         for name, c in self.per_object.items():
             if c["n"]:
-                lines.append(f"  {name:<28} {c['correct']:3d}/{c['n']:<3d} "
-                             f"{percent(c['accuracy'])}")
+                lines.append(
+                    f"  {name:<28} {c['correct']:3d}/{c['n']:<3d} {percent(c['accuracy'])}"
+                )
             else:
                 lines.append(f"  {name:<28}   skipped {c['skipped']} (no mesh)")
         if self.segmentation is not None:
             lines.append("segmentation (annotated instances found with IoU >= 0.7):")
-            for key, q in [*self.segmentation["sequences"].items(),
-                           ("overall", self.segmentation["overall"])]:
-                lines.append(f"  {key:<{width}}  {q['found']}/{q['n']} "
-                             f"({percent(q['found_share']).strip()}), mean IoU "
-                             f"{q['mean_iou'] or 0:.3f}, merged {q['merged']}, split {q['split']}")
+            for key, q in [
+                *self.segmentation["sequences"].items(),
+                ("overall", self.segmentation["overall"]),
+            ]:
+                lines.append(
+                    f"  {key:<{width}}  {q['found']}/{q['n']} "
+                    f"({percent(q['found_share']).strip()}), mean IoU "
+                    f"{q['mean_iou'] or 0:.3f}, merged {q['merged']}, split {q['split']}"
+                )
         lines.append(f"time: {cfg['seconds']:.0f} s")
         return "\n".join(lines)
 
@@ -212,8 +228,12 @@ class _Libraries:
         from ..datasets import load_meshes
 
         self.any_trained = True
-        return train_library(load_meshes(names, path=self.meshes), self.config,
-                             n_jobs=self.n_jobs, verbose=self.verbose)
+        return train_library(
+            load_meshes(names, path=self.meshes),
+            self.config,
+            n_jobs=self.n_jobs,
+            verbose=self.verbose,
+        )
 
     def objects(self, meshed: list) -> list:
         return meshed if self.shared is None else sorted(self.available)
@@ -229,14 +249,26 @@ class _Libraries:
             self.trained[tuple(meshed)] = pipe
             return pipe
         if len(meshed) == 1:
-            _log(self.verbose,
-                 f"{rel}: a single object with a mesh, {meshed[0]}: nothing to tell apart")
+            _log(
+                self.verbose,
+                f"{rel}: a single object with a mesh, {meshed[0]}: nothing to tell apart",
+            )
             return _OneObject(meshed[0])
         return None
 
 
-def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
-                 unknowns: dict, segmented=None):
+def _score_frame(
+    frame,
+    rel,
+    pipe,
+    available,
+    intrinsics,
+    counts,
+    per_object,
+    instances,
+    unknowns: dict,
+    segmented=None,
+):
     """Recognise the annotated instances of one frame and record every answer.
 
     ``unknowns``: ``unknown_threshold`` and ``include`` (also the instances of
@@ -259,16 +291,25 @@ def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, in
     matches = None
     if segmented is not None:  # own segmentation: each instance gets its matched segment's
         _, _, matches = recognise_segmented(
-            pipe if wanted else None, frame.depth, frame.labels, intrinsics,
-            truth_ignore=frame.ignore, unknown_threshold=threshold)
+            pipe if wanted else None,
+            frame.depth,
+            frame.labels,
+            intrinsics,
+            truth_ignore=frame.ignore,
+            unknown_threshold=threshold,
+        )
         segmented.extend({**matches[i], "sequence": rel} for i in here if i in matches)
         found = {i: m["record"] for i, m in matches.items() if m["record"] is not None}
     if not wanted or pipe is None:
         return
     if matches is None:
         clouds, _ = frame_clouds(frame.depth, frame.labels, intrinsics, frame.ignore)
-        found = {r["id"]: r for r in recognise_clouds(
-            pipe, [c for i, c in clouds.items() if i in wanted], unknown_threshold=threshold)}
+        found = {
+            r["id"]: r
+            for r in recognise_clouds(
+                pipe, [c for i, c in clouds.items() if i in wanted], unknown_threshold=threshold
+            )
+        }
     occl = {int(r["label_id"]): r.get("occlusion") for r in frame.annotations}
     for i, truth in sorted(wanted.items()):
         r = found.get(i)
@@ -281,24 +322,29 @@ def _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, in
         counts["missed"] += r is None
         per_object[truth]["n"] += 1
         per_object[truth]["correct"] += ok
-        instances.append({
-            "sequence": rel,
-            "frame": frame.stem,
-            "label_id": int(i),
-            "object": truth,
-            "known": is_known,
-            "predicted": pred,
-            "correct": bool(ok),
-            "probability": None if r is None else r["probability"],
-            "candidates": [] if r is None else r["candidates"],
-            "abstained": abstained,
-            "occluded": None if r is None else r["occluded"],
-            "occlusion": occl.get(int(i)),
-            "n_slices": None if r is None else r["n_slices"],
-            "view_sets": [] if r is None else r["view_sets"],
-            **({} if matches is None else {"segment": matches[i]["segment"],
-                                           "iou": round(matches[i]["iou"], 4)}),
-        })
+        instances.append(
+            {
+                "sequence": rel,
+                "frame": frame.stem,
+                "label_id": int(i),
+                "object": truth,
+                "known": is_known,
+                "predicted": pred,
+                "correct": bool(ok),
+                "probability": None if r is None else r["probability"],
+                "candidates": [] if r is None else r["candidates"],
+                "abstained": abstained,
+                "occluded": None if r is None else r["occluded"],
+                "occlusion": occl.get(int(i)),
+                "n_slices": None if r is None else r["n_slices"],
+                "view_sets": [] if r is None else r["view_sets"],
+                **(
+                    {}
+                    if matches is None
+                    else {"segment": matches[i]["segment"], "iou": round(matches[i]["iou"], 4)}
+                ),
+            }
+        )
 
 
 def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, dict, dict]:
@@ -325,8 +371,12 @@ def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, d
         if r["occlusion"]:
             by_level[r["occlusion"]].append(r["correct"])
     objects = {
-        name: {"n": c["n"], "correct": c["correct"], "accuracy": accuracy(c["correct"], c["n"]),
-               "skipped": c["skipped"]}
+        name: {
+            "n": c["n"],
+            "correct": c["correct"],
+            "accuracy": accuracy(c["correct"], c["n"]),
+            "skipped": c["skipped"],
+        }
         for name, c in sorted(per_object.items())
     }
     by_occlusion = {
@@ -345,15 +395,22 @@ def _confidence_summary(instances: list) -> dict:
 
     # calibration of the best candidate of every instance of a known object
     rated = [r for r in instances if r["known"] and r["candidates"]]
-    ece = expected_calibration_error(
-        [r["candidates"][0][0] == r["object"] for r in rated],
-        [r["probability"] for r in rated],
-    ) if rated else None
+    ece = (
+        expected_calibration_error(
+            [r["candidates"][0][0] == r["object"] for r in rated],
+            [r["probability"] for r in rated],
+        )
+        if rated
+        else None
+    )
     return {
         "ece": None if ece is None else round(ece, 4),
         "wrong_confident": sum(
-            1 for r in instances
-            if r["predicted"] is not None and not r["correct"] and not r["abstained"]
+            1
+            for r in instances
+            if r["predicted"] is not None
+            and not r["correct"]
+            and not r["abstained"]
             and r["probability"] >= WRONG_CONFIDENT
         ),
         "abstained": sum(1 for r in instances if r["abstained"]),
@@ -465,8 +522,13 @@ def evaluate_ocid(
     if not ann_path.is_file():
         raise ValueError(f"annotations file {str(ann_path)!r} does not exist")
     available = set(mesh_names(meshes))
-    _check_objects(_read_annotations(ann_path), available,
-                   available | set(UNMESHED_OBJECTS) | set(skip_objects), ann_path, meshes)
+    _check_objects(
+        _read_annotations(ann_path),
+        available,
+        available | set(UNMESHED_OBJECTS) | set(skip_objects),
+        ann_path,
+        meshes,
+    )
     sequences = ocid_sequences(root, ann_path)
 
     t0 = time.perf_counter()
@@ -482,15 +544,30 @@ def evaluate_ocid(
         counts = Counter(n=0, correct=0, skipped=0, missed=0, absent=0)
         annotated = [f for f in frames if f.objects]
         for frame in _progress(annotated, verbose, f"recognising {rel}"):
-            _score_frame(frame, rel, pipe, available, intrinsics, counts, per_object, instances,
-                         {"threshold": unknown_threshold, "include": include_unknown},
-                         segmented)
-        seq_rows.append({
-            "path": rel, "n": counts["n"], "correct": int(counts["correct"]),
-            "accuracy": accuracy(counts["correct"], counts["n"]),
-            "skipped": counts["skipped"], "missed": counts["missed"], "absent": counts["absent"],
-            "objects": libraries.objects(meshed),
-        })
+            _score_frame(
+                frame,
+                rel,
+                pipe,
+                available,
+                intrinsics,
+                counts,
+                per_object,
+                instances,
+                {"threshold": unknown_threshold, "include": include_unknown},
+                segmented,
+            )
+        seq_rows.append(
+            {
+                "path": rel,
+                "n": counts["n"],
+                "correct": int(counts["correct"]),
+                "accuracy": accuracy(counts["correct"], counts["n"]),
+                "skipped": counts["skipped"],
+                "missed": counts["missed"],
+                "absent": counts["absent"],
+                "objects": libraries.objects(meshed),
+            }
+        )
     overall, objects, by_occlusion = _summary(seq_rows, instances, per_object)
     training = config.to_dict()
     training.pop("pipeline_params", None)
@@ -509,11 +586,23 @@ def evaluate_ocid(
     }
     quality = None
     if segmented is not None:
-        quality = {"overall": segmentation_summary(segmented), "sequences": {
-            s["path"]: segmentation_summary(r for r in segmented if r["sequence"] == s["path"])
-            for s in seq_rows}}
-    return OCIDReport(seq_rows, overall, objects, by_occlusion, run, instances,
-                      _unknown_summary(instances) if include_unknown else None, quality)
+        quality = {
+            "overall": segmentation_summary(segmented),
+            "sequences": {
+                s["path"]: segmentation_summary(r for r in segmented if r["sequence"] == s["path"])
+                for s in seq_rows
+            },
+        }
+    return OCIDReport(
+        seq_rows,
+        overall,
+        objects,
+        by_occlusion,
+        run,
+        instances,
+        _unknown_summary(instances) if include_unknown else None,
+        quality,
+    )
 
 
 def _progress(items: list, verbose: bool, desc: str):

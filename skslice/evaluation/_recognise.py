@@ -161,8 +161,10 @@ def recognise_clouds(
         return []
     if isinstance(pipeline, _OneObject):
         name = str(pipeline.classes_[0])
-        return [_record(c, i, object=name, probability=1.0, candidates=[[name, 1.0]])
-                for i, c in enumerate(clouds)]
+        return [
+            _record(c, i, object=name, probability=1.0, candidates=[[name, 1.0]])
+            for i, c in enumerate(clouds)
+        ]
     try:
         with warnings.catch_warnings(), _threshold(pipeline, unknown_threshold):
             warnings.simplefilter("ignore")
@@ -175,8 +177,14 @@ def recognise_clouds(
         out = []
         for c in clouds:
             try:
-                out.extend(recognise_clouds(pipeline, [c], unknown_threshold=unknown_threshold,
-                                            n_candidates=n_candidates))
+                out.extend(
+                    recognise_clouds(
+                        pipeline,
+                        [c],
+                        unknown_threshold=unknown_threshold,
+                        n_candidates=n_candidates,
+                    )
+                )
             except ValueError as exc:
                 out.append(_record(c, len(out), error=str(exc).splitlines()[0]))
         return out
@@ -186,7 +194,8 @@ def recognise_clouds(
         answer = best["answer"]
         out.append(
             _record(
-                cloud, i,
+                cloud,
+                i,
                 object=str(answer),
                 probability=round(float(best["confidence"]), 4),
                 candidates=[[str(n), round(p, 4)] for n, p in best["candidates"][:n_candidates]],

@@ -77,8 +77,15 @@ def scene_instances(scenes: list, scene_offset: int = 0) -> list[SceneInstance]:
         for obj in scene.objects:
             if obj.visible_pixels == 0:
                 continue
-            out.append(SceneInstance(s + scene_offset, obj.label_id, obj.name,
-                                     obj.hidden_fraction, clouds.get(obj.label_id)))
+            out.append(
+                SceneInstance(
+                    s + scene_offset,
+                    obj.label_id,
+                    obj.name,
+                    obj.hidden_fraction,
+                    clouds.get(obj.label_id),
+                )
+            )
     return out
 
 
@@ -107,23 +114,26 @@ def score_scenes(
     from tqdm.auto import tqdm
 
     rows = []
-    for s, scene in enumerate(tqdm(scenes, disable=not verbose, file=sys.stderr,
-                                   desc="recognising", unit="scene")):
+    for s, scene in enumerate(
+        tqdm(scenes, disable=not verbose, file=sys.stderr, desc="recognising", unit="scene")
+    ):
         found = scene_instances([scene], scene_offset=s)
         extracted = [i for i in found if i.cloud is not None]
         records = recognise_clouds(pipeline, [i.cloud for i in extracted])
         by_id = {r["id"]: r for r in records}
         for inst in found:
             r = by_id.get(inst.label_id) if inst.cloud is not None else None
-            rows.append({
-                "scene": s,
-                "label_id": inst.label_id,
-                "object": inst.object,
-                "predicted": None if r is None else r["object"],
-                "hidden_fraction": inst.hidden_fraction,
-                "occluded": inst.hidden_fraction > occluded_above,
-                "extracted": r is not None,
-            })
+            rows.append(
+                {
+                    "scene": s,
+                    "label_id": inst.label_id,
+                    "object": inst.object,
+                    "predicted": None if r is None else r["object"],
+                    "hidden_fraction": inst.hidden_fraction,
+                    "occluded": inst.hidden_fraction > occluded_above,
+                    "extracted": r is not None,
+                }
+            )
     return rows
 
 
@@ -172,20 +182,25 @@ def format_scene_scores(scores: dict, occluded_above: float = 0.1) -> str:
     occluded (>10% hidden)     1/1   100.0%
     not occluded               0/0      -
     """
-    table = [*scores["per_object"].items(), ("overall", scores["overall"]),
-             (f"occluded (>{100 * occluded_above:.0f}% hidden)", scores["occluded"]),
-             ("not occluded", scores["not_occluded"])]
+    table = [
+        *scores["per_object"].items(),
+        ("overall", scores["overall"]),
+        (f"occluded (>{100 * occluded_above:.0f}% hidden)", scores["occluded"]),
+        ("not occluded", scores["not_occluded"]),
+    ]
     lines = [f"{'object':<24} correct  accuracy"]
     for label, c in table:
         lines.append(f"{label:<24} {c['correct']:3d}/{c['n']:<3d} {percent(c['accuracy'])}")
     if scores["not_extracted"]:
-        lines.append(f"{scores['not_extracted']} visible object(s) too small to extract "
-                     "(not counted)")
+        lines.append(
+            f"{scores['not_extracted']} visible object(s) too small to extract (not counted)"
+        )
     return "\n".join(lines)
 
 
-def extraction_scores(scenes: list, min_visible: float = 0.3, occluded_above: float = 0.1,
-                      **extract_params: Any) -> dict:
+def extraction_scores(
+    scenes: list, min_visible: float = 0.3, occluded_above: float = 0.1, **extract_params: Any
+) -> dict:
     """How well :func:`~skslice.scene.extract_objects` recovers synthetic ground truth.
 
     Parameters
@@ -212,8 +227,10 @@ def extraction_scores(scenes: list, min_visible: float = 0.3, occluded_above: fl
 
     n_visible = n_found = n_flag = n_agree = n_agree_vis = n_flag_vis = 0
     for scene in scenes:
-        clouds = {c.instance_id: c for c in extract_objects(
-            scene.depth, scene.labels, scene.intrinsics, **extract_params)}
+        clouds = {
+            c.instance_id: c
+            for c in extract_objects(scene.depth, scene.labels, scene.intrinsics, **extract_params)
+        }
         for obj in scene.objects:
             cloud = clouds.get(obj.label_id)
             visible = 1.0 - obj.hidden_fraction >= min_visible

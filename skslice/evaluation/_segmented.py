@@ -87,13 +87,18 @@ def recognise_segmented(
     records = []
     if pipeline is not None:
         clouds, _ = frame_clouds(depth, segments, K, TABLE_IGNORE)
-        records = recognise_clouds(pipeline, list(clouds.values()),
-                                   unknown_threshold=unknown_threshold)
+        records = recognise_clouds(
+            pipeline, list(clouds.values()), unknown_threshold=unknown_threshold
+        )
     matches: dict = {}
     if truth is not None:
         by_segment = {r["id"]: r for r in records}
-        rows = match_segments(segments, np.asarray(truth).astype(np.int64),
-                              ignore=TABLE_IGNORE, truth_ignore=truth_ignore)
+        rows = match_segments(
+            segments,
+            np.asarray(truth).astype(np.int64),
+            ignore=TABLE_IGNORE,
+            truth_ignore=truth_ignore,
+        )
         matches = {m["id"]: {**m, "record": by_segment.get(m["segment"])} for m in rows}
     return segments, records, matches
 

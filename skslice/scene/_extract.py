@@ -169,8 +169,9 @@ def _occluders(zc, lc, m, cand, occlusion_margin) -> np.ndarray:
     return occluding
 
 
-def _occlusion(m_lab, m, vc, occluding, window, shape, struct, min_boundary_fraction,
-               min_occluder_pixels) -> tuple[np.ndarray, bool]:
+def _occlusion(
+    m_lab, m, vc, occluding, window, shape, struct, min_boundary_fraction, min_occluder_pixels
+) -> tuple[np.ndarray, bool]:
     """The boundary pixels of an instance (next to an occluder or the image edge) and its flag."""
     (r0, r1, c0, c1), (h, w) = window, shape
     r = struct.shape[0] // 2
@@ -188,8 +189,9 @@ def _occlusion(m_lab, m, vc, occluding, window, shape, struct, min_boundary_frac
     bridged = occluding | (~vc & ~m_lab & ndimage.binary_dilation(occluding, structure=struct))
     cut = on_edge | ndimage.binary_dilation(bridged, structure=_SQUARE)
     share = float((contour & cut).sum()) / max(int(contour.sum()), 1)
-    occluded = share >= min_boundary_fraction and (n_occ >= min_occluder_pixels
-                                                   or bool(on_edge.any()))
+    occluded = share >= min_boundary_fraction and (
+        n_occ >= min_occluder_pixels or bool(on_edge.any())
+    )
     return boundary_px, bool(occluded)
 
 
@@ -301,11 +303,18 @@ def extract_objects(
     """
     z, lab, K = check_frame(depth, labels, intrinsics, depth_scale)
     ignore = {int(i) for i in ignore}
-    _check_counts(min_points=min_points, min_component=min_component,
-                  boundary_width=boundary_width, min_occluder_pixels=min_occluder_pixels)
-    _check_amounts(depth_jump=depth_jump, depth_gap=depth_gap,
-                   occlusion_margin=occlusion_margin,
-                   min_boundary_fraction=min_boundary_fraction)
+    _check_counts(
+        min_points=min_points,
+        min_component=min_component,
+        boundary_width=boundary_width,
+        min_occluder_pixels=min_occluder_pixels,
+    )
+    _check_amounts(
+        depth_jump=depth_jump,
+        depth_gap=depth_gap,
+        occlusion_margin=occlusion_margin,
+        min_boundary_fraction=min_boundary_fraction,
+    )
     h, w = z.shape
     valid = z > 0
     is_object = ~np.isin(lab, list(ignore)) if ignore else np.ones(lab.shape, dtype=bool)
@@ -339,12 +348,24 @@ def extract_objects(
                 stacklevel=2,
             )
             continue
-        cand = (ndimage.binary_dilation(m_lab, structure=struct) & ~m_lab & vc
-                & is_object[r0:r1, c0:c1] & (lc != iid))
+        cand = (
+            ndimage.binary_dilation(m_lab, structure=struct)
+            & ~m_lab
+            & vc
+            & is_object[r0:r1, c0:c1]
+            & (lc != iid)
+        )
         occluding = _occluders(zc, lc, m, cand, occlusion_margin)
         boundary_px, occluded = _occlusion(
-            m_lab, m, vc, occluding, (r0, r1, c0, c1), (h, w), struct,
-            min_boundary_fraction, min_occluder_pixels,
+            m_lab,
+            m,
+            vc,
+            occluding,
+            (r0, r1, c0, c1),
+            (h, w),
+            struct,
+            min_boundary_fraction,
+            min_occluder_pixels,
         )
         full = np.zeros((h, w), dtype=bool)
         full[r0:r1, c0:c1] = keep

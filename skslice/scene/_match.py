@@ -104,6 +104,14 @@ def match_segments(
             holders = np.nonzero(inter[:, j] * 2 > t_area)[0]  # instances mostly in segment j
             merged = bool(inter[i, j] * 2 > t_area[i] and holders.size >= 2)
             split = bool((inter[i] >= split_share * t_area[i]).sum() >= 2)
-        out.append({"id": int(tid), "pixels": int(t_area[i]), "segment": best_seg[i],
-                    "iou": float(best_iou[i]), "merged": merged, "split": split})
+        out.append(
+            {
+                "id": int(tid),
+                "pixels": int(t_area[i]),
+                "segment": best_seg[i],
+                "iou": float(best_iou[i]),
+                "merged": merged,
+                "split": split,
+            }
+        )
     return out

@@ -123,8 +123,15 @@ def _exp(w: np.ndarray) -> np.ndarray:
     return np.eye(3) + np.sin(a) * kx + (1 - np.cos(a)) * kx @ kx
 
 
-def _icp(posed: _Posed, q: np.ndarray, rot: np.ndarray, t: np.ndarray, n_iter: int,
-         reach: tuple[float, float], tilt: bool = False) -> tuple[np.ndarray, np.ndarray, float]:
+def _icp(
+    posed: _Posed,
+    q: np.ndarray,
+    rot: np.ndarray,
+    t: np.ndarray,
+    n_iter: int,
+    reach: tuple[float, float],
+    tilt: bool = False,
+) -> tuple[np.ndarray, np.ndarray, float]:
     """Point-to-plane ICP of the posed mesh (``table = rot @ local + t``) to table-frame points.
 
     Without ``tilt`` the rotation stays about the table normal (yaw only): four
@@ -242,16 +249,18 @@ class MeshMatch:
     def support_plane(self) -> TablePlane:
         """The plane the object rests on: the table plane raised by ``support``."""
         p = self.plane
-        return TablePlane(p.normal, p.offset - self.support, p.n_inliers, p.height - self.support,
-                          p.tilt, p.rms)
+        return TablePlane(
+            p.normal, p.offset - self.support, p.n_inliers, p.height - self.support, p.tilt, p.rms
+        )
 
     @property
     def height(self) -> np.ndarray:
         """Height of the rendered surface above the support (metres; 0 where not seen)."""
         v0, v1, u0, u1 = self.window
         rays = self.intrinsics.pixel_rays()[v0:v1, u0:u1]
-        return np.where(self.depth > 0, self.support_plane.distance(rays * self.depth[..., None]),
-                        0.0)
+        return np.where(
+            self.depth > 0, self.support_plane.distance(rays * self.depth[..., None]), 0.0
+        )
 
     @property
     def cos_incidence(self) -> np.ndarray:
@@ -265,8 +274,9 @@ class MeshMatch:
         """A window array placed into a whole-frame array filled with ``fill``."""
         v0, v1, u0, u1 = self.window
         a = np.asarray(window_array)
-        out = np.full((self.intrinsics.height, self.intrinsics.width) + a.shape[2:], fill,
-                      dtype=a.dtype)
+        out = np.full(
+            (self.intrinsics.height, self.intrinsics.width) + a.shape[2:], fill, dtype=a.dtype
+        )
         out[v0:v1, u0:u1] = a
         return out
 
@@ -306,15 +316,26 @@ class MeshMatch:
         if model is None:
             return z, lab
         if isinstance(model, DepthNoise):
-            zn, kept = model(np.where(render, z, 0.0), render, normals=self.full(self.normals),
-                             intrinsics=self.intrinsics, random_state=random_state)
+            zn, kept = model(
+                np.where(render, z, 0.0),
+                render,
+                normals=self.full(self.normals),
+                intrinsics=self.intrinsics,
+                random_state=random_state,
+            )
             z[render] = zn[render]
             lab[render & ~kept] = 0
             return z, lab
-        return model.apply_frame(z, lab, normals=self.full(self.normals),
-                                 plane=self.support_plane, intrinsics=self.intrinsics,
-                                 instances=[self.instance_id], table_label=TABLE_LABEL,
-                                 random_state=random_state)
+        return model.apply_frame(
+            z,
+            lab,
+            normals=self.full(self.normals),
+            plane=self.support_plane,
+            intrinsics=self.intrinsics,
+            instances=[self.instance_id],
+            table_label=TABLE_LABEL,
+            random_state=random_state,
+        )
 
     def clouds(self, model: Any = None, random_state: Any = None, **extract_params: Any):
         """The real and the rendered cloud, both through :func:`extract_objects`.
@@ -334,11 +355,16 @@ class MeshMatch:
         extract_params.setdefault("ignore", self.ignore)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", UserWarning)
-            real = _find(extract_objects(self.frame_depth, self.frame_labels, self.intrinsics,
-                                         **extract_params), self.instance_id)
+            real = _find(
+                extract_objects(
+                    self.frame_depth, self.frame_labels, self.intrinsics, **extract_params
+                ),
+                self.instance_id,
+            )
             d, lab = self.frame(model, random_state)
-            render = _find(extract_objects(d, lab, self.intrinsics, **extract_params),
-                           self.instance_id)
+            render = _find(
+                extract_objects(d, lab, self.intrinsics, **extract_params), self.instance_id
+            )
         return real, render
 
     def compare(self, model: Any = None, random_state: Any = None) -> dict:
@@ -397,8 +423,10 @@ def _render(vertices_cam: np.ndarray, triangles: np.ndarray, K: Intrinsics):
     if u1 <= u0 or v1 <= v0:
         raise ValueError("the registered mesh projects outside the image")
     scene = o3d.t.geometry.RaycastingScene()
-    scene.add_triangles(o3d.core.Tensor(vertices_cam.astype(np.float32)),
-                        o3d.core.Tensor(triangles.astype(np.uint32)))
+    scene.add_triangles(
+        o3d.core.Tensor(vertices_cam.astype(np.float32)),
+        o3d.core.Tensor(triangles.astype(np.uint32)),
+    )
     rays = K.pixel_rays()[v0:v1, u0:u1].reshape(-1, 3)
     r = np.concatenate([np.zeros_like(rays), rays], axis=1).astype(np.float32)
     out = scene.cast_rays(o3d.core.Tensor(r))
@@ -590,13 +618,30 @@ def match_mesh(
                 best = (cost, k, rot_k, t_k, T, d, n, win, tilt, dist, free)
     cost, k, rot, t, T, d, n, win, tilted, dist, free = best
     support = float((postures[k].vertices @ rot.T)[:, 2].min() + t[2])
-    return _assemble(iid, label, T, support, (cost, dist, free), tilted, postures[k], rot, T_ct,
-                     plane, K, z,
-                     lab, d, n, win, tuple(int(i) for i in ignore))
+    return _assemble(
+        iid,
+        label,
+        T,
+        support,
+        (cost, dist, free),
+        tilted,
+        postures[k],
+        rot,
+        T_ct,
+        plane,
+        K,
+        z,
+        lab,
+        d,
+        n,
+        win,
+        tuple(int(i) for i in ignore),
+    )
 
 
-def _assemble(iid, name, T, support, costs, tilted, posed, rot, T_ct, plane, K, z, lab, d, n, win,
-              ignore):
+def _assemble(
+    iid, name, T, support, costs, tilted, posed, rot, T_ct, plane, K, z, lab, d, n, win, ignore
+):
     v0, v1, u0, u1 = win
     zw, lw = z[v0:v1, u0:u1], lab[v0:v1, u0:u1]
     seen = d > 0
@@ -609,10 +654,25 @@ def _assemble(iid, name, T, support, costs, tilted, posed, rot, T_ct, plane, K, 
     R = T_ct[:3, :3]
     axes = np.stack([R @ a, R @ np.cross([0.0, 0.0, 1.0], a), R[:, 2]])
     return MeshMatch(
-        instance_id=iid, name=name, pose=T, support=support, cost=costs[0], distance=costs[1],
-        free_space=costs[2], tilted=bool(tilted),
-        rest=posed.rest, axes=axes, plane=plane,
-        intrinsics=K, window=win, real=(lw == iid) & (zw > 0), render=seen & ~hidden,
-        hidden=hidden, depth=np.where(seen & ~hidden, d, 0.0), normals=n, frame_depth=z,
-        frame_labels=lab, ignore=ignore,
+        instance_id=iid,
+        name=name,
+        pose=T,
+        support=support,
+        cost=costs[0],
+        distance=costs[1],
+        free_space=costs[2],
+        tilted=bool(tilted),
+        rest=posed.rest,
+        axes=axes,
+        plane=plane,
+        intrinsics=K,
+        window=win,
+        real=(lw == iid) & (zw > 0),
+        render=seen & ~hidden,
+        hidden=hidden,
+        depth=np.where(seen & ~hidden, d, 0.0),
+        normals=n,
+        frame_depth=z,
+        frame_labels=lab,
+        ignore=ignore,
     )

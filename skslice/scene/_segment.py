@@ -45,8 +45,13 @@ def _plane_basis(normal: np.ndarray) -> np.ndarray:
 
 
 def _on_table(
-    pts: np.ndarray, rc: np.ndarray, table_pts: np.ndarray, table_rc: np.ndarray,
-    plane: TablePlane, margin: float, n_hull: int = 2000,
+    pts: np.ndarray,
+    rc: np.ndarray,
+    table_pts: np.ndarray,
+    table_rc: np.ndarray,
+    plane: TablePlane,
+    margin: float,
+    n_hull: int = 2000,
 ) -> np.ndarray:
     """Which of ``pts`` (pixels ``rc``) lie within the table's extent.
 
@@ -60,8 +65,9 @@ def _on_table(
     inside = _hull_inside(pts @ basis, table_pts[::step] @ basis, margin)
     out = ~inside
     if out.any():
-        inside[out] = _hull_inside(rc[out].astype(np.float64),
-                                   table_rc[::step].astype(np.float64), 0.5)
+        inside[out] = _hull_inside(
+            rc[out].astype(np.float64), table_rc[::step].astype(np.float64), 0.5
+        )
     return inside
 
 
@@ -96,8 +102,10 @@ def _dbscan(pts: np.ndarray, max_distance: float, min_points: int) -> np.ndarray
 
     cloud = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts))
     with o3d.utility.VerbosityContextManager(o3d.utility.VerbosityLevel.Error):
-        return np.asarray(cloud.cluster_dbscan(eps=max_distance, min_points=min_points,
-                                               print_progress=False), dtype=np.int64)
+        return np.asarray(
+            cloud.cluster_dbscan(eps=max_distance, min_points=min_points, print_progress=False),
+            dtype=np.int64,
+        )
 
 
 def _check_params(**params: Any) -> None:
@@ -110,9 +118,11 @@ def _check_params(**params: Any) -> None:
         else:
             ok = ok and value > 0
         if not ok:
-            kind = "a positive integer" if name in ("min_pixels", "dbscan_min_points",
-                                                    "n_iter", "max_points") else (
-                "a non-negative number" if name == "table_margin" else "a positive number")
+            kind = (
+                "a positive integer"
+                if name in ("min_pixels", "dbscan_min_points", "n_iter", "max_points")
+                else ("a non-negative number" if name == "table_margin" else "a positive number")
+            )
             raise ValueError(f"{name} must be {kind}, got {value!r}")
 
 
@@ -252,14 +262,23 @@ def segment_tabletop(
     """
     if method not in _METHODS:
         raise ValueError(f"method must be one of {_METHODS}, got {method!r}")
-    _check_params(plane_threshold=plane_threshold, min_height=min_height,
-                  max_height=max_height, table_margin=table_margin, max_distance=max_distance,
-                  min_pixels=min_pixels, min_table_pixels=min_table_pixels,
-                  dbscan_min_points=dbscan_min_points, n_iter=n_iter, max_points=max_points)
+    _check_params(
+        plane_threshold=plane_threshold,
+        min_height=min_height,
+        max_height=max_height,
+        table_margin=table_margin,
+        max_distance=max_distance,
+        min_pixels=min_pixels,
+        min_table_pixels=min_table_pixels,
+        dbscan_min_points=dbscan_min_points,
+        n_iter=n_iter,
+        max_points=max_points,
+    )
     if not max_height > min_height:
         raise ValueError(f"max_height ({max_height}) must exceed min_height ({min_height})")
-    z, _, K = check_frame(depth, np.zeros(np.shape(depth), dtype=np.int64), intrinsics,
-                          depth_scale)
+    z, _, K = check_frame(
+        depth, np.zeros(np.shape(depth), dtype=np.int64), intrinsics, depth_scale
+    )
     labels = np.zeros(z.shape, dtype=np.uint16)
     valid = z > 0
     n_valid = int(valid.sum())
@@ -275,8 +294,11 @@ def segment_tabletop(
     sub = np.zeros_like(valid)
     sub[::2, ::2] = valid[::2, ::2]
     plane = _table_plane(_points(z, sub, K), plane_threshold, n_iter, max_points, random_state)
-    ray = (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :] + (
-        plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None] + plane.normal[2]
+    ray = (
+        (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :]
+        + (plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None]
+        + plane.normal[2]
+    )
     height = np.where(valid, z * ray + plane.offset, np.nan)
     table = _main_table(valid & (np.abs(height) < plane_threshold))
     if int(table.sum()) < min_table_pixels:
@@ -290,8 +312,7 @@ def segment_tabletop(
     if cand.any():
         rc = np.argwhere(cand)
         trc = np.argwhere(table)
-        inside = _on_table(_points(z, cand, K), rc, _points(z, table, K), trc, plane,
-                           table_margin)
+        inside = _on_table(_points(z, cand, K), rc, _points(z, table, K), trc, plane, table_margin)
         cand[rc[~inside, 0], rc[~inside, 1]] = False
     if not cand.any():
         return labels
@@ -303,8 +324,9 @@ def segment_tabletop(
         r0, c0 = max(rows[0] - pad, 0), max(cols[0] - pad, 0)
         r1, c1 = rows[-1] + pad + 1, cols[-1] + pad + 1
         core = cand.copy()
-        core[r0:r1, c0:c1] &= ~_creases(z[r0:r1, c0:c1], cand[r0:r1, c0:c1],
-                                        int(crease_radius), float(crease_depth))
+        core[r0:r1, c0:c1] &= ~_creases(
+            z[r0:r1, c0:c1], cand[r0:r1, c0:c1], int(crease_radius), float(crease_depth)
+        )
     rc = np.argwhere(core)
     pts = _points(z, core, K)
     if method == "components":
@@ -327,8 +349,14 @@ def _points(z: np.ndarray, mask: np.ndarray, K: Intrinsics) -> np.ndarray:
     return np.stack([(c - K.cx) * zv / K.fx, (r - K.cy) * zv / K.fy, zv], axis=1)
 
 
-def _table_plane(pts: np.ndarray, threshold: float, n_iter: int, max_points: int,
-                 random_state: Any, min_share: float = 0.25) -> TablePlane:
+def _table_plane(
+    pts: np.ndarray,
+    threshold: float,
+    n_iter: int,
+    max_points: int,
+    random_state: Any,
+    min_share: float = 0.25,
+) -> TablePlane:
     """The dominant plane of ``pts``, or a plane parallel to it and nearer the camera.
 
     A table seen with much floor around it: the floor may be the dominant plane. A second
@@ -337,14 +365,16 @@ def _table_plane(pts: np.ndarray, threshold: float, n_iter: int, max_points: int
     ``min_share`` as many points.
     """
     rng = check_random_state(random_state)
-    plane = plane_from_points(pts, threshold=threshold, n_iter=n_iter, max_points=max_points,
-                              random_state=rng)
+    plane = plane_from_points(
+        pts, threshold=threshold, n_iter=n_iter, max_points=max_points, random_state=rng
+    )
     n_plane = int((np.abs(plane.distance(pts)) < threshold).sum())
     above = pts[plane.distance(pts) > 2 * threshold]
     if above.shape[0] < max(min_share * n_plane, 3):
         return plane
-    other = plane_from_points(above, threshold=threshold, n_iter=n_iter,
-                              max_points=max_points, random_state=rng)
+    other = plane_from_points(
+        above, threshold=threshold, n_iter=n_iter, max_points=max_points, random_state=rng
+    )
     parallel = float(other.normal @ plane.normal) > np.cos(np.radians(10.0))
     n_other = int((np.abs(other.distance(above)) < threshold).sum())
     if parallel and n_other >= min_share * n_plane:
@@ -400,8 +430,14 @@ def _number_objects(comp: np.ndarray, min_pixels: int) -> np.ndarray:
     return obj
 
 
-def _grow(labels: np.ndarray, mask: np.ndarray, z: np.ndarray, K: Intrinsics, reach: int,
-          max_distance: float) -> None:
+def _grow(
+    labels: np.ndarray,
+    mask: np.ndarray,
+    z: np.ndarray,
+    K: Intrinsics,
+    reach: int,
+    max_distance: float,
+) -> None:
     """Give the crease pixels of ``mask`` the label of a neighbouring object pixel whose point
     lies within ``max_distance`` (the nearest such), step by step up to ``reach`` pixels."""
     h, w = labels.shape

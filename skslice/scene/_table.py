@@ -117,8 +117,9 @@ def fit_table_plane(
     (1.0, 0.0)
     """
     if labels is None:
-        z, _, K = check_frame(depth, np.zeros(np.shape(depth), dtype=np.int64), intrinsics,
-                              depth_scale)
+        z, _, K = check_frame(
+            depth, np.zeros(np.shape(depth), dtype=np.int64), intrinsics, depth_scale
+        )
         mask = None
         what = "the frame"
     else:
@@ -126,8 +127,14 @@ def fit_table_plane(
         mask = None if table_label is None else lab == int(table_label)
         what = "the frame" if table_label is None else f"label {table_label}"
     pts = backproject(z, mask, K)
-    return plane_from_points(pts, threshold=threshold, n_iter=n_iter, max_points=max_points,
-                             random_state=random_state, what=what)
+    return plane_from_points(
+        pts,
+        threshold=threshold,
+        n_iter=n_iter,
+        max_points=max_points,
+        random_state=random_state,
+        what=what,
+    )
 
 
 def plane_from_points(

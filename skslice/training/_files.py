@@ -184,9 +184,7 @@ def _unreadable(path: Path, exc: BaseException) -> ValueError:
 
 def _check_metadata(path: Path, meta: Any) -> dict:
     if not isinstance(meta, dict) or meta.get("format") != LIBRARY_FORMAT:
-        raise ValueError(
-            f"{str(path)!r} is not an skslice library (written by 'skslice train')"
-        )
+        raise ValueError(f"{str(path)!r} is not an skslice library (written by 'skslice train')")
     version = meta.get("skslice_version")
     if version != _version():
         raise ValueError(

@@ -71,9 +71,7 @@ def training_set(
             meshes, **config.view_options(), n_jobs=n_jobs, progress=verbose
         )
     else:
-        X, y = make_table_views(
-            meshes, **config.table_options(), n_jobs=n_jobs, progress=verbose
-        )
+        X, y = make_table_views(meshes, **config.table_options(), n_jobs=n_jobs, progress=verbose)
     labels = np.asarray(y)
     base_seed = 0 if config.random_state is None else config.random_state
     copies = [
