@@ -1,2 +1,5 @@
-"""Benchmarks of skslice (a package so that ``python -m benchmarks.baselines.run`` finds
-this folder before any installed distribution shipping a top-level ``benchmarks``)."""
+"""Benchmarks of skslice.
+
+A package, so that ``python -m benchmarks.baselines.run`` finds this folder before any
+installed distribution shipping a top-level ``benchmarks``.
+"""

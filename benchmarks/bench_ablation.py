@@ -36,7 +36,7 @@ CONFIGS = {
 
 
 def held_out(meshes, step: float, offset: float):
-    """Views of every mesh from ``viewpoint_grid(step, step, offset=(offset, offset))``."""
+    """Return views of every mesh from ``viewpoint_grid(step, step, offset=(offset, offset))``."""
     X, y = [], []
     for name, mesh in meshes.items():
         for az, el in viewpoint_grid(step, step, offset=(offset, offset)):
@@ -48,7 +48,7 @@ def held_out(meshes, step: float, offset: float):
 def ablation(
     objects=SIX, step: float = 20.0, test_step: float = 40.0, offset: float = 10.0, n_jobs: int = 2
 ) -> dict:
-    """``{configuration: (accuracy on clean held-out views, on occluded ones, n)}``."""
+    """Return ``{configuration: (accuracy on clean held-out views, on occluded ones, n)}``."""
     meshes = load_meshes(list(objects))
     X, y = make_training_views(
         meshes, azimuth_step=step, elevation_step=step, mirror=True, random_state=0, progress=False

@@ -77,7 +77,7 @@ DATA = Path(
 
 
 def fit_libraries(meshes, step, n_jobs, methods=METHODS):
-    """The feature steps (fitted) and one library per calibration method."""
+    """Return the feature steps (fitted) and one library per calibration method."""
     cfg = TrainingConfig(azimuth_step=step, elevation_step=step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
     groups = training_groups(len(X), cfg)

@@ -34,11 +34,11 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 os.environ.setdefault("MKL_NUM_THREADS", "1")
 
-import joblib  # noqa: E402
-import numpy as np  # noqa: E402
+import joblib
+import numpy as np
 
-from skslice import slicing_pipeline, transform_in_chunks  # noqa: E402
-from skslice.datasets import make_training_views  # noqa: E402
+from skslice import slicing_pipeline, transform_in_chunks
+from skslice.datasets import make_training_views
 
 N_SLICES = 7  # the authors' K
 MESHES = ["003_cracker_box", "005_tomato_soup_can", "006_mustard_bottle", "021_bleach_cleanser"]
@@ -60,7 +60,7 @@ def make_clouds(n_clouds: int) -> list:
 
 
 def per_step(clouds, n_jobs):
-    """The pipeline's transformers, each handing its input to the workers in chunks."""
+    """Return the pipeline's transformers, each handing its input to the workers in chunks."""
     return np.asarray(slicing_pipeline(n_jobs=n_jobs)[:-1].fit_transform(clouds))
 
 
@@ -86,7 +86,7 @@ def best_time(path, clouds, n_jobs, repeat, reference, **config):
 
 
 def on_dask(clouds, repeat, references):
-    """Times on 1 and on 2 workers of one cluster of 2 worker processes.
+    """Return times on 1 and on 2 workers of one cluster of 2 worker processes.
 
     A one-worker Dask pool would make joblib run everything in the client (it
     sees one worker); instead both runs cut the same chunks (for two workers)

@@ -127,7 +127,7 @@ def whole_of(steps, clouds):
 
 
 def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
-    """exact / gudhi and ours / persim on the clouds' slices and diagrams."""
+    """Exact / gudhi and ours / persim on the clouds' slices and diagrams."""
     import persim
 
     import skslice

@@ -26,6 +26,7 @@ and extracted by the same ``extract_objects``. Writes
 from __future__ import annotations
 
 import argparse
+import itertools
 import sys
 import time
 import warnings
@@ -111,7 +112,7 @@ def missing_tables(rows):
     out = {}
     for name, values, bins in (("angle", angle, ANGLE_BINS), ("height", height, HEIGHT_BINS)):
         table = []
-        for lo, hi in zip(bins[:-1], bins[1:]):
+        for lo, hi in itertools.pairwise(bins):
             cell = []
             for s in ("seqC", "seqA", None):
                 sel = (values >= lo) & (values < hi) & ((seq == s) if s else True)
@@ -152,7 +153,7 @@ def focal_scan(rows, meshes, focals):
 
 
 def parabola_min(x, y):
-    """The minimum of a parabola through the lowest point of (x, y) and its two neighbours."""
+    """Return the minimum of a parabola through the lowest point of (x, y) and its neighbours."""
     k = int(np.nanargmin(y))
     k = min(max(k, 1), len(x) - 2)
     a, b, _ = np.polyfit(x[k - 1 : k + 2], y[k - 1 : k + 2], 2)
@@ -402,7 +403,7 @@ def parameter_table(fitted):
 
 
 def md_to_rst(lines):
-    """The report's markdown (headings, paragraphs, pipe tables) as reStructuredText."""
+    """Return the report's markdown (headings, paragraphs, pipe tables) as reStructuredText."""
     out, table = [], []
 
     def flush():

@@ -1,4 +1,4 @@
-"""Which training views? The viewpoint grid against table-top frames, with a sensor model.
+r"""Which training views? The viewpoint grid against table-top frames, with a sensor model.
 
 One table, one run. For each training configuration (:class:`skslice.training.TrainingConfig`
 fields), the library's accuracy on
@@ -17,7 +17,7 @@ objects (the same views a library of those objects alone gets, up to the random 
 
 Run (heavy: about 6-8 minutes per configuration with the 25 bundled objects on two cores)::
 
-    flock /tmp/skslice-heavy.lock python -m benchmarks.bench_training_views \\
+    flock /tmp/skslice-heavy.lock python -m benchmarks.bench_training_views \
         --out benchmarks/results/training_views.md
 
 ``--objects 6 --scenes 40 --configs grid table`` for a quick look.
@@ -217,7 +217,7 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
 
 
 def _score(pred, truth) -> tuple[int, int]:
-    return int(np.sum(pred == truth)), int(len(truth))
+    return int(np.sum(pred == truth)), len(truth)
 
 
 def _cell(score) -> str:
@@ -307,7 +307,7 @@ def main(argv=None) -> None:
 
 
 def _write(args, rows, tests, meshes, t_start) -> None:
-    """The table so far (markdown) and the rows (JSON), after every configuration."""
+    """Return the table so far (markdown) and the rows (JSON), after every configuration."""
     text = table(rows, tests)
     total = (time.perf_counter() - t_start) / 60
     if args.out is not None:

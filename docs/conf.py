@@ -11,7 +11,7 @@ os.environ.setdefault("MPLBACKEND", "Agg")
 # taking 10 minutes instead of 30 s.
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import skslice  # noqa: E402
+import skslice
 
 project = "skslice"
 author = "the skslice developers"
@@ -91,5 +91,6 @@ def _check_api_complete(app):
 
 
 def setup(app):
+    """Connect the page filter and the API completeness check."""
     app.connect("source-read", _optional_pages)
     app.connect("builder-inited", _check_api_complete)

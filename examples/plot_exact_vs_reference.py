@@ -86,6 +86,7 @@ flat = [d for rec in exact for d in rec.diagrams]
 
 
 def persim_images():
+    """Return persim's image of every diagram (zeros for an empty one)."""
     return [pim.transform([d])[0] if len(d) else np.zeros(pim.resolution) for d in flat]
 
 

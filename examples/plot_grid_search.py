@@ -1,4 +1,4 @@
-"""
+r"""
 The whole method as a Pipeline, tuned by GridSearchCV
 =====================================================
 
@@ -8,7 +8,7 @@ The whole method as a Pipeline, tuned by GridSearchCV
 step is reachable in the usual ``step__parameter`` syntax, so scikit-learn's
 model selection tools work on it unchanged. Here
 :class:`~sklearn.model_selection.GridSearchCV` chooses the slice thickness
-:math:`\\sigma_1` and the column width :math:`\\sigma_2` for a few bundled YCB
+:math:`\sigma_1` and the column width :math:`\sigma_2` for a few bundled YCB
 objects, on rendered training views.
 
 The grid is kept small (coarse viewpoints, three objects, a 2 × 2 grid) so that

@@ -69,7 +69,7 @@ def recognise(depth, labels, intrinsics=None, ignore=TABLE_IGNORE):
 
 
 def show(image, labels, results, truth, title, ignore=TABLE_IGNORE):
-    """The image around the objects, each with its predicted name and probability.
+    """Return the image around the objects, each with its predicted name and probability.
 
     Green: right; red: wrong, with the true name below.
     """

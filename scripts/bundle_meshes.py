@@ -55,6 +55,7 @@ def fill_triangle_holes(triangles: np.ndarray) -> np.ndarray:
 
 
 def main() -> None:
+    """Bundle the meshes (see the module docstring)."""
     root = Path(__file__).resolve().parents[1]
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--faces", type=int, default=4000)

@@ -72,7 +72,7 @@ def reliability_bins(correct, confidence, n_bins: int = 10) -> dict:
 
 
 def expected_calibration_error(correct, confidence, n_bins: int = 10) -> float:
-    """Expected calibration error: the answers' mean gap between confidence and accuracy.
+    """Return expected calibration error: the answers' mean gap between confidence and accuracy.
 
     ``sum_b (n_b / n) |accuracy_b - confidence_b|`` over ``n_bins`` equal-width
     confidence bins (:func:`reliability_bins`).
@@ -182,7 +182,7 @@ def calibration_summary(
     coverages=(0.5, 0.8, 0.9, 0.95, 1.0),
     threshold: float = 0.9,
 ) -> dict:
-    """The calibration measures of a set of answers in one dict.
+    """Return the calibration measures of a set of answers in one dict.
 
     Parameters
     ----------

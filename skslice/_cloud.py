@@ -249,7 +249,7 @@ class ObjectCloud:
         return None
 
     def replace(self, **changes: Any) -> ObjectCloud:
-        """A copy of this record with some fields changed (validated again).
+        """Return a copy of this record with some fields changed (validated again).
 
         Examples
         --------
@@ -261,7 +261,7 @@ class ObjectCloud:
         return replace(self, **changes)
 
     def _evolve(self, **changes: Any) -> ObjectCloud:
-        """Internal: like :meth:`replace` for fields the caller has validated."""
+        """Replace like :meth:`replace` for fields the caller has validated."""
         new = object.__new__(ObjectCloud)
         for f in self.__dataclass_fields__:
             object.__setattr__(new, f, changes.get(f, getattr(self, f)))
@@ -305,7 +305,7 @@ def _as_2col_tuple(value: Any, name: str) -> tuple:
 
 
 def as_object_cloud(obj: Any, index: int | None = None) -> ObjectCloud:
-    """An :class:`ObjectCloud` from a record or from a plain ``(n, 3)`` array.
+    """Return an :class:`ObjectCloud` from a record or from a plain ``(n, 3)`` array.
 
     Parameters
     ----------

@@ -14,7 +14,7 @@ ROW_CHUNK = 256
 
 
 def _sample_index(key: Any, n: int) -> np.ndarray:
-    """The sample positions ``batch[key]`` selects (an int: a batch of that one sample).
+    """Return the sample positions ``batch[key]`` selects (an int: a batch of that one sample).
 
     scikit-learn indexes rows as ``X[key, ...]``; any other tuple is an error.
     """
@@ -185,18 +185,18 @@ class DescriptorBatch:
         return new
 
     def first_slices(self, k: int) -> np.ndarray:
-        """The features of the first ``k`` slices (padded slices included)."""
+        """Return the features of the first ``k`` slices (padded slices included)."""
         return self.features[:, : k * self.slice_size]
 
     def row_chunks(self, size: int | None = None):
-        """The feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        """Return the feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
         size = ROW_CHUNK if size is None else size
         for a in range(0, len(self), size):
             b = min(len(self), a + size)
             yield a, b, self.features[a:b]
 
     def slice_images(self, cells: np.ndarray) -> np.ndarray:
-        """The images of the (sample, slice) cells ``sample * n_slices + slice``, one per row."""
+        """Return the images of the cells ``sample * n_slices + slice``, one per row."""
         return self.features.reshape(-1, self.slice_size)[cells]
 
     def __repr__(self) -> str:
@@ -258,7 +258,7 @@ class DiagramBatch:
 
     @classmethod
     def from_records(cls, records: list) -> DiagramBatch:
-        """The diagrams and view information of records with a ``diagrams`` attribute."""
+        """Return the diagrams and view information of records with a ``diagrams`` attribute."""
         batch = DescriptorBatch.from_records(
             np.zeros((len(records), 1)), records, [len(r.diagrams) for r in records], (1,)
         )
@@ -292,7 +292,7 @@ class DiagramBatch:
         return self.n_slices.size
 
     def diagrams(self, start: int, stop: int) -> list[tuple]:
-        """The diagrams of views ``start`` to ``stop`` (excluded), one tuple per view."""
+        """Return the diagrams of views ``start`` to ``stop`` (excluded), one tuple per view."""
         s0, s1 = self._first_slice[start], self._first_slice[stop]
         p0, p1 = self._first_point[s0], self._first_point[s1]
         flat = np.split(self.points[p0:p1], np.cumsum(self.slice_sizes[s0:s1])[:-1])
@@ -305,7 +305,7 @@ class DiagramBatch:
         return out
 
     def take(self, idx) -> DiagramBatch:
-        """The views ``idx`` (integer indices), in that order."""
+        """Return the views ``idx`` (integer indices), in that order."""
         idx = np.asarray(idx, dtype=np.int64)
         per_view = [np.arange(self._first_slice[i], self._first_slice[i + 1]) for i in idx]
         slices = np.concatenate(per_view) if per_view else np.empty(0, dtype=np.int64)
@@ -373,7 +373,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
         return self._features
 
     def row_chunks(self, size: int | None = None):
-        """The feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        """Return the feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
         if self._features is not None:
             yield from super().row_chunks(size)
             return
@@ -383,7 +383,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
             yield a, b, self._rows(a, b)
 
     def slice_images(self, cells: np.ndarray) -> np.ndarray:
-        """The images of the (sample, slice) cells ``sample * n_slices + slice``, one per row."""
+        """Return the images of the cells ``sample * n_slices + slice``, one per row."""
         if self._features is not None:
             return super().slice_images(cells)
         cells = np.asarray(cells, dtype=np.int64)

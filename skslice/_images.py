@@ -52,7 +52,7 @@ def _axis_mass(edges: np.ndarray, centres: np.ndarray, sd: float) -> np.ndarray:
 
 
 def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.ndarray:
-    """Persistence images of many diagrams at once: (n_diagrams, n_birth, n_pers).
+    """Return persistence images of many diagrams at once: (n_diagrams, n_birth, n_pers).
 
     Each point ``(b, d)`` contributes ``weight(b, d - b)`` times the exact
     integral over every pixel of an isotropic Gaussian of standard deviation
@@ -282,7 +282,7 @@ class PersistenceImager(RecordTransformer):
         return self
 
     def transform(self, X) -> DescriptorBatch:
-        """The descriptor of each cloud.
+        """Return the descriptor of each cloud.
 
         Parameters
         ----------
@@ -327,7 +327,7 @@ class PersistenceImager(RecordTransformer):
         )
 
     def transform_deferred(self, X) -> DeferredDescriptorBatch:
-        """The descriptors of ``X`` as a batch that makes its images when they are read.
+        """Return the descriptors of ``X`` as a batch that makes its images when they are read.
 
         Equal to :meth:`transform` (feature for feature, bit for bit), but only
         the diagrams are kept: the images are computed chunk by chunk when the
@@ -385,7 +385,7 @@ class _Images:
         return list(self.matrix(per_cloud))
 
     def matrix(self, per_cloud: list) -> np.ndarray:
-        """The (n_clouds, n_slices * n_pixels) features of the clouds' diagrams."""
+        """Return the (n_clouds, n_slices * n_pixels) features of the clouds' diagrams."""
         k = self.n_slices
         npix = (self.b_edges.size - 1) * (self.p_edges.size - 1)
         flat, slots = [], []

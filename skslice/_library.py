@@ -46,7 +46,7 @@ ALL_VIEWS = "all"
 
 
 def default_estimator():
-    """skslice's default classifier: gradient-boosted trees on the projected slices.
+    """Skslice's default classifier: gradient-boosted trees on the projected slices.
 
     ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``, used by
     :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
@@ -68,7 +68,7 @@ def default_estimator():
 
 
 def published_estimator():
-    """The authors' classifier: scaling, then an RBF SVM calibrated by sigmoid, cv=3.
+    """Return the authors' classifier: scaling, then an RBF SVM calibrated by sigmoid, cv=3.
 
     Returns
     -------
@@ -213,7 +213,7 @@ def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.n
         ids = np.unique(groups[rows])
         if ids.size < 5:
             continue
-        n_out = max(1, int(round(fraction * ids.size)))
+        n_out = max(1, round(fraction * ids.size))
         out = rng.permutation(ids)[:n_out]
         held |= rows & np.isin(groups, out)
         classes_held += 1
@@ -633,8 +633,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return PCA(n_components=n_comp, svd_solver="auto", random_state=0).fit(images)
 
     def _reduce(self, batch: DescriptorBatch) -> tuple[np.ndarray, int]:
-        """Features of every sample (per slice projected when ``slice_pca_`` is set),
-        and the number of features per slice."""
+        """Return the features of every sample and the number of features per slice.
+
+        The features are projected slice by slice when ``slice_pca_`` is set.
+        """
         if self.slice_pca_ is None:
             return batch.features, batch.slice_size
         # chunk by chunk (a row's projection does not depend on the others): a
@@ -765,7 +767,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return self._decide(X)["proba"]
 
     def predict_confidence(self, X) -> np.ndarray:
-        """The combined probability of each sample's best candidate (before renormalising).
+        """Return the combined probability of each sample's best candidate (before renormalising).
 
         The calibrated probability of the best class the size check keeps; 0
         when it keeps none. This is the value compared with
@@ -783,7 +785,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return self._decide(X)["confidence"]
 
     def predict(self, X) -> np.ndarray:
-        """The class of each sample, or ``unknown_label`` where the library abstains.
+        """Return the class of each sample, or ``unknown_label`` where the library abstains.
 
         Parameters
         ----------
@@ -849,7 +851,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return out
 
     def _decision(self, d: dict, i: int, p: np.ndarray, names: list) -> dict:
-        """The decision fields of :meth:`explain` for sample ``i``."""
+        """Return the decision fields of :meth:`explain` for sample ``i``."""
         size_p = d["size_pvalues"][i]
         rejected = (
             [n for n, q in zip(names, size_p) if q < self.size_check]

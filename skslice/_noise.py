@@ -15,7 +15,7 @@ __all__ = ["DepthNoise"]
 
 
 def valid_depth(depth: Any, mask: Any = None) -> tuple[np.ndarray, np.ndarray]:
-    """A depth image as float64 with 0 where there is no reading, and its reading mask.
+    """Return a depth image as float64 with 0 where there is no reading, and its reading mask.
 
     A pixel has a reading when its depth is finite and positive and, with
     ``mask``, the mask is true there.
@@ -108,7 +108,7 @@ class DepthNoise:
             raise ValueError(f"DepthNoise.grazing_angle must be in (0, 90] degrees, got {g!r}")
 
     def sigma(self, z: Any) -> np.ndarray:
-        """Standard deviation of the depth noise at depth ``z`` (metres)."""
+        """Return standard deviation of the depth noise at depth ``z`` (metres)."""
         return self.sigma_coef * np.asarray(z, dtype=np.float64) ** 2
 
     def quantization_step(self, z: Any) -> np.ndarray:

@@ -20,7 +20,7 @@ GROUP_POINTS = 1 << 15
 
 
 def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
-    """``A @ B`` for stacks of 3x3 matrices, element by element (the same bits at any position)."""
+    """Multiply (``A @ B``) stacks of 3x3 matrices element by element (same bits anywhere)."""
     return (
         A[:, :, 0, None] * B[:, None, 0, :]
         + A[:, :, 1, None] * B[:, None, 1, :]
@@ -29,7 +29,7 @@ def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 def _matvec3(A: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """``A @ v`` for a stack of 3x3 matrices and of 3-vectors, element by element."""
+    """Multiply (``A @ v``) a stack of 3x3 matrices and of 3-vectors, element by element."""
     return A[:, :, 0] * v[:, 0, None] + A[:, :, 1] * v[:, 1, None] + A[:, :, 2] * v[:, 2, None]
 
 
@@ -52,7 +52,7 @@ class _Segments:
         self.tmp = np.empty(int(sizes.sum()))
 
     def spread(self, per_cloud: np.ndarray) -> np.ndarray:
-        """A per-cloud value repeated for each point of the cloud."""
+        """Return a per-cloud value repeated for each point of the cloud."""
         return np.repeat(per_cloud, self.sizes)
 
     def grid(self, bound_exp: np.ndarray) -> np.ndarray:
@@ -81,7 +81,7 @@ class _Segments:
 
 
 def _magnitude_exp(values: np.ndarray) -> np.ndarray:
-    """The smallest integers ``e`` with ``values <= 2**e`` (0 for zero)."""
+    """Return the smallest integers ``e`` with ``values <= 2**e`` (0 for zero)."""
     return np.frexp(values)[1].astype(np.int64)
 
 
@@ -194,7 +194,7 @@ def _frames(
     occlusion_end: float,
     proj: np.ndarray,
 ):
-    """The box frame of each cloud: axes (m, 3, 3) as rows, means (m, 3), coordinates in ``proj``.
+    """Return each cloud's box frame: axes (m, 3, 3) as rows, means (m, 3), ``proj`` coordinates.
 
     ``P`` holds the (scaled) points and is centred in place.
     """
@@ -276,7 +276,7 @@ def _project(axes: np.ndarray, c: np.ndarray, seg: _Segments, out: np.ndarray) -
 
 
 def _viewed_faces(extent: np.ndarray, cam_box: np.ndarray) -> np.ndarray:
-    """The face of each box (extents (m, 3)) that a camera at ``cam_box`` (box centre 0) sees."""
+    """Return the face of each box (extents (m, 3)) seen by a camera at ``cam_box`` (centre 0)."""
     big = extent.max(axis=1, keepdims=True)
     half = np.maximum(extent / 2, 1e-12 * big)
     # a single (repeated) point has no box: the camera's direction decides

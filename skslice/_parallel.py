@@ -68,7 +68,7 @@ class _Chunk:
     pickle again; a plain list qualifies for neither.
     """
 
-    __slots__ = ("items", "__weakref__")
+    __slots__ = ("__weakref__", "items")
 
     def __init__(self, items: list):
         self.items = items
@@ -92,7 +92,7 @@ def _bounds(n: int, workers: int, min_chunk: int) -> list[tuple[int, int]]:
     """Contiguous chunks of ``range(n)``: about four per worker, ``min_chunk`` items at least."""
     n_chunks = max(1, min(4 * workers, n // min_chunk))
     bounds = [round(i * n / n_chunks) for i in range(n_chunks + 1)]
-    return [(a, b) for a, b in zip(bounds[:-1], bounds[1:]) if b > a]
+    return [(a, b) for a, b in itertools.pairwise(bounds) if b > a]
 
 
 class _Apply:
@@ -215,14 +215,14 @@ def transform_in_chunks(
 
 
 def _single_threaded(estimator):
-    """A copy of ``estimator`` with every ``n_jobs`` parameter set to 1."""
+    """Return a copy of ``estimator`` with every ``n_jobs`` parameter set to 1."""
     single = copy.deepcopy(estimator)
     keys = [k for k in single.get_params(deep=True) if k == "n_jobs" or k.endswith("__n_jobs")]
     return single.set_params(**dict.fromkeys(keys, 1))
 
 
 def drained(items: list):
-    """The items of ``items`` in order, each removed from the list as it is handed out.
+    """Return the items of ``items`` in order, each removed from the list as it is handed out.
 
     A caller that owns a list of many clouds passes ``drained(X)`` to
     :func:`fit_in_chunks` so that each cloud is freed once described.
@@ -246,7 +246,7 @@ def _chunks(items: Iterable, size: int):
 
 
 def _diagrams_in_chunks(featurizer, X: Iterable, n_jobs, chunk_size: int):
-    """The DiagramBatch of ``X``, chunk by chunk, in this process or on workers."""
+    """Return the DiagramBatch of ``X``, chunk by chunk, in this process or on workers."""
     func = _Diagrams(_single_threaded(featurizer))
     if parallel_workers(n_jobs) == 0:
         parts = [func(chunk) for chunk in _chunks(X, chunk_size)]

@@ -155,7 +155,7 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
 
 
 def gudhi_diagram(slice_xy: np.ndarray, column_width: float, all_pairs: bool = False):
-    """The diagram of one slice from the filtration's definition, with gudhi.
+    """Return the diagram of one slice from the filtration's definition, with gudhi.
 
     Builds a ``gudhi.SimplexTree`` with the slice, origin and termination
     points as vertices and the edges of the definition, computes H0, drops the

@@ -16,7 +16,7 @@ STEPS = ("normalize", "slice", "persistence", "image", "library")
 
 
 def slicing_pipeline(*, n_jobs: int | None = None, memory=None, **params) -> Pipeline:
-    """The method as a :class:`~sklearn.pipeline.Pipeline` from clouds to labels.
+    """Return the method as a :class:`~sklearn.pipeline.Pipeline` from clouds to labels.
 
     Steps: ``normalize`` (:class:`ViewNormalizer`), ``slice`` (:class:`Slicer`),
     ``persistence`` (:class:`SlicePersistence`), ``image``

@@ -11,7 +11,7 @@ __all__ = ["as_generator", "seed_entropy"]
 
 
 def as_generator(random_state: Any) -> np.random.Generator:
-    """A numpy Generator from None, an int, a SeedSequence, a Generator or a RandomState.
+    """Return a numpy Generator from None, an int, a SeedSequence, a Generator or a RandomState.
 
     A Generator is returned as it is (its stream goes on); a RandomState seeds
     a new Generator with one draw; None gives fresh entropy.
@@ -37,7 +37,7 @@ def as_generator(random_state: Any) -> np.random.Generator:
 
 
 def seed_entropy(random_state: Any) -> int:
-    """A non-negative integer seed from a ``random_state`` (as :func:`as_generator` takes).
+    """Return a non-negative integer seed from a ``random_state`` (as :func:`as_generator` takes).
 
     An int is taken as it is (it must be >= 0); a Generator or RandomState
     gives one draw; None gives fresh entropy. Seeds of independent streams

@@ -78,7 +78,7 @@ def viewpoint_grid(
     elevation_range: tuple[float, float] = (10.0, 170.0),
     offset: tuple[float, float] = (0.0, 0.0),
 ) -> np.ndarray:
-    """A grid of viewpoints on the sphere, as (azimuth, elevation) in degrees.
+    """Return a grid of viewpoints on the sphere, as (azimuth, elevation) in degrees.
 
     Parameters
     ----------

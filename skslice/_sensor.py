@@ -163,7 +163,7 @@ class SensorModel(BaseEstimator):
 
     # -- the values applied --------------------------------------------------------------------
     def values(self) -> dict:
-        """The parameter values the model applies: ``params_`` once fitted, else the parameters.
+        """Return the values the model applies: ``params_`` once fitted, else the parameters.
 
         Examples
         --------
@@ -272,7 +272,7 @@ class SensorModel(BaseEstimator):
         return z_out, lab_out
 
     def _effects(self, z, mask, cos, height, rng):
-        """The model's effects on one instance's pixels ``mask`` of a clean depth image.
+        """Return the model's effects on one instance's pixels ``mask`` of a clean depth image.
 
         Returns the noisy depth and the masks of the pixels that lose their
         reading, that are eroded off the silhouette and that fall in the table
@@ -317,7 +317,7 @@ class SensorModel(BaseEstimator):
         height: Any,
         random_state: Any = None,
     ) -> tuple[np.ndarray, np.ndarray]:
-        """The model on one object's rendered pixels, given incidence and height per pixel.
+        """Return the model on one object's rendered pixels, given incidence and height per pixel.
 
         The primitive behind :meth:`__call__` for renderers that know the
         geometry of each pixel (e.g. :func:`skslice.render_view`).
@@ -550,7 +550,7 @@ def _cos_incidence(normals: Any, rays: np.ndarray) -> np.ndarray:
 
 
 def _ring_mask(mask: np.ndarray, erosion: float, rng: np.random.Generator) -> np.ndarray:
-    """The outer ``erosion`` rings of ``mask`` (the fractional part: the next ring, at random)."""
+    """Return the outer ``erosion`` rings of ``mask`` (the fraction: the next ring, at random)."""
     whole = int(np.floor(erosion))
     frac = erosion - whole
     # 1 on the contour (a 4-neighbour outside), 2 on the next ring, ...

@@ -63,7 +63,7 @@ def pixel_table(match) -> dict:
 
 
 def _threshold(h: np.ndarray, miss: np.ndarray) -> float:
-    """The height below which pixels are missing and above which present, with fewest errors."""
+    """Return the height below which pixels are missing and above which present (fewest errors)."""
     cand = np.arange(0.0, BAND_RANGE + 1e-9, 0.0005)
     order = np.argsort(h)
     hs, ms = h[order], miss[order]
@@ -177,7 +177,7 @@ def _sigma(tables: list, values: dict) -> tuple[float, dict]:
 
 
 def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
-    """The fitted parameters and the statistics behind them, from registered instances.
+    """Return the fitted parameters and the statistics behind them, from registered instances.
 
     The table band and the drop-out curve are estimated in turn, twice: the
     band from the interior pixels that the current curve does not expect to

@@ -1,4 +1,4 @@
-"""A size check learned from training views: is an observed size plausible for an object?
+"""Check sizes against training views: is an observed size plausible for an object.
 
 :class:`~skslice.ViewNormalizer` measures every view's box (extents, face
 areas, the viewed face). Over the unoccluded training views of an object

@@ -31,7 +31,7 @@ def _stable_order(key: np.ndarray) -> np.ndarray:
 
 
 def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
-    """The slices of a group of clouds: all their points cut and sorted at once."""
+    """Return the slices of a group of clouds: all their points cut and sorted at once."""
     m = len(points)
     sizes = np.fromiter((p.shape[0] for p in points), dtype=np.int64, count=m)
     starts = np.zeros(m, dtype=np.int64)
@@ -74,7 +74,7 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
 
 
 def slice_clouds(points: list, thickness: float, empty: str = "keep") -> list[tuple]:
-    """The slices of many clouds; per cloud as :func:`slice_cloud`.
+    """Return the slices of many clouds; per cloud as :func:`slice_cloud`.
 
     The clouds are cut in groups of about :data:`GROUP_POINTS` points: one sort
     of all the group's points by (cloud, slice), stable, so that the points of a
@@ -104,7 +104,7 @@ def slice_clouds(points: list, thickness: float, empty: str = "keep") -> list[tu
 
 
 def slice_cloud(points: np.ndarray, thickness: float, empty: str = "keep") -> tuple:
-    """The (x, y) points of each slice of thickness ``thickness`` along z.
+    """Return the (x, y) points of each slice of thickness ``thickness`` along z.
 
     Coordinates are measured from the cloud's minimum corner, so slice ``i``
     holds the points with ``i * thickness <= z - min(z) < (i + 1) * thickness``

@@ -36,7 +36,7 @@ def view_set_masks(azimuth: np.ndarray, elevation: np.ndarray) -> np.ndarray:
 
 
 def viewpoint_view_sets(azimuth: float, elevation: float) -> tuple[str, ...]:
-    """The view sets a viewpoint belongs to, by the authors' azimuth-elevation rule.
+    """Return the view sets a viewpoint belongs to, by the authors' azimuth-elevation rule.
 
     front: azimuth in [0, 50] or [130, 230] or [310, 360), elevation in [40, 140];
     side: azimuth in [40, 140] or [220, 320], elevation in [40, 140];
@@ -70,7 +70,7 @@ def viewpoint_view_sets(azimuth: float, elevation: float) -> tuple[str, ...]:
 
 
 def geometric_view_set(face_areas, viewed_face: int) -> str:
-    """The view set named by the rank of the viewed face's area among the three.
+    """Return the view set named by the rank of the viewed face's area among the three.
 
     The largest face of the view box seen → ``"front"``, the middle one →
     ``"side"``, the smallest → ``"top"``. Ties are broken by axis order (x

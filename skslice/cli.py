@@ -89,7 +89,7 @@ def _pipeline_params(args) -> dict:
 
 
 def _config(args) -> TrainingConfig:
-    """The training configuration of the command line's options."""
+    """Return the training configuration of the command line's options."""
     from . import DepthNoise
 
     return DEFAULTS.replace(
@@ -427,7 +427,7 @@ def _subparser(sub, name, func, help, description, **kw):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    """The command's argument parser."""
+    """Return the command's argument parser."""
     from . import __version__
 
     parser = argparse.ArgumentParser(

@@ -14,7 +14,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def shared_data_dir() -> Path:
-    """The shared data folder (it may not exist: callers skip when it is absent)."""
+    """Return the shared data folder (it may not exist: callers skip when it is absent)."""
     env = os.environ.get("SKSLICE_SHARED_DATA")
     if env:
         return Path(env)

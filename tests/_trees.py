@@ -11,8 +11,11 @@ from skslice.datasets import write_ocid
 
 
 def synthetic_ocid(scenes, root, extra=(), rename=None):
-    """OCID tree of the scenes; ``extra`` rows (frame index, label id, object) appended,
-    ``rename`` = (frame index, label id, object) changes the object of one row."""
+    """Write the OCID tree of the scenes.
+
+    ``extra`` rows (frame index, label id, object) are appended; ``rename`` = (frame index,
+    label id, object) changes the object of one row.
+    """
     write_ocid(scenes, root)
     tsv = root / "annotations.tsv"
     with open(tsv, newline="") as fh:
@@ -55,7 +58,8 @@ def check_schema(report):
     if "unknown" in report:
         u = report["unknown"]
         assert set(u) == {"n", "rejected", "false_rejects"}
-        assert 0 <= u["rejected"] <= u["n"] and u["false_rejects"] <= o["abstained"]
+        assert 0 <= u["rejected"] <= u["n"]
+        assert u["false_rejects"] <= o["abstained"]
     assert o["n"] == sum(s["n"] for s in report["sequences"])
     assert o["correct"] == sum(s["correct"] for s in report["sequences"])
     assert o["accuracy"] == pytest.approx(o["correct"] / o["n"], abs=1e-4)

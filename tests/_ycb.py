@@ -13,7 +13,7 @@ from _shared import YCB
 
 
 def ycb_meshes() -> list[Path]:
-    """The YCB mesh files, sorted by name (empty when the data is absent)."""
+    """Return the YCB mesh files, sorted by name (empty when the data is absent)."""
     return sorted(YCB.glob("*.ply")) if YCB.is_dir() else []
 
 
@@ -33,7 +33,7 @@ def sample_mesh(path: Path, n_points: int, seed: int) -> tuple[np.ndarray, np.nd
 def partial_view(
     points: np.ndarray, normals: np.ndarray, rng: np.random.Generator, distance: float = 0.8
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The points facing a random camera at ``distance`` from the centre, and that camera."""
+    """Return the points facing a random camera at ``distance`` from the centre, and the camera."""
     d = rng.normal(size=3)
     d /= np.linalg.norm(d)
     camera = points.mean(axis=0) + distance * d
@@ -42,7 +42,7 @@ def partial_view(
 
 
 def plane_cut(points: np.ndarray, rng: np.random.Generator, keep: float = 0.7) -> np.ndarray:
-    """The points on one side of a random plane, keeping about ``keep`` of them."""
+    """Return the points on one side of a random plane, keeping about ``keep`` of them."""
     d = rng.normal(size=3)
     d /= np.linalg.norm(d)
     s = points @ d

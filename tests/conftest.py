@@ -10,7 +10,7 @@ from _shared import DATA, OCID, YCB
 
 @pytest.fixture(scope="session")
 def shared_data() -> Path:
-    """The shared data folder; the test is skipped, with the reason, when it is absent."""
+    """Return the shared data folder; the test is skipped, with the reason, when it is absent."""
     if not DATA.is_dir():
         pytest.skip(
             f"the shared data are not available ({DATA} is absent; "
@@ -21,7 +21,7 @@ def shared_data() -> Path:
 
 @pytest.fixture(scope="session")
 def ocid_root(shared_data: Path) -> Path:
-    """The real OCID frames (``shared/data/ocid``); skipped when absent."""
+    """Return the real OCID frames (``shared/data/ocid``); skipped when absent."""
     if not (OCID / "YCB10").is_dir():
         pytest.skip(f"the OCID frames are not available ({OCID} is absent)")
     return OCID
@@ -29,7 +29,7 @@ def ocid_root(shared_data: Path) -> Path:
 
 @pytest.fixture(scope="session")
 def ycb_dir(shared_data: Path) -> Path:
-    """The YCB meshes (``shared/data/ycb``); skipped when absent."""
+    """Return the YCB meshes (``shared/data/ycb``); skipped when absent."""
     if not YCB.is_dir():
         pytest.skip(f"the YCB meshes are not available ({YCB} is absent)")
     return YCB

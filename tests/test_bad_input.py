@@ -74,7 +74,7 @@ def test_ragged_item(cls):
 # -- clouds -----------------------------------------------------------------------
 @pytest.mark.parametrize("cls", POINT_STAGES)
 @pytest.mark.parametrize(
-    "pts,match",
+    ("pts", "match"),
     [
         (np.empty((0, 3)), "empty"),
         (np.zeros((4, 2)), r"shape \(n_points, 3\)"),
@@ -116,7 +116,7 @@ def test_too_many_slices_raises():
 
 # -- slices -----------------------------------------------------------------------
 @pytest.mark.parametrize(
-    "s,exc,match",
+    ("s", "exc", "match"),
     [
         (np.array([[-0.01, 0.0], [0.0, 0.1]]), ValueError, "negative x"),
         (np.array([[0.01, np.nan]]), ValueError, "NaN or infinity"),
@@ -143,7 +143,7 @@ def test_cloud_without_slices():
 
 # -- diagrams ---------------------------------------------------------------------
 @pytest.mark.parametrize(
-    "d,match",
+    ("d", "match"),
     [
         (np.array([[0.0, np.inf]]), "essential class"),
         (np.array([[np.nan, 0.1]]), "NaN or infinity"),
@@ -202,10 +202,13 @@ def test_odd_but_meaningful_clouds_give_finite_descriptors(bounding_box):
     dgms = SlicePersistence().fit_transform(Slicer().fit_transform(norm))
     batch = PersistenceImager(n_slices=8).fit(dgms).transform(dgms)
     X = np.asarray(batch)
-    assert X.shape == (5, 8 * 900) and np.isfinite(X).all()
+    assert X.shape == (5, 8 * 900)
+    assert np.isfinite(X).all()
     for c in norm:
-        assert np.isfinite(c.points).all() and np.isfinite(c.transform).all()
-        assert np.isfinite(c.camera).all() and c.viewed_face in (0, 1, 2)
+        assert np.isfinite(c.points).all()
+        assert np.isfinite(c.transform).all()
+        assert np.isfinite(c.camera).all()
+        assert c.viewed_face in (0, 1, 2)
     assert batch.n_observed_slices[0] == 1  # a single point: one slice, empty diagram
     assert dgms[0].diagrams[0].shape == (0, 2)
     # the flat plate has persistence in its single slice
@@ -215,8 +218,9 @@ def test_odd_but_meaningful_clouds_give_finite_descriptors(bounding_box):
 def test_huge_cloud():
     rng = np.random.default_rng(1)
     pts = rng.normal(size=(300_000, 3)) * [0.08, 0.04, 0.02] + [0, 0, 1]
-    norm, dgms, X, batch = _descriptor([pts])
-    assert np.isfinite(X).all() and X.max() > 0
+    norm, dgms, X, _batch = _descriptor([pts])
+    assert np.isfinite(X).all()
+    assert X.max() > 0
     assert norm[0].n_points == 300_000
     assert sum(d.shape[0] for d in dgms[0].diagrams) > 10
 

@@ -46,8 +46,10 @@ def _acc(cell: str) -> tuple[float, int]:
 
 
 def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
-    """The comparison's plumbing on a tiny configuration (the measurement itself is
-    ``python -m benchmarks.baselines.run --quick``, or the default full run)."""
+    """Check the comparison's plumbing on a tiny configuration.
+
+    The measurement itself is ``python -m benchmarks.baselines.run --quick``, or the full run.
+    """
     monkeypatch.syspath_prepend(str(REPO))
     from benchmarks.baselines import run
 
@@ -72,19 +74,23 @@ def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
     args += ["--ocid-root", str(OCID)] if (OCID / "annotations.tsv").is_file() else ["--no-ocid"]
     assert run.main(args) == 0
     text = out.read_text()
-    assert "(quick configuration)" in text and '"preset": "quick"' in text
+    assert "(quick configuration)" in text
+    assert '"preset": "quick"' in text
     # columns: held-out, held-out occluded, cluttered scenes, OCID, 2 training times, ms/object
     rows = _rows(text, 7)
     assert sorted(rows) == METHODS
     n_views = 2 * len(viewpoint_grid(120, 120, offset=(10, 10)))  # held-out views, 2 objects
     for cells in rows.values():
         acc, n = _acc(cells[0])
-        assert n == n_views and 0 <= acc <= 100
+        assert n == n_views
+        assert 0 <= acc <= 100
         assert _acc(cells[1])[1] == n_views
-        assert float(cells[4]) >= 0 and float(cells[6]) > 0  # training s, ms/object
+        assert float(cells[4]) >= 0
+        assert float(cells[6]) > 0
     # every method saw the same scene objects, and the bins add up to them
     n_scenes = {_acc(c[2])[1] for c in rows.values()}
-    assert len(n_scenes) == 1 and n_scenes.pop() > 0
+    assert len(n_scenes) == 1
+    assert n_scenes.pop() > 0
     by_hidden = _rows(text, 4)
     assert sorted(by_hidden) == METHODS
     for method, cells in by_hidden.items():
@@ -95,4 +101,5 @@ def test_a_tiny_run_writes_the_comparison(tmp_path, capsys, monkeypatch):
         assert len({_acc(c[3])[1] for c in rows.values()}) == 1
     assert '"epochs": {' in text
     printed = capsys.readouterr().out
-    assert "| skslice library |" in printed and "50-100 % hidden" in printed
+    assert "| skslice library |" in printed
+    assert "50-100 % hidden" in printed

@@ -20,17 +20,19 @@ pytestmark = pytest.mark.skipif(
 
 
 @pytest.fixture(scope="module")
-def bl(request):
+def bl():
     import sys
 
     sys.path.insert(0, str(REPO))
-    request.addfinalizer(lambda: sys.path.remove(str(REPO)))
-    import torch
+    try:
+        import torch
 
-    from benchmarks.baselines import data, models
+        from benchmarks.baselines import data, models
 
-    torch.manual_seed(0)
-    return type("BL", (), {"data": data, "models": models, "torch": torch})
+        torch.manual_seed(0)
+        yield type("BL", (), {"data": data, "models": models, "torch": torch})
+    finally:
+        sys.path.remove(str(REPO))
 
 
 def test_to_arrays_centres_scales_and_mirrors(bl):
@@ -40,7 +42,8 @@ def test_to_arrays_centres_scales_and_mirrors(bl):
     pts = rng.normal(size=(500, 3)) * [0.05, 0.02, 0.01] + [0.1, -0.2, 1.0]
     clouds = [ObjectCloud(pts), ObjectCloud(pts, mirror=1), ObjectCloud(pts[:10], mirror=3)]
     arr = bl.data.to_arrays(clouds, 64, np.random.default_rng(1))
-    assert arr.shape == (3, 64, 3) and arr.dtype == np.float32
+    assert arr.shape == (3, 64, 3)
+    assert arr.dtype == np.float32
     np.testing.assert_allclose(arr.mean(axis=1), 0, atol=1e-6)
     np.testing.assert_allclose(np.linalg.norm(arr, axis=2).max(axis=1), 1, rtol=1e-6)
     # the mirror of the record is applied: x negated (1), x and y negated (3)
@@ -101,10 +104,13 @@ def test_depth_projections(bl):
     assert img.shape == (1, 6, 5, 5)
     # views along x: pixels indexed (y, z); the +x point at (2, 2), the -y point at (0, 2);
     # a pixel holds (1 + closeness) / 2 + 0.1, closeness = +-x towards the viewer
-    assert img[0, 0, 2, 2] == pytest.approx(1.1) and img[0, 0, 0, 2] == pytest.approx(0.6)
-    assert img[0, 1, 2, 2] == pytest.approx(0.1) and img[0, 1, 0, 2] == pytest.approx(0.6)
+    assert img[0, 0, 2, 2] == pytest.approx(1.1)
+    assert img[0, 0, 0, 2] == pytest.approx(0.6)
+    assert img[0, 1, 2, 2] == pytest.approx(0.1)
+    assert img[0, 1, 0, 2] == pytest.approx(0.6)
     # views along y: pixels indexed (x, z); the -y point at (2, 2) is nearest the -y viewer
-    assert img[0, 2, 2, 2] == pytest.approx(0.1) and img[0, 3, 2, 2] == pytest.approx(1.1)
+    assert img[0, 2, 2, 2] == pytest.approx(0.1)
+    assert img[0, 3, 2, 2] == pytest.approx(1.1)
     assert img[0, 3, 4, 2] == pytest.approx(0.6)
     # every other pixel is empty (0)
     assert int((img > 0).sum()) == 12
@@ -121,7 +127,8 @@ def test_models_classify_and_ignore_point_order(bl, name):
     with torch.no_grad():
         out = model(x)
         perm = model(x[:, torch.randperm(128)])
-    assert out.shape == (3, 7) and torch.isfinite(out).all()
+    assert out.shape == (3, 7)
+    assert torch.isfinite(out).all()
     torch.testing.assert_close(perm, out, rtol=1e-4, atol=1e-4)
     # one step of training changes the output
     model.train()

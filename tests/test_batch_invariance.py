@@ -50,7 +50,8 @@ def _features(featurizer, clouds) -> np.ndarray:
 
 def test_alone_in_a_batch_and_in_another_order(featurizer):
     batch = _features(featurizer, CLOUDS)
-    assert batch.shape[0] == len(CLOUDS) and np.isfinite(batch).all()
+    assert batch.shape[0] == len(CLOUDS)
+    assert np.isfinite(batch).all()
     for i, c in enumerate(CLOUDS):
         np.testing.assert_array_equal(_features(featurizer, [c])[0], batch[i])
     np.testing.assert_array_equal(_features(featurizer, CLOUDS[::-1])[::-1], batch)

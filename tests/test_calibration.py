@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from sklearn.linear_model import LogisticRegression
@@ -43,7 +45,8 @@ def test_ece_matches_a_loop_reference():
         _ece_reference(correct, conf), abs=1e-12
     )
     b = reliability_bins(correct, conf)
-    assert b["count"].sum() == 500 and b["edges"][-1] == 1.0
+    assert b["count"].sum() == 500
+    assert b["edges"][-1] == 1.0
     # perfectly calibrated in expectation: small ECE
     conf = rng.uniform(size=20000)
     assert expected_calibration_error(rng.uniform(size=20000) < conf, conf) < 0.02
@@ -67,7 +70,8 @@ def test_brier_and_coverage():
         0.6,
     ]
     s = calibration_summary(["a"] * 5, ["a", "b", "a", "b", "a"], conf)
-    assert s["wrong_confident"] == 0 and s["accuracy"] == 0.6
+    assert s["wrong_confident"] == 0
+    assert s["accuracy"] == 0.6
     with pytest.raises(ValueError, match="same length"):
         expected_calibration_error([True], [0.5, 0.5])
     with pytest.raises(ValueError, match=r"\[0, 1\]"):
@@ -116,9 +120,12 @@ def test_sorted_extents_and_size_model():
     probe = np.array([[0.10, 0.05, 0.02], [0.20, 0.10, 0.04], [0.05, 0.025, 0.01]])
     p_whole = model.pvalues(areas_of(probe), [False] * 3)[:, 0]
     p_occl = model.pvalues(areas_of(probe), [True] * 3)[:, 0]
-    assert p_whole[0] > 0.5 and p_whole[1] < 1e-4 and p_whole[2] < 1e-4
+    assert p_whole[0] > 0.5
+    assert p_whole[1] < 1e-4
+    assert p_whole[2] < 1e-4
     # an occluded view is only an upper bound: smaller is fine, larger is not
-    assert p_occl[2] == 1.0 and p_occl[1] < 1e-4
+    assert p_occl[2] == 1.0
+    assert p_occl[1] < 1e-4
     # occluded training views do not enter the distribution
     m2 = SizeModel(0.1).fit(
         areas_of(np.vstack([train, probe[1:2]])), [False] * 200 + [True], ["box"] * 201, ["box"]
@@ -150,7 +157,7 @@ def test_library_calibrates_and_abstains():
     lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
     assert lib.calibrated_
     assert all(lib.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
-    Xt, yt = _boxes(50, seed=1)
+    Xt, _yt = _boxes(50, seed=1)
     proba = lib.predict_proba(Xt)
     assert proba.shape == (100, 2)
     np.testing.assert_allclose(proba.sum(axis=1), 1.0)
@@ -159,7 +166,8 @@ def test_library_calibrates_and_abstains():
     conf = lib.predict_confidence(Xt)
     lib.set_params(unknown_threshold=0.9)
     pred = lib.predict(Xt)
-    assert ((pred == "unknown") == (conf < 0.9)).all() and (pred == "unknown").any()
+    assert ((pred == "unknown") == (conf < 0.9)).all()
+    assert (pred == "unknown").any()
     np.testing.assert_array_equal(lib.predict_proba(Xt), proba)
     why = lib.explain(Xt)
     i = int(np.flatnonzero(pred == "unknown")[0])
@@ -169,7 +177,8 @@ def test_library_calibrates_and_abstains():
     lib_int = ObjectUnityLibrary(
         LogisticRegression(), slice_components=None, unknown_threshold=0.9
     ).fit(X, (y == "large").astype(int))
-    assert set(lib_int.predict(Xt)) <= {-1, 0, 1} and -1 in lib_int.predict(Xt)
+    assert set(lib_int.predict(Xt)) <= {-1, 0, 1}
+    assert -1 in lib_int.predict(Xt)
     lib.set_params(unknown_label="?")
     assert "?" in set(lib.predict(Xt))
     lib.set_params(unknown_label="small")
@@ -223,6 +232,7 @@ def test_explain_lists_candidates_best_first():
     conf = lib.predict_confidence(Xt)
     for entries, c in zip(lib.explain(Xt), conf):
         cands = entries[0]["candidates"]
-        assert [n for n, _ in cands] and cands[0][1] == pytest.approx(c)
-        assert all(a[1] >= b[1] for a, b in zip(cands, cands[1:]))
+        assert [n for n, _ in cands]
+        assert cands[0][1] == pytest.approx(c)
+        assert all(a[1] >= b[1] for a, b in itertools.pairwise(cands))
         assert cands[0][0] == entries[0]["answer"]

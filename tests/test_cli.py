@@ -57,7 +57,7 @@ def scenes():
 # help
 # ---------------------------------------------------------------------------
 @pytest.mark.parametrize(
-    "command, option",
+    ("command", "option"),
     [
         ("demo", "--out"),
         ("train", "--meshes"),
@@ -70,7 +70,8 @@ def test_help_of_each_command(capsys, command, option):
         main([command, "--help"])
     assert exc.value.code == 0
     out = capsys.readouterr().out
-    assert option in out and "--quiet" in out
+    assert option in out
+    assert "--quiet" in out
 
 
 def test_no_command_is_a_usage_error(capsys):
@@ -226,7 +227,8 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     # the three best candidates, the answer first
     for row, r in zip(rows, results):
         names = [c.split(":")[0] for c in row[7].removeprefix("candidates=").split(",")]
-        assert names == [n for n, _ in r["candidates"]] and names[0] == r["object"]
+        assert names == [n for n, _ in r["candidates"]]
+        assert names[0] == r["object"]
         assert len(names) == 3
     # threshold 1: every answer not certain is unknown, with the reason
     code, text, _ = run(
@@ -244,7 +246,8 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
         "--json",
     )
     unknown = [json.loads(line) for line in text.splitlines()]
-    assert code == 0 and any(u["unknown"] for u in unknown)
+    assert code == 0
+    assert any(u["unknown"] for u in unknown)
     assert all((u["object"] == "unknown") == u["unknown"] for u in unknown)
     assert all(u["unknown"] or u["probability"] >= 1.0 for u in unknown)
     assert [u["candidates"] for u in unknown] == [r["candidates"] for r in results]
@@ -309,7 +312,8 @@ def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, 
     # one answer per segment, the same as the library gives on the segments' clouds
     clouds = extract_objects(frame.depth, used)
     assert [r["id"] for r in results] == [c.instance_id for c in clouds]
-    assert len(results) >= 1 and all(r["id"] >= 3 for r in results)
+    assert len(results) >= 1
+    assert all(r["id"] >= 3 for r in results)
     assert [r["object"] for r in results] == [
         str(p) for p in load_library(library).pipeline.predict(clouds)
     ]
@@ -326,7 +330,8 @@ def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, 
         "--save-labels",
         saved,
     )
-    assert code == 0 and "segmenting" not in err
+    assert code == 0
+    assert "segmenting" not in err
     np.testing.assert_array_equal(np.asarray(Image.open(saved)), frame.labels)
 
 
@@ -389,7 +394,8 @@ def test_main_returns_one_on_error_as_a_subprocess_would(tmp_path):
         cwd=tmp_path,
     )
     assert proc.returncode == 1
-    assert proc.stderr.count("\n") == 1 and "does not exist" in proc.stderr
+    assert proc.stderr.count("\n") == 1
+    assert "does not exist" in proc.stderr
     assert list(tmp_path.iterdir()) == []
 
 
@@ -482,18 +488,22 @@ def test_evaluate_ocid_segment(scenes, tmp_path, capsys):
     given = json.loads(
         run(capsys, "evaluate-ocid", root, "--annotations", tsv, "--json", "-q", *GRID)[1]
     )
-    assert "segmentation" not in given and given["config"]["segment"] is False
+    assert "segmentation" not in given
+    assert given["config"]["segment"] is False
     # the same annotated instances are counted; the label images only score the segmentation
     assert report["overall"]["n"] == given["overall"]["n"]
     assert report["config"]["segment"] is True
     q = report["segmentation"]["overall"]
     assert q["n"] == report["overall"]["n"] + report["overall"]["skipped"]
-    assert q["found"] >= q["n"] // 2 and 0.4 <= q["mean_iou"] <= 1.0
+    assert q["found"] >= q["n"] // 2
+    assert 0.4 <= q["mean_iou"] <= 1.0
     assert sorted(report["segmentation"]["sequences"]) == [s["path"] for s in report["sequences"]]
     code, text, _ = run(
         capsys, "evaluate-ocid", root, "--annotations", tsv, "-q", "--segment", *GRID
     )
-    assert code == 0 and "own segmentation" in text and "found with IoU >= 0.7" in text
+    assert code == 0
+    assert "own segmentation" in text
+    assert "found with IoU >= 0.7" in text
 
 
 def test_evaluate_ocid_errors(scenes, tmp_path, capsys):
@@ -540,7 +550,8 @@ def test_demo_small(tmp_path, capsys, monkeypatch):
     for name in OBJECTS:
         assert name in text
     assert f"{'overall':<24} {correct:3d}/{len(rec):<3d}" in text
-    assert "occluded (>10% hidden)" in text and "not occluded" in text
+    assert "occluded (>10% hidden)" in text
+    assert "not occluded" in text
 
 
 def test_parser_lists_the_four_commands():

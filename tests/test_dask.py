@@ -113,7 +113,8 @@ def test_transform_in_chunks(client, views, descriptors):
     featurizer = slicing_pipeline()[:-1].fit(X)
     fused, workers = on_cluster(client, lambda: transform_in_chunks(featurizer, X, min_chunk=16))
     check_ran_on(client, workers, 8)  # 4 chunks per worker
-    assert isinstance(fused, DescriptorBatch) and len(fused) == 160
+    assert isinstance(fused, DescriptorBatch)
+    assert len(fused) == 160
     assert np.array_equal(np.asarray(fused), np.asarray(descriptors))
     np.testing.assert_array_equal(fused.n_observed_slices, descriptors.n_observed_slices)
     np.testing.assert_array_equal(fused.viewed_face, descriptors.viewed_face)
@@ -183,7 +184,8 @@ def test_grid_search(client, views):
 def test_parallel_workers(client):
     from skslice._parallel import parallel_workers
 
-    assert parallel_workers(None) == 0 and parallel_workers(1) == 0
+    assert parallel_workers(None) == 0
+    assert parallel_workers(1) == 0
     with joblib.parallel_config(n_jobs=2):
         assert parallel_workers(None) == 2
     with joblib.parallel_config(backend="dask"):

@@ -78,7 +78,8 @@ def _same_output(a, b):
         for ra, rb in zip(a, b):
             for field in ("points", "camera", "transform", "box_extent"):
                 assert np.array_equal(getattr(ra, field), getattr(rb, field))
-            assert ra.viewed_face == rb.viewed_face and ra.occluded == rb.occluded
+            assert ra.viewed_face == rb.viewed_face
+            assert ra.occluded == rb.occluded
             for field in ("slices", "diagrams"):
                 fa, fb = getattr(ra, field), getattr(rb, field)
                 assert (fa is None) == (fb is None)
@@ -101,8 +102,10 @@ def test_tags_declare_non_array_input(cls):
 def test_clone_and_params(cls):
     est = cls(n_jobs=2)
     c = clone(est)
-    assert c is not est and c.get_params() == est.get_params()
-    assert c.set_params(n_jobs=None) is c and c.n_jobs is None
+    assert c is not est
+    assert c.get_params() == est.get_params()
+    assert c.set_params(n_jobs=None) is c
+    assert c.n_jobs is None
     assert est.n_jobs == 2
     with pytest.raises(ValueError, match="Invalid parameter"):
         est.set_params(not_a_parameter=1)
@@ -154,7 +157,7 @@ BAD_PARAMS = {
 
 
 @pytest.mark.parametrize(
-    "cls,params",
+    ("cls", "params"),
     [(cls, p) for cls, ps in BAD_PARAMS.items() for p in ps],
     ids=lambda v: v.__name__ if isinstance(v, type) else repr(v),
 )

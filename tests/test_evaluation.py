@@ -74,8 +74,10 @@ def test_recognise_frame_is_the_pipeline_on_the_extracted_clouds(pipe, scenes):
     assert [r["candidates"][0][0] for r in records] == list(pipe.classes_[proba.argmax(axis=1)])
     assert records == recognise_clouds(pipe, clouds)
     for r in records:
-        assert r["error"] is None and r["view_set"] in r["view_sets"]
-        assert 1 <= r["observed_slices"] and 1 <= r["n_slices"] <= pipe[-1].n_slices_
+        assert r["error"] is None
+        assert r["view_set"] in r["view_sets"]
+        assert 1 <= r["observed_slices"]
+        assert 1 <= r["n_slices"] <= pipe[-1].n_slices_
 
 
 def test_frame_clouds_collects_notes(scenes):
@@ -89,7 +91,8 @@ def test_frame_clouds_collects_notes(scenes):
     with __import__("warnings").catch_warnings():
         __import__("warnings").simplefilter("error")
         clouds, notes = frame_clouds(scene.depth, labels, scene.intrinsics)
-    assert 99 not in clouds and notes
+    assert 99 not in clouds
+    assert notes
 
 
 def test_a_cloud_that_cannot_be_described_gets_an_error_record(pipe, scenes, monkeypatch):
@@ -104,8 +107,10 @@ def test_a_cloud_that_cannot_be_described_gets_an_error_record(pipe, scenes, mon
 
     monkeypatch.setattr(type(slicer), "transform", fails_on_the_second)
     records = recognise_clouds(pipe, clouds)
-    assert records[0]["object"] in OBJECTS and records[0]["error"] is None
-    assert records[1]["id"] == clouds[1].instance_id and records[1]["object"] is None
+    assert records[0]["object"] in OBJECTS
+    assert records[0]["error"] is None
+    assert records[1]["id"] == clouds[1].instance_id
+    assert records[1]["object"] is None
     assert records[1]["error"] == "cannot slice this one"
 
 
@@ -121,7 +126,8 @@ def test_score_scenes_against_the_ground_truth(pipe, scenes):
     for r in rows:
         scene = scenes[r["scene"]]
         obj = next(o for o in scene.objects if o.label_id == r["label_id"])
-        assert r["object"] == obj.name and r["hidden_fraction"] == obj.hidden_fraction
+        assert r["object"] == obj.name
+        assert r["hidden_fraction"] == obj.hidden_fraction
         assert r["occluded"] == (obj.hidden_fraction > 0.1)
     found = scene_instances(scenes)
     assert [(i.scene, i.label_id) for i in found] == visible
@@ -160,7 +166,8 @@ def test_evaluate_ocid_counts(scenes, tmp_path):
     assert json.loads(json_path.read_text()) == data
     assert len(tsv_path.read_text().splitlines()) == 1 + report.overall["n"]
     text = report.format()
-    assert text.startswith("protocol: sequence") and "per object:" in text
+    assert text.startswith("protocol: sequence")
+    assert "per object:" in text
     assert f"{report.overall['n']:9d}  {report.overall['correct']:7d}" in text
 
 
@@ -170,13 +177,15 @@ def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
     timer = present[1][0]
     tsv = synthetic_ocid(scenes, root, rename=(1, timer, "076_timer"))
     plain = evaluate_ocid(root, tsv, config=CONFIG)
-    assert plain.unknown is None and "unknown" not in plain.to_dict()
+    assert plain.unknown is None
+    assert "unknown" not in plain.to_dict()
     assert plain.overall["abstained"] == 0
     # threshold 1: every answer not certain is unknown; the timer is right when unknown
     report = evaluate_ocid(root, tsv, config=CONFIG, unknown_threshold=1.0, include_unknown=True)
     check_schema(report.to_dict())
     n_known = plain.overall["n"]
-    assert report.overall["n"] == n_known + 1 and report.overall["skipped"] == 0
+    assert report.overall["n"] == n_known + 1
+    assert report.overall["skipped"] == 0
     rows = report.instances
     (timer_row,) = [r for r in rows if not r["known"]]
     assert timer_row["correct"] == timer_row["abstained"] == (timer_row["predicted"] == "unknown")
@@ -259,4 +268,5 @@ def test_evaluate_ocid_on_the_real_frames(ocid_root):
     assert report.overall["n"] == 32
     print("real OCID frames, 30 degree grid:", [(s["correct"], s["n"]) for s in report.sequences])
     # a coarse 30 degree grid: well above chance (1/6 and 1/8) on both sequences
-    assert seq_c["accuracy"] >= 0.5 and seq_a["accuracy"] >= 0.4
+    assert seq_c["accuracy"] >= 0.5
+    assert seq_a["accuracy"] >= 0.4

@@ -13,8 +13,11 @@ K = Intrinsics(fx=200.0, fy=200.0, cx=59.5, cy=39.5, width=120, height=80)
 
 
 def two_boxes():
-    """A table at 1 m; a rear box (3) at 0.9 m, a front box (4) at 0.8 m hiding its corner;
-    a third box (5) at 0.95 m cut by the right image border."""
+    """Return a table at 1 m with three boxes.
+
+    A rear box (3) at 0.9 m, a front box (4) at 0.8 m hiding its corner, a third box (5) at
+    0.95 m cut by the right image border.
+    """
     depth = np.full((80, 120), 1000, dtype=np.uint16)
     labels = np.full((80, 120), 2, dtype=np.uint16)
     labels[10:40, 10:60], depth[10:40, 10:60] = 3, 900
@@ -27,7 +30,9 @@ def test_two_boxes_occlusion_and_boundary():
     depth, labels = two_boxes()
     rear, front, cut = extract_objects(depth, labels, K)
     assert [c.instance_id for c in (rear, front, cut)] == [3, 4, 5]
-    assert rear.occluded and cut.occluded and not front.occluded
+    assert rear.occluded
+    assert cut.occluded
+    assert not front.occluded
     assert not front.boundary.any()
     # the rear box keeps every visible pixel: 30*50 minus the 15*25 hidden corner
     assert rear.n_points == 30 * 50 - 15 * 25
@@ -37,11 +42,14 @@ def test_two_boxes_occlusion_and_boundary():
     assert b.sum() > 0
     assert np.all((v[b] >= 23) & (u[b] >= 33))
     # points on the shared border are boundary points, points far from it are not
-    assert b[(v == 24) & (u == 45)].all() and b[(v == 30) & (u == 34)].all()
-    assert not b[(v == 15) & (u == 15)].any() and not b[(v == 20) & (u == 45)].any()
+    assert b[(v == 24) & (u == 45)].all()
+    assert b[(v == 30) & (u == 34)].all()
+    assert not b[(v == 15) & (u == 15)].any()
+    assert not b[(v == 20) & (u == 45)].any()
     # the cut box: boundary along the right image border only
-    vc, uc = np.nonzero(labels == 5)
-    assert np.all(uc[cut.boundary] >= 118) and cut.boundary[uc == 119].all()
+    _vc, uc = np.nonzero(labels == 5)
+    assert np.all(uc[cut.boundary] >= 118)
+    assert cut.boundary[uc == 119].all()
     # camera frame, metres
     np.testing.assert_allclose(front.points[:, 2], 0.8)
     np.testing.assert_allclose(rear.points[:, 2], 0.9)
@@ -67,7 +75,8 @@ def test_side_by_side_at_equal_depth_do_not_occlude():
     labels[20:50, 20:60], labels[20:50, 60:100] = 3, 4
     depth[20:50, 20:100] = 900 + rng.integers(-3, 4, (30, 80))
     a, b = extract_objects(depth, labels, K)
-    assert not a.occluded and not b.occluded
+    assert not a.occluded
+    assert not b.occluded
 
 
 def test_flying_pixels_removed_without_eating_the_object():
@@ -100,7 +109,8 @@ def test_grazed_object_has_boundary_points_but_is_not_occluded():
     labels[10:40, 10:60], depth[10:40, 10:60] = 3, 900
     labels[38:46, 55:63], depth[38:46, 55:63] = 4, 800  # a small box hiding a 2x5 corner
     rear = extract_objects(depth, labels, K)[0]
-    assert rear.boundary.sum() > 0 and not rear.occluded
+    assert rear.boundary.sum() > 0
+    assert not rear.occluded
     assert extract_objects(depth, labels, K, min_boundary_fraction=0.0)[0].occluded
 
 
@@ -128,7 +138,7 @@ def test_ignore_labels():
 
 
 @pytest.mark.parametrize(
-    "depth, labels, exc, match",
+    ("depth", "labels", "exc", "match"),
     [
         (np.zeros((80, 120, 3)), np.zeros((80, 120), int), ValueError, "2-D"),
         (np.zeros((80, 120)), np.zeros((80, 100), int), ValueError, "labels have shape"),
@@ -170,7 +180,8 @@ def test_table_plane_synthetic():
     assert plane.height == pytest.approx(1.0, abs=1e-9)
     assert plane.tilt == pytest.approx(30.0, abs=1e-6)
     np.testing.assert_allclose(plane.normal, n, atol=1e-9)
-    assert plane.rms < 1e-9 and plane.n_inliers == depth.size
+    assert plane.rms < 1e-9
+    assert plane.n_inliers == depth.size
 
 
 def test_table_plane_bad_input():

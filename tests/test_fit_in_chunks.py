@@ -59,7 +59,8 @@ def test_deferred_batch_is_the_dense_batch(views):
     dgms = slicing_pipeline()[:3].fit_transform(X[:40])
     imager = PersistenceImager().fit(dgms)
     dense, lazy = imager.transform(dgms), imager.transform_deferred(dgms)
-    assert isinstance(lazy, DeferredDescriptorBatch) and lazy.shape == dense.shape
+    assert isinstance(lazy, DeferredDescriptorBatch)
+    assert lazy.shape == dense.shape
     chunks = list(lazy.row_chunks(size=7))
     assert [a for a, _, _ in chunks] == list(range(0, 40, 7))
     np.testing.assert_array_equal(np.vstack([r for _, _, r in chunks]), np.asarray(dense))

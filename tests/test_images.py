@@ -60,7 +60,9 @@ def test_pixel_edges_widen_a_partial_range_like_persim():
     )
     # a whole number of pixels up to rounding is not widened
     e = pixel_edges(0.0, 0.3, 0.01)
-    assert e.size == 31 and e[0] == 0.0 and abs(e[-1] - 0.3) < 1e-15
+    assert e.size == 31
+    assert e[0] == 0.0
+    assert abs(e[-1] - 0.3) < 1e-15
     # 1.5 pixels widened to 2 (persim's constructor instead keeps int(1.5) = 1 pixel and
     # stretches it to 1.25 pixel sizes, so no persim comparison here)
     np.testing.assert_allclose(
@@ -192,7 +194,9 @@ def _batch():
 def test_descriptor_batch_indexing_and_asarray():
     batch = _batch()
     X = np.asarray(batch)
-    assert X.dtype == np.float64 and X.shape == (5, 8) and batch.n_slices == 2
+    assert X.dtype == np.float64
+    assert X.shape == (5, 8)
+    assert batch.n_slices == 2
     for key in (
         np.array([4, 0, 0]),
         np.array([True, False, True, False, False]),
@@ -209,7 +213,8 @@ def test_descriptor_batch_indexing_and_asarray():
         assert sub.viewed_face.tolist() == batch.viewed_face[idx].tolist()
     sub = batch[np.array([2, 3]), ...]
     np.testing.assert_array_equal(np.asarray(sub), X[[2, 3]])
-    assert len(batch[3]) == 1 and np.asarray(batch[3]).shape == (1, 8)
+    assert len(batch[3]) == 1
+    assert np.asarray(batch[3]).shape == (1, 8)
     np.testing.assert_array_equal(batch.first_slices(1), X[:, :4])
     with pytest.raises(IndexError):
         batch[0, 1]
@@ -229,4 +234,5 @@ def test_batch_feeds_a_scikit_learn_estimator():
     batch = _ours().fit(clouds).transform(clouds)
     y = np.arange(20) % 2
     scores = cross_val_score(KNeighborsClassifier(1), batch, y, cv=2)
-    assert scores.shape == (2,) and np.isfinite(scores).all()
+    assert scores.shape == (2,)
+    assert np.isfinite(scores).all()

@@ -55,7 +55,8 @@ def test_one_model_per_view_set_and_slice_count():
     X, y = make_batch()
     lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
     assert sorted(lib.estimators_) == [("all", 1), ("all", 2), ("all", 3)]
-    assert lib.n_slices_ == K and lib.view_sets_ == ("all",)
+    assert lib.n_slices_ == K
+    assert lib.view_sets_ == ("all",)
     assert list(lib.classes_) == ["a", "b", "c"]
     # model k sees exactly the first k slices
     assert [lib.estimators_[("all", k)].n_features_in_ for k in (1, 2, 3)] == [4, 8, 12]
@@ -128,7 +129,8 @@ def test_any_classifier_with_predict_proba(estimator):
     X, y = make_batch()
     lib = ObjectUnityLibrary(estimator).fit(X, y)
     assert lib.score(X, y) >= 0.95
-    assert lib.slice_pca_ is not None and lib.slice_pca_.n_components_ == 4
+    assert lib.slice_pca_ is not None
+    assert lib.slice_pca_.n_components_ == 4
 
 
 def test_slice_pca_ignores_padded_slices():
@@ -178,7 +180,9 @@ def test_default_and_published_estimators():
     steps = [name for name, _ in published_estimator().steps]
     assert steps == ["standardscaler", "calibratedclassifiercv"]
     cal = published_estimator().steps[-1][1]
-    assert cal.method == "sigmoid" and cal.cv == 3 and cal.estimator.gamma == "auto"
+    assert cal.method == "sigmoid"
+    assert cal.cv == 3
+    assert cal.estimator.gamma == "auto"
 
 
 def test_scikit_learn_estimator_checks_on_plain_arrays():

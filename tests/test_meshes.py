@@ -14,7 +14,7 @@ from skslice.datasets import BUNDLED_MESHES, load_meshes
 
 
 def shared_data() -> Path:
-    """The shared data folder with its YCB meshes; skipped when absent."""
+    """Return the shared data folder with its YCB meshes; skipped when absent."""
     if not YCB.is_dir():
         pytest.skip(f"shared data not found at {DATA}")
     return DATA
@@ -26,7 +26,8 @@ def bundled_folder() -> Path:
 
 def test_bundled_set():
     meshes = load_meshes()
-    assert tuple(meshes) == BUNDLED_MESHES and len(meshes) == 25
+    assert tuple(meshes) == BUNDLED_MESHES
+    assert len(meshes) == 25
     for name, mesh in meshes.items():
         assert isinstance(mesh, o3d.geometry.TriangleMesh)
         assert 3000 <= len(mesh.triangles) <= 5000, name
@@ -41,7 +42,9 @@ def test_bundled_data_size_and_credit():
     total = sum(p.stat().st_size for p in data.rglob("*") if p.is_file())
     assert total < 5e6, f"bundled data hold {total / 1e6:.2f} MB"
     credits = (bundled_folder() / "CREDITS.md").read_text()
-    assert "CC BY 4.0" in credits and "Calli" in credits and "Yale-CMU-Berkeley" in credits
+    assert "CC BY 4.0" in credits
+    assert "Calli" in credits
+    assert "Yale-CMU-Berkeley" in credits
     stems = sorted(p.stem for p in bundled_folder().glob("*.ply"))
     assert stems == sorted(BUNDLED_MESHES)
 

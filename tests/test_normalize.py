@@ -28,7 +28,7 @@ def descriptor(clouds, **normalizer) -> np.ndarray:
 
 
 def anisotropic(seed: int, n: int = 3000):
-    """A skewed, anisotropic cloud (cm to dm) in front of a camera at the origin."""
+    """Return a skewed, anisotropic cloud (cm to dm) in front of a camera at the origin."""
     rng = np.random.default_rng(seed)
     local = np.column_stack(
         [rng.gamma(2.0, 0.04, n), rng.normal(0, 0.03, n), rng.uniform(0, 0.02, n)]
@@ -150,7 +150,7 @@ def test_occluded_end_goes_to_the_last_slices(end):
     assert np.array_equal(ViewNormalizer().transform([free])[0].points, ref.points)
 
 
-@pytest.mark.parametrize("mirror,flip", [(1, [-1, 1, 1]), (2, [1, -1, 1]), (3, [-1, -1, 1])])
+@pytest.mark.parametrize(("mirror", "flip"), [(1, [-1, 1, 1]), (2, [1, -1, 1]), (3, [-1, -1, 1])])
 def test_mirror_mirrors_the_cloud(mirror, flip):
     pts, cam = anisotropic(7)
     base = ViewNormalizer(alpha=0.0).transform([ObjectCloud(pts, camera=cam)])[0]
@@ -175,7 +175,8 @@ def test_transform_maps_input_points_to_output(mirror, scale, bounding_box):
     cloud = ObjectCloud(pts, camera=cam, mirror=mirror)
     out = ViewNormalizer(scale=scale, bounding_box=bounding_box).transform([cloud])[0]
     T = out.transform
-    assert T.shape == (4, 4) and np.array_equal(T[3], [0, 0, 0, 1])
+    assert T.shape == (4, 4)
+    assert np.array_equal(T[3], [0, 0, 0, 1])
     homo = np.column_stack([pts, np.ones(len(pts))]) @ T.T
     np.testing.assert_allclose(homo[:, :3], out.points, rtol=0, atol=1e-12)
     np.testing.assert_allclose(T[:3, :3] @ cam + T[:3, 3], out.camera, rtol=0, atol=1e-12)
@@ -210,7 +211,8 @@ def test_minimal_box_is_not_larger_than_pca_box():
 def test_minimal_box_falls_back_on_flat_clouds(pts):
     pca = ViewNormalizer(bounding_box="minimal").transform([pts])[0]
     ref = ViewNormalizer().transform([pts])[0]
-    assert np.isfinite(pca.points).all() and np.isfinite(pca.transform).all()
+    assert np.isfinite(pca.points).all()
+    assert np.isfinite(pca.transform).all()
     assert np.array_equal(pca.points, ref.points)
 
 
@@ -221,4 +223,5 @@ def test_view_information_fields():
     assert out.viewed_face in (0, 1, 2)
     ex, ey, ez = out.box_extent
     np.testing.assert_allclose(out.face_areas, [ey * ez, ex * ez, ex * ey])
-    assert out.slices is None and out.diagrams is None
+    assert out.slices is None
+    assert out.diagrams is None

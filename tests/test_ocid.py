@@ -38,9 +38,12 @@ def test_real_frames_in_time_order():
         assert stems == sorted(stems)
         for k, f in enumerate(seq):
             assert isinstance(f, OCIDFrame)
-            assert f.depth.dtype == np.uint16 and f.labels.dtype == np.uint16
-            assert f.depth.shape == (480, 640) and f.rgb.shape == (480, 640, 3)
-            assert f.ignore == (0, 1, 2) and f.scene_type == "table"
+            assert f.depth.dtype == np.uint16
+            assert f.labels.dtype == np.uint16
+            assert f.depth.shape == (480, 640)
+            assert f.rgb.shape == (480, 640, 3)
+            assert f.ignore == (0, 1, 2)
+            assert f.scene_type == "table"
             # objects are added frame by frame; the annotation names each of them
             assert f.instance_ids == list(range(3, 3 + len(f.instance_ids)))
             assert sorted(f.objects) == f.instance_ids
@@ -48,14 +51,18 @@ def test_real_frames_in_time_order():
                 assert len(f.instance_ids) > len(seq[k - 1].instance_ids)
             # the depth is millimetres: the table is about a metre away
             assert 900 < np.median(f.depth[f.labels == 2]) < 1300
-    assert frames[0].stem == "result_2018-08-24-13-32-44" and frames[0].instance_ids == []
+    assert frames[0].stem == "result_2018-08-24-13-32-44"
+    assert frames[0].instance_ids == []
     last_c, last_a = frames[6], frames[8]
-    assert last_c.objects[3] == "036_wood_block" and last_c.objects[9] == "008_pudding_box"
+    assert last_c.objects[3] == "036_wood_block"
+    assert last_c.objects[9] == "008_pudding_box"
     occ = {r["label_id"]: r["occlusion"] for r in last_c.annotations}
-    assert occ[3] == "partial" and occ[5] == "none"
+    assert occ[3] == "partial"
+    assert occ[5] == "none"
     assert {"confidence", "occlusion"} <= set(last_c.annotations[0])
     assert last_a.instance_ids == list(range(3, 11))
-    assert last_a.objects[3] == "053_mini_soccer_ball" and last_a.objects[10] == "056_tennis_ball"
+    assert last_a.objects[3] == "053_mini_soccer_ball"
+    assert last_a.objects[10] == "056_tennis_ball"
     # equal label ids name different objects in the two sequences
     assert last_c.objects[4] != last_a.objects[4]
 
@@ -101,8 +108,10 @@ def test_floor_scenes_and_missing_rgb(tmp_path):
         Image.fromarray(np.full((4, 5), k, np.uint16)).save(seq / "label" / f"{stem}.png")
     frames = list(read_ocid(tmp_path))
     assert [f.stem[-8:] for f in frames] == ["09-59-59", "10-00-05"]
-    assert frames[0].ignore == (0, 1) and frames[0].scene_type == "floor"
-    assert frames[0].rgb is None and frames[1].instance_ids == [2]
+    assert frames[0].ignore == (0, 1)
+    assert frames[0].scene_type == "floor"
+    assert frames[0].rgb is None
+    assert frames[1].instance_ids == [2]
 
 
 def test_8bit_depth_rejected(tmp_path):

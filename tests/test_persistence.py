@@ -40,7 +40,7 @@ def _assert_same(exact: np.ndarray, ref: np.ndarray) -> None:
 
 
 def _closed_form(s: np.ndarray, sigma2: float = SIGMA2) -> np.ndarray:
-    """The closed form written out column by column, as the check of the facts."""
+    """Return the closed form written out column by column, as the check of the facts."""
     if s.shape[0] == 0:
         return np.empty((0, 2))
     col = np.floor(s[:, 0] / sigma2).astype(np.int64)

@@ -42,7 +42,7 @@ def held_out(meshes, step, offset):
 
 
 def test_fit_predict_on_clouds(small_views):
-    meshes, X, y = small_views
+    _meshes, X, y = small_views
     pipe = slicing_pipeline(n_jobs=1).fit(X, y)
     assert pipe.named_steps["image"].n_slices_ == pipe.named_steps["library"].n_slices_
     assert set(pipe.predict(X[:6])) <= set(SMALL)
@@ -84,7 +84,7 @@ def test_an_answer_does_not_depend_on_the_rest_of_the_batch(small_views):
 
 
 def test_pickle_and_joblib_round_trip(small_views, tmp_path):
-    meshes, X, y = small_views
+    _meshes, X, y = small_views
     pipe = slicing_pipeline().fit(X, y)
     again = pickle.loads(pickle.dumps(pipe))
     np.testing.assert_array_equal(again.predict_proba(X), pipe.predict_proba(X))
@@ -94,9 +94,10 @@ def test_pickle_and_joblib_round_trip(small_views, tmp_path):
 
 
 def test_cross_val_score_and_grid_search(small_views):
-    meshes, X, y = small_views
+    _meshes, X, y = small_views
     scores = cross_val_score(slicing_pipeline(), X, y, cv=3)
-    assert scores.shape == (3,) and (scores > 0.5).all()
+    assert scores.shape == (3,)
+    assert (scores > 0.5).all()
     grid = GridSearchCV(
         slicing_pipeline(),
         {
@@ -113,8 +114,10 @@ def test_cross_val_score_and_grid_search(small_views):
 def test_parameters_and_errors():
     pipe = slicing_pipeline(slice__thickness=0.05, library__slice_components=8, n_jobs=2)
     params = pipe.get_params()
-    assert params["slice__thickness"] == 0.05 and params["library__slice_components"] == 8
-    assert params["persistence__n_jobs"] == 2 and params["library__n_jobs"] == 2
+    assert params["slice__thickness"] == 0.05
+    assert params["library__slice_components"] == 8
+    assert params["persistence__n_jobs"] == 2
+    assert params["library__n_jobs"] == 2
     with pytest.raises(ValueError, match="unknown pipeline parameters"):
         slicing_pipeline(thickness=0.05)
     with pytest.raises(ValueError, match="unknown pipeline parameters"):
@@ -133,4 +136,5 @@ def test_the_ablation_benchmark_compares_its_configurations(monkeypatch):
     n = {r[2] for r in results.values()}
     assert n == {len(SMALL) * len(viewpoint_grid(120, 120, offset=(10, 10)))}
     for clean, occ, _ in results.values():
-        assert 0 <= clean <= 1 and 0 <= occ <= 1
+        assert 0 <= clean <= 1
+        assert 0 <= occ <= 1

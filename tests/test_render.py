@@ -33,7 +33,7 @@ def pixel(z):
 
 
 @pytest.mark.parametrize(
-    "azimuth, elevation, axis",
+    ("azimuth", "elevation", "axis"),
     [(0, 90, 0), (180, 90, 0), (90, 90, 1), (270, 90, 1), (0, 0, 2), (180, 180, 2)],
 )
 def test_nearest_face_depth_and_extent(azimuth, elevation, axis):
@@ -49,7 +49,8 @@ def test_nearest_face_depth_and_extent(azimuth, elevation, axis):
     # every pixel of the face is there: count = area / pixel area
     n = np.prod(other) / pixel(face) ** 2
     assert abs(cloud.n_points - n) / n < 0.03
-    assert not cloud.occluded and not cloud.boundary.any()
+    assert not cloud.occluded
+    assert not cloud.boundary.any()
 
 
 def test_image_orientation_side_view():
@@ -58,14 +59,16 @@ def test_image_orientation_side_view():
     cloud = render_view(box, 0, 90, 1.0)
     world = to_mesh_frame(cloud.points, EXTENT / 2, 0, 90, 1.0)
     i_right, i_down = np.argmax(cloud.points[:, 0]), np.argmax(cloud.points[:, 1])
-    assert world[i_right, 1] > 0.19 and world[i_down, 2] < 0.01
+    assert world[i_right, 1] > 0.19
+    assert world[i_down, 2] < 0.01
 
 
-@pytest.mark.parametrize("azimuth, elevation", [(45, 60), (200, 120), (310, 20), (10, 170)])
+@pytest.mark.parametrize(("azimuth", "elevation"), [(45, 60), (200, 120), (310, 20), (10, 170)])
 def test_points_lie_on_the_visible_faces(azimuth, elevation):
     cloud = render_view(make_box(), azimuth, elevation, 1.0)
     world = to_mesh_frame(cloud.points, EXTENT / 2, azimuth, elevation, 1.0)
-    assert (world > -1e-5).all() and (world < EXTENT + 1e-5).all()
+    assert (world > -1e-5).all()
+    assert (world < EXTENT + 1e-5).all()
     # each point lies on a face the camera is in front of
     pos, _ = camera_pose(EXTENT / 2, azimuth, elevation, 1.0)
     lo_face = np.abs(world) < 1e-5
@@ -94,9 +97,11 @@ def test_sphere_depth_and_silhouette():
 
 def test_depth_image_and_mask_match_the_cloud():
     cloud, depth, mask = render_view(make_box(), 30, 50, 1.0, return_depth=True)
-    assert depth.shape == (480, 640) and mask.dtype == bool
+    assert depth.shape == (480, 640)
+    assert mask.dtype == bool
     assert mask.sum() == cloud.n_points
-    assert (depth[~mask] == 0).all() and (depth[mask] > 0).all()
+    assert (depth[~mask] == 0).all()
+    assert (depth[mask] > 0).all()
     np.testing.assert_allclose(backproject(depth, mask, K), cloud.points, atol=1e-12)
 
 
@@ -111,7 +116,9 @@ def test_tensor_mesh_and_custom_intrinsics():
 
 def test_view_larger_than_the_image_is_marked_occluded():
     cloud = render_view(make_box(), 0, 90, 0.25)
-    assert cloud.occluded and cloud.boundary.any() and not cloud.boundary.all()
+    assert cloud.occluded
+    assert cloud.boundary.any()
+    assert not cloud.boundary.all()
 
 
 def test_errors_name_mesh_and_viewpoint():
@@ -154,7 +161,7 @@ def test_viewpoint_grid():
 
 
 @pytest.mark.parametrize(
-    "azimuth, elevation, expected",
+    ("azimuth", "elevation", "expected"),
     [
         (0, 90, ("front",)),
         (180, 90, ("front",)),
@@ -224,10 +231,13 @@ def test_noise_drops_grazing_and_edge_pixels():
     normals[5:15, 5:8] = [np.sin(tilt), 0, -np.cos(tilt)]
     K20 = Intrinsics(fx=5000.0, fy=5000.0, cx=9.5, cy=9.5, width=20, height=20)
     _, mask = DepthNoise(grazing_angle=75)(depth, normals=normals, intrinsics=K20)
-    assert not mask[5:15, 5:8].any() and mask[5:15, 8:15].all()
+    assert not mask[5:15, 5:8].any()
+    assert mask[5:15, 8:15].all()
     _, mask = DepthNoise(edge_dropout=1.0)(depth, random_state=0)
-    assert not mask[5, 5:15].any() and not mask[5:15, 14].any()
-    assert mask[6:14, 6:14].all() and mask.sum() == 64
+    assert not mask[5, 5:15].any()
+    assert not mask[5:15, 14].any()
+    assert mask[6:14, 6:14].all()
+    assert mask.sum() == 64
     # a step inside the object is an edge on both sides of it
     depth[5:15, 10:15] = 1.1
     _, mask = DepthNoise(edge_dropout=1.0)(depth, random_state=0)

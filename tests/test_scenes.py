@@ -35,7 +35,8 @@ def scenes():
 def test_label_convention_and_types(scenes):
     for s in scenes:
         assert isinstance(s, Scene)
-        assert s.depth.dtype == np.uint16 and s.labels.dtype == np.uint16
+        assert s.depth.dtype == np.uint16
+        assert s.labels.dtype == np.uint16
         assert s.depth.shape == s.labels.shape == (240, 320)
         ids = set(np.unique(s.labels).tolist())
         assert 2 in ids  # the table
@@ -46,7 +47,8 @@ def test_label_convention_and_types(scenes):
             assert 0.0 <= o.hidden_fraction <= 1.0
             assert o.visible_pixels == int((s.labels == o.label_id).sum())
             assert o.visible_pixels <= o.full_pixels
-        assert s.rgb is None and s.ignore == (0, 1, 2)
+        assert s.rgb is None
+        assert s.ignore == (0, 1, 2)
 
 
 def test_deterministic_for_a_seed(scenes):
@@ -107,7 +109,8 @@ def test_poses_rest_on_the_table_and_match_the_depth(scenes):
 
 def test_objects_hide_each_other(scenes):
     hidden = [o.hidden_fraction for s in scenes for o in s.objects]
-    assert np.mean(np.array(hidden) > 0.1) > 0.1 and max(hidden) > 0.3
+    assert np.mean(np.array(hidden) > 0.1) > 0.1
+    assert max(hidden) > 0.3
 
 
 def test_resting_poses_of_a_box():
@@ -119,7 +122,8 @@ def test_resting_poses_of_a_box():
     # the two big faces first, each with a weight of its area share
     w = [wt for _, wt in poses]
     total = 2 * (0.2 * 0.1 + 0.2 * 0.05 + 0.1 * 0.05)
-    assert w[0] == pytest.approx(0.02 / total) and w[1] == pytest.approx(0.02 / total)
+    assert w[0] == pytest.approx(0.02 / total)
+    assert w[1] == pytest.approx(0.02 / total)
     for R, _ in poses:
         np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-9)
     # a prism over an obtuse triangle cannot rest on its short face AB (normal -y)
@@ -139,8 +143,10 @@ def test_resting_poses_of_a_box():
 def test_rgb_and_errors():
     meshes = simple_meshes()
     (s,) = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=0, intrinsics=K, rgb=True)
-    assert s.rgb.shape == (240, 320, 3) and s.rgb.dtype == np.uint8
-    assert s.rgb[s.labels == 0].max(initial=0) == 0 and s.rgb[s.labels == 2].max() > 0
+    assert s.rgb.shape == (240, 320, 3)
+    assert s.rgb.dtype == np.uint8
+    assert s.rgb[s.labels == 0].max(initial=0) == 0
+    assert s.rgb[s.labels == 2].max() > 0
     with pytest.raises(TypeError, match="DepthNoise"):
         make_cluttered_scenes(meshes, 1, noise=0.01)
     with pytest.raises(TypeError, match="mesh 'x'"):

@@ -30,7 +30,8 @@ def test_boxes_on_a_flat_table_are_found_exactly():
     depth = _box(_table(), slice(20, 50), slice(20, 60), 0.9)
     depth = _box(depth, slice(60, 100), slice(90, 140), 0.95)
     labels = segment_tabletop(depth, K)
-    assert labels.dtype == np.uint16 and labels.shape == depth.shape
+    assert labels.dtype == np.uint16
+    assert labels.shape == depth.shape
     assert sorted(np.unique(labels).tolist()) == [2, 3, 4]
     # ids in raster order, every pixel of each box and nothing else
     np.testing.assert_array_equal(
@@ -59,7 +60,9 @@ def test_concave_crease_separates_objects_at_equal_depth():
     assert len(np.unique(without[without >= 3])) == 1
     assert len(np.unique(with_creases[with_creases >= 3])) == 2
     left, right = with_creases[60, 50], with_creases[60, 110]
-    assert left != right and left >= 3 and right >= 3
+    assert left != right
+    assert left >= 3
+    assert right >= 3
     # the crease pixels are given back to the two objects
     assert np.isin(with_creases[30:90, 40:121], [left, right]).mean() > 0.97
 
@@ -81,7 +84,8 @@ def test_tilted_camera_and_float_metres_or_integer_millimetres_agree():
     depth[40:80, 50:110] = table[40:80, 50:110] - 0.08  # a slab 8 cm closer
     a = segment_tabletop(depth, K)
     b = segment_tabletop(np.round(depth * 1000).astype(np.uint16), K)
-    assert np.all(a[40:80, 50:110] == 3) and np.array_equal(a >= 3, b >= 3)
+    assert np.all(a[40:80, 50:110] == 3)
+    assert np.array_equal(a >= 3, b >= 3)
 
 
 def test_floor_dominant_frame_still_finds_the_table():
@@ -90,7 +94,8 @@ def test_floor_dominant_frame_still_finds_the_table():
     depth[:, 55:105] = _table(1.0)[:, 55:105]
     depth[50:70, 65:95] = 0.9
     labels = segment_tabletop(depth, K, min_pixels=100)
-    assert np.all(labels[:, :55] == 1) and np.all(labels[:, 105:] == 1)
+    assert np.all(labels[:, :55] == 1)
+    assert np.all(labels[:, 105:] == 1)
     assert np.all(labels[50:70, 65:95] == 3)
     assert int((labels == 2).sum()) == 120 * 50 - 20 * 30
 
@@ -126,12 +131,14 @@ def test_deterministic_and_dbscan_agrees_on_separated_objects():
 
 def test_no_depth_gives_an_empty_result():
     labels = segment_tabletop(np.zeros((120, 160), np.uint16), K)
-    assert labels.shape == (120, 160) and not labels.any()
+    assert labels.shape == (120, 160)
+    assert not labels.any()
 
 
 def test_empty_table_gives_no_objects():
     labels = segment_tabletop(_table(1.0, 20.0), K)
-    assert set(np.unique(labels).tolist()) <= {1, 2} and (labels == 2).mean() > 0.99
+    assert set(np.unique(labels).tolist()) <= {1, 2}
+    assert (labels == 2).mean() > 0.99
 
 
 @pytest.mark.parametrize(
@@ -212,10 +219,16 @@ def test_match_segments_counts_merges_and_splits():
     truth = np.array([[3, 3, 3, 3, 2, 4, 4, 4, 4, 1, 5, 5, 5, 5, 5]])
     found = np.array([[6, 6, 6, 6, 2, 6, 6, 6, 6, 1, 7, 7, 7, 8, 8]])
     m = {r["id"]: r for r in match_segments(found, truth)}
-    assert m[3]["merged"] and m[4]["merged"] and not m[5]["merged"]
-    assert m[3]["segment"] == 6 and m[4]["segment"] is None and m[4]["iou"] == 0.0
+    assert m[3]["merged"]
+    assert m[4]["merged"]
+    assert not m[5]["merged"]
+    assert m[3]["segment"] == 6
+    assert m[4]["segment"] is None
+    assert m[4]["iou"] == 0.0
     assert m[3]["iou"] == pytest.approx(4 / 8)
-    assert m[5]["split"] and m[5]["segment"] == 7 and m[5]["iou"] == pytest.approx(3 / 5)
+    assert m[5]["split"]
+    assert m[5]["segment"] == 7
+    assert m[5]["iou"] == pytest.approx(3 / 5)
     assert [r["pixels"] for r in m.values()] == [4, 4, 5]
     # perfect segmentation, other ids
     perfect = np.where(truth >= 3, truth + 10, truth)

@@ -158,7 +158,8 @@ def test_erosion_band_and_dropout_do_what_they_say():
     z, lab = model.apply_frame(depth, labels, normals=normals, intrinsics=Ks, random_state=1)
     lost = (lab[20:40, 20:50] == 0) & (z[20:40, 20:50] == 0)
     assert abs(lost.mean() - 0.3) < 0.06
-    assert (lab[:20] == 2).all() and (z[:20] == 1.0).all()  # the table is left alone
+    assert (lab[:20] == 2).all()
+    assert (z[:20] == 1.0).all()
 
 
 def test_drop_probability_curve():
@@ -176,13 +177,16 @@ def test_deterministic_for_a_seed():
     a = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=5)
     b = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=5)
     c = m.apply_frame(depth, labels, normals=normals, plane=plane, intrinsics=Ks, random_state=6)
-    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    assert np.array_equal(a[0], b[0])
+    assert np.array_equal(a[1], b[1])
     assert not np.array_equal(a[1], c[1])
     # a single view: the same as a frame with one instance
     d1, m1 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks, random_state=5)
     d2, m2 = m(np.where(labels == 3, depth, 0.0), normals=normals, intrinsics=Ks, random_state=5)
-    assert np.array_equal(d1, d2) and np.array_equal(m1, m2)
-    assert m1.sum() < 600 and (d1[~m1] == 0).all()
+    assert np.array_equal(d1, d2)
+    assert np.array_equal(m1, m2)
+    assert m1.sum() < 600
+    assert (d1[~m1] == 0).all()
 
 
 def test_depth_noise_grows_with_z_squared():
@@ -204,7 +208,7 @@ def test_depth_noise_grows_with_z_squared():
 
 
 def test_bad_input():
-    depth, labels, normals, plane, Ks = flat_frame()
+    depth, labels, normals, _plane, Ks = flat_frame()
     with pytest.raises(InvalidParameterError):
         SensorModel(erosion=-1).apply_frame(depth, labels, intrinsics=Ks)
     with pytest.raises(InvalidParameterError):
@@ -232,7 +236,9 @@ def test_match_mesh_recovers_a_synthetic_pose():
     box = {"box": mesh_dict["box"]}
     (scene,) = make_cluttered_scenes(box, 1, n_objects=1, random_state=4, intrinsics=K)
     m = match_mesh(scene.depth, scene.labels, 3, box["box"], K, n_yaw=8, name="box")
-    assert m.cost < 0.002 and m.support < 0.003 and not m.tilted
+    assert m.cost < 0.002
+    assert m.support < 0.003
+    assert not m.tilted
     # the rendered depth is the scene's depth (whole millimetres) where both see the box
     v0, v1, u0, u1 = m.window
     zs = scene.depth[v0:v1, u0:u1] / 1000.0
@@ -271,7 +277,7 @@ def test_render_view_through_the_model():
     assert 0.5 * len(clean.points) < len(a.points) < len(clean.points)
     # the band is above the mesh's base plane (z = 0 in the mesh frame): in the camera frame
     # that plane is the one through the clean cloud's lowest points, along the view's "down"
-    _, depth, mask = render_view(box, 30, 60, 1.0, return_depth=True)
+    _, _depth, mask = render_view(box, 30, 60, 1.0, return_depth=True)
     assert mask.sum() == len(clean.points)
     from skslice._render import camera_pose
 

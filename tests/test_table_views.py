@@ -43,7 +43,8 @@ def to_table(points, camera_pose):
 def test_counts_order_mirrors_and_view_sets():
     X, y = make_table_views(MESHES, 3, random_state=1, progress=False)
     assert len(X) == len(y) == 3 * 3 * 4
-    assert list(y[:12]) == ["box"] * 12 and list(y[-12:]) == ["tall"] * 12
+    assert list(y[:12]) == ["box"] * 12
+    assert list(y[-12:]) == ["tall"] * 12
     assert [c.mirror for c in X[:8]] == [0, 1, 2, 3, 0, 1, 2, 3]
     assert all(X[4 * i + m].points is X[4 * i].points for i in range(9) for m in range(4))
     # a camera above the table sees a mesh from above: never the "side"-only set from below
@@ -81,7 +82,7 @@ def _hull(mesh):
 
 
 def test_label_band_leaves_the_foot_of_the_object_unlabelled():
-    X, y, info = views(
+    X, _y, info = views(
         meshes={"box": MESHES["box"], "tall": MESHES["tall"]}, n=4, label_band=0.015
     )
     for cloud, i in zip(X, info):
@@ -124,7 +125,8 @@ def test_occluder_in_front_hides_part_of_the_object():
     K = Intrinsics.ocid()
     n_occluded = 0
     for cloud, name, i in zip(X, y, info):
-        assert i["occluder"] is not None and i["occluder"] != name
+        assert i["occluder"] is not None
+        assert i["occluder"] != name
         assert 0.15 <= i["hidden_fraction"] <= 0.6
         alone = _alone_pixels(MESHES[name], i["pose"], i["camera_pose"], K)
         assert cloud.n_points <= (1 - 0.15) * alone + 5
@@ -147,7 +149,8 @@ def test_focal_jitter_stretches_across_the_optical_axis():
     X1, _, i1 = views(n=6, meshes={"box": MESHES["box"]}, focal_jitter=0.05)
     scales = np.array([i["focal_scale"] for i in i1])
     assert np.all((scales >= np.exp(-0.05)) & (scales <= np.exp(0.05)))
-    assert np.ptp(scales) > 0.02 and all(i["focal_scale"] == 1.0 for i in i0)
+    assert np.ptp(scales) > 0.02
+    assert all(i["focal_scale"] == 1.0 for i in i0)
     for a, b, s in zip(X0, X1, scales):
         # the same draw of pose and camera; the jittered cloud is wider by the focal scale
         za, zb = np.median(a.points[:, 2]), np.median(b.points[:, 2])
@@ -163,7 +166,8 @@ def test_deterministic_for_a_seed_and_any_n_jobs():
     )
     a, ya, _ = views(n=5, **kw)
     b, yb, _ = views(n=5, n_jobs=2, **kw)
-    assert same(a, b) and list(ya) == list(yb)
+    assert same(a, b)
+    assert list(ya) == list(yb)
     c, _, _ = views(n=5, random_state=1, **kw)
     assert not same(a, c)
     # a mesh's views do not depend on the other meshes given (without occluders)
@@ -174,7 +178,7 @@ def test_deterministic_for_a_seed_and_any_n_jobs():
 
 def test_training_config_selects_the_views():
     cfg = TrainingConfig(views="table", n_views=2, occluded_copies=1)
-    X, y = training_set({"box": MESHES["box"], "can": MESHES["can"]}, cfg)
+    X, _y = training_set({"box": MESHES["box"], "can": MESHES["can"]}, cfg)
     assert len(X) == 2 * 2 * 4 * 2
     assert sum(c.occluded is True for c in X) >= 2 * 2 * 4
     with pytest.raises(ValueError, match="views must be one of"):
@@ -194,7 +198,7 @@ def test_training_config_selects_the_views():
 
 
 @pytest.mark.parametrize(
-    "kw, err, match",
+    ("kw", "err", "match"),
     [
         ({"n_views": 0}, ValueError, "n_views must be a positive integer"),
         ({"n_views": 2.5}, ValueError, "n_views must be a positive integer"),

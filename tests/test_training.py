@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import zipfile
 
@@ -51,20 +52,22 @@ def test_config_defaults_and_conversions():
         True,
         1,
     )
-    assert cfg.noise is None and cfg.view_sets == "viewpoint" and cfg.random_state == 0
+    assert cfg.noise is None
+    assert cfg.view_sets == "viewpoint"
+    assert cfg.random_state == 0
     assert TrainingConfig(noise=True).noise == DepthNoise()
     assert TrainingConfig(noise=False).noise is None
     assert TrainingConfig(view_sets="none").view_sets is None
     assert TrainingConfig(azimuth_step=np.int64(30)).azimuth_step == 30.0
     assert TrainingConfig(occluded_copies=np.int64(2)).occluded_copies == 2
-    with pytest.raises(Exception):  # noqa: B017 - frozen
+    with pytest.raises(dataclasses.FrozenInstanceError):
         cfg.mirror = False  # type: ignore[misc]
     assert hash(cfg) == hash(TrainingConfig())
     assert cfg.replace(mirror=False) == TrainingConfig(mirror=False)
 
 
 @pytest.mark.parametrize(
-    "kwargs, words",
+    ("kwargs", "words"),
     [
         ({"azimuth_step": 0}, "azimuth_step"),
         ({"distance": -1}, "distance"),
@@ -148,7 +151,8 @@ def test_save_and_load_round_trip(pipe, saved, meshes):
     assert lib.objects == OBJECTS
     assert lib.skslice_version == skslice.__version__
     assert lib.training == TINY.to_dict()
-    assert lib.created and lib.created.endswith("+00:00")
+    assert lib.created
+    assert lib.created.endswith("+00:00")
     assert lib.pipeline.training_config_ == TINY
     X, _ = training_set(meshes, TINY)
     assert np.array_equal(lib.pipeline.predict_proba(X), pipe.predict_proba(X))
@@ -210,10 +214,11 @@ def test_a_joblib_library_loads_only_when_trusted(pipe, tmp_path):
         },
         path,
     )
-    with pytest.raises(ValueError, match="not a skops file.*trusted"):
+    with pytest.raises(ValueError, match=r"not a skops file.*trusted"):
         load_library(path)
     lib = load_library(path, trusted=True)
-    assert lib.objects == OBJECTS and lib.pipeline is not None
+    assert lib.objects == OBJECTS
+    assert lib.pipeline is not None
 
 
 def test_unreadable_and_foreign_files(tmp_path):

@@ -40,7 +40,8 @@ def test_counts_order_labels_and_mirrors():
         ref = render_view(MESHES["tall"], az, el, 1.0)
         np.testing.assert_array_equal(X[4 * i].points, ref.points)
     one = [c for c in X if len(c.view_sets) == 1]
-    assert one and all(isinstance(c.view_set, str) for c in one)
+    assert one
+    assert all(isinstance(c.view_set, str) for c in one)
     assert all(isinstance(c.view_set, tuple) for c in X if len(c.view_sets) > 1)
 
 
@@ -48,12 +49,13 @@ def test_authors_grid_size():
     X, y = make_training_views(
         {"golf": load_meshes("058_golf_ball")["058_golf_ball"]}, mirror=False, progress=False
     )
-    assert len(X) == 2376 and set(y) == {"golf"}
+    assert len(X) == 2376
+    assert set(y) == {"golf"}
     assert all(c.n_points > 100 and not c.occluded for c in X)
 
 
 def test_no_mirror_no_view_sets_distance():
-    X, y = make_training_views(
+    X, _y = make_training_views(
         MESHES,
         azimuth_step=120,
         elevation_step=80,
@@ -62,7 +64,8 @@ def test_no_mirror_no_view_sets_distance():
         distance=1.5,
         progress=False,
     )
-    assert len(X) == 2 * 3 * 3 and all(c.view_set is None and c.mirror == 0 for c in X)
+    assert len(X) == 2 * 3 * 3
+    assert all(c.view_set is None and c.mirror == 0 for c in X)
     # at 1.5 m the nearest face of the tall box seen from the side is 1.5 - 0.05 away
     side = X[1]  # azimuth 0, elevation 90
     assert abs(side.points[:, 2].min() - 1.45) < 1e-6
@@ -91,7 +94,8 @@ def test_list_of_names_loads_bundled_meshes():
     X, y = make_training_views(
         ["025_mug"], azimuth_step=180, elevation_step=160, mirror=False, progress=False
     )
-    assert len(X) == 4 and set(y) == {"025_mug"}
+    assert len(X) == 4
+    assert set(y) == {"025_mug"}
 
 
 def test_deterministic_with_noise_and_jobs():
@@ -105,7 +109,8 @@ def test_deterministic_with_noise_and_jobs():
     a, ya = make_training_views(MESHES, random_state=3, **kw)
     b, yb = make_training_views(MESHES, random_state=3, n_jobs=2, **kw)
     c, _ = make_training_views(MESHES, random_state=4, **kw)
-    assert same_clouds(a, b) and list(ya) == list(yb)
+    assert same_clouds(a, b)
+    assert list(ya) == list(yb)
     assert not same_clouds(a, c)
     clean, _ = make_training_views(MESHES, **{**kw, "noise": None})
     assert all(p.n_points < q.n_points for p, q in zip(a, clean))  # edges dropped

@@ -26,7 +26,7 @@ __all__ = ["held_out_views", "mirrored_points", "to_arrays", "training_views"]
 
 
 def training_views(meshes: Mapping, **options) -> tuple[list, np.ndarray, TrainingConfig]:
-    """The views of ``train_library(meshes, TrainingConfig(**options))``: (X, y, config)."""
+    """Return the views of ``train_library(meshes, TrainingConfig(**options))``: (X, y, config)."""
     cfg = TrainingConfig(**options)
     X, y = training_set(meshes, cfg)
     return X, y, cfg
@@ -39,7 +39,7 @@ def held_out_views(
     offset=(10.0, 10.0),
     distance: float = 1.0,
 ) -> tuple[list, np.ndarray]:
-    """Views of every mesh from ``viewpoint_grid(azimuth_step, elevation_step, offset=offset)``."""
+    """Return views of every mesh from ``viewpoint_grid(azimuth_step, elevation_step, offset)``."""
     X, y = [], []
     for name, mesh in meshes.items():
         for az, el in viewpoint_grid(azimuth_step, elevation_step, offset=offset):
@@ -49,7 +49,7 @@ def held_out_views(
 
 
 def mirrored_points(cloud) -> np.ndarray:
-    """The cloud's points (n, 3) with its ``mirror`` augmentation applied (camera frame).
+    """Return the cloud's points (n, 3) with its ``mirror`` augmentation applied (camera frame).
 
     ``cloud`` is an :class:`~skslice.ObjectCloud` or an (n, 3) array (no mirror).
     """

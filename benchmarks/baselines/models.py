@@ -20,6 +20,8 @@ two CPU cores.
 
 from __future__ import annotations
 
+import itertools
+
 import torch
 from torch import nn
 from torch.nn import functional as F
@@ -29,7 +31,7 @@ __all__ = ["DGCNN", "MODELS", "PointNet", "SimpleView", "depth_projections"]
 
 def _mlp1d(widths: list[int]) -> nn.Sequential:
     layers: list[nn.Module] = []
-    for a, b in zip(widths[:-1], widths[1:]):
+    for a, b in itertools.pairwise(widths):
         layers += [nn.Conv1d(a, b, 1, bias=False), nn.BatchNorm1d(b), nn.ReLU()]
     return nn.Sequential(*layers)
 
@@ -69,7 +71,7 @@ class PointNet(nn.Module):
 
 
 def _knn(x: torch.Tensor, k: int) -> torch.Tensor:
-    """Indices (b, n, k) of the k nearest neighbours (itself included) of x (b, c, n)."""
+    """Return indices (b, n, k) of the k nearest neighbours (itself included) of x (b, c, n)."""
     sq = (x * x).sum(dim=1)
     d = sq[:, :, None] - 2 * torch.bmm(x.transpose(1, 2), x) + sq[:, None, :]
     return d.topk(k, dim=2, largest=False).indices
@@ -114,7 +116,7 @@ class DGCNN(nn.Module):
     def __init__(self, n_classes: int, k: int = 16):
         super().__init__()
         widths = [3, 32, 32, 64, 128]
-        self.convs = nn.ModuleList(_EdgeConv(a, b, k) for a, b in zip(widths[:-1], widths[1:]))
+        self.convs = nn.ModuleList(_EdgeConv(a, b, k) for a, b in itertools.pairwise(widths))
         self.lift = nn.Sequential(
             nn.Conv1d(sum(widths[1:]), 256, 1, bias=False),
             nn.BatchNorm1d(256),
@@ -140,7 +142,7 @@ def depth_projections(points: torch.Tensor, size: int = 32) -> torch.Tensor:
     point nearest the viewer (closeness = the signed coordinate along the
     viewing axis, in [-1, 1]) and 0 where no point falls.
     """
-    b, n, _ = points.shape
+    b, _n, _ = points.shape
     p = points.clamp(-1.0, 1.0)
     pix = ((p + 1) / 2 * (size - 1)).round().long()  # (b, n, 3)
     images = []

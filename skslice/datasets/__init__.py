@@ -11,10 +11,10 @@ from ._training import make_training_views
 __all__: list[str] = [
     "BUNDLED_MESHES",
     "FLOOR_IGNORE",
+    "TABLE_IGNORE",
     "OCIDFrame",
     "Scene",
     "SceneObject",
-    "TABLE_IGNORE",
     "load_meshes",
     "make_cluttered_scenes",
     "make_table_views",

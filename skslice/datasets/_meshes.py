@@ -136,7 +136,7 @@ def load_meshes(
 
 
 def mesh_names(path: str | os.PathLike | None = None) -> list[str]:
-    """The names of the meshes :func:`load_meshes` would load, without loading them.
+    """Return the names of the meshes :func:`load_meshes` would load, without loading them.
 
     Parameters
     ----------

@@ -20,7 +20,7 @@ def occlude_views(
     focal_length: float = 570.3,
     random_state=None,
 ) -> list[ObjectCloud]:
-    """Copies of views with a part hidden behind a straight occluding edge.
+    """Return copies of views with a part hidden behind a straight occluding edge.
 
     An occluder between the camera and an object hides a region of the image
     bounded, near the object, by roughly a straight edge. For each view, a
@@ -81,7 +81,7 @@ def occlude_views(
         frac = rng.uniform(lo, hi)
         s = (np.cos(theta) * rel[:, 0] + np.sin(theta) * rel[:, 1]) / rel[:, 2]
         n = s.size
-        n_keep = max(1, n - int(round(frac * n)))
+        n_keep = max(1, n - round(frac * n))
         order = np.argsort(s, kind="stable")
         keep = np.zeros(n, dtype=bool)
         keep[order[:n_keep]] = True

@@ -21,7 +21,7 @@ import numpy as np
 
 from .._labels import FLOOR_IGNORE, TABLE_IGNORE
 
-__all__ = ["OCIDFrame", "read_ocid", "write_ocid", "read_png", "occlusion_level"]
+__all__ = ["OCIDFrame", "occlusion_level", "read_ocid", "read_png", "write_ocid"]
 
 _TS = re.compile(r"(\d{4})-(\d{2})-(\d{2})-(\d{2})-(\d{2})-(\d{2})")
 

@@ -302,7 +302,7 @@ class _Placed:
     translation: np.ndarray
 
     def vertices(self, solid: _Solid) -> np.ndarray:
-        """The mesh's vertices in the table frame, float32."""
+        """Return the mesh's vertices in the table frame, float32."""
         return (solid.vertices @ self.rotation.T + self.translation).astype(np.float32)
 
 
@@ -328,7 +328,7 @@ def _solids(meshes: dict, names: list) -> dict:
 
 
 def _find_spot(rng, placed: list, footprint: np.ndarray, radius: float, min_gap: float):
-    """The feasible spot nearest the cluster's centre among random spots near placed objects."""
+    """Return the feasible spot nearest the cluster's centre, among random spots near objects."""
     centre = np.mean([p.position[:2] for p in placed], axis=0)
     for attempt in range(20):
         j = rng.randint(len(placed))
@@ -368,7 +368,7 @@ def _place_objects(rng, chosen: list, solids: dict, min_gap: float) -> list[_Pla
 
 
 def _camera(rng, placed: list, camera_height, camera_tilt) -> tuple[np.ndarray, np.ndarray]:
-    """The cluster's centre and a camera pose looking at it (camera frame to table frame)."""
+    """Return the cluster's centre and a camera pose looking at it (camera to table frame)."""
     cluster = np.mean([p.position for p in placed], axis=0)
     target = cluster + np.r_[rng.uniform(-0.03, 0.03, 2), 0.0]
     tilt = np.radians(rng.uniform(*camera_tilt))

@@ -50,7 +50,7 @@ _OCCLUDER_DRAWS = 6
 
 
 def _pair(value: Any, label: str, lo: float, hi: float) -> tuple[float, float]:
-    """A (min, max) range from a number or a pair, inside [lo, hi]."""
+    """Return a (min, max) range from a number or a pair, inside [lo, hi]."""
     if isinstance(value, numbers.Real) and not isinstance(value, bool):
         a = b = float(value)
     else:
@@ -79,7 +79,7 @@ class _Mesh:
         self._turned: dict = {}  # pose -> (hull turned face down, its footprint), lazily
 
     def place(self, rng: np.random.Generator, xy: np.ndarray):
-        """A resting pose at a random yaw with its footprint centred on ``xy``.
+        """Return a resting pose at a random yaw with its footprint centred on ``xy``.
 
         Returns ``(R, t, footprint)``: mesh to table frame ``x -> R @ x + t``
         (table top at z = 0) and the footprint polygon in the table plane.
@@ -147,8 +147,10 @@ def _render(
     win: tuple,
     stride: int = 1,
 ):
-    """Depth, labels, incidence cosines and heights above the table of the frame window,
-    and the count of the object's pixels were it alone."""
+    """Return the frame window's depth, labels, incidence cosines and heights above the table.
+
+    Also the count of the object's pixels were it alone.
+    """
     v0, v1, u0, u1 = win
     xs = (np.arange(u0, u1, stride) - K_render.cx) / K_render.fx
     ys = (np.arange(v0, v1, stride) - K_render.cy) / K_render.fy
@@ -196,7 +198,7 @@ def _extract(depth, labels, K: Intrinsics, win, extract_params):
 
 
 def _occlude(target, placed, poly, pose, K_render, win, meshes, rng, opts):
-    """The render with an occluder hiding a share in ``hidden``, else the one nearest it.
+    """Return the render with an occluder hiding a share in ``hidden``, else the one nearest it.
 
     Returns ``(render, occluder, hidden, miss)``, ``miss`` how far the hidden
     share lies outside the range (0 inside it).
@@ -222,7 +224,7 @@ def _occlude(target, placed, poly, pose, K_render, win, meshes, rng, opts):
 
 
 def _finish(render, K, K_render, pose, win, rng, opts):
-    """The object's cloud of a rendered window: annotation band, sensor model, extraction.
+    """Return the object's cloud of a rendered window: annotation band, sensor model, extraction.
 
     A sensor model with an ``apply_frame`` method (:class:`skslice.SensorModel`)
     gets the window's depth, labels, camera-frame normals and table plane; a
@@ -325,7 +327,7 @@ def _homogeneous(R, t) -> np.ndarray:
 
 
 def _place_occluder(occ: _Mesh, target_poly: np.ndarray, pose: np.ndarray, rng, min_gap: float):
-    """An occluder resting on the table between the target and the camera.
+    """Return an occluder resting on the table between the target and the camera.
 
     Its footprint is slid towards the target's, along the direction to the
     camera (with a random sideways offset), until the gap between the two is
@@ -613,7 +615,7 @@ def make_table_views(
 
 
 def _view_set(info: dict):
-    """The view set(s) of the camera direction seen from the mesh (its frame, z up)."""
+    """Return the view set(s) of the camera direction seen from the mesh (its frame, z up)."""
     T = info["pose"]
     cam = info["camera_pose"][:3, 3]
     d = T[:3, :3].T @ (cam - T[:3, 3])

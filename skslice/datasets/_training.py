@@ -71,7 +71,7 @@ def _render_chunk(
 def run_render_tasks(
     tasks: list, n_workers: int, n_jobs, progress: bool, total: int, desc: str = "rendering views"
 ) -> list:
-    """The results of ``(n_views, delayed task)`` pairs, in order, here or on joblib's workers.
+    """Return the results of ``(n_views, delayed task)`` pairs in order, here or on workers.
 
     Each task returns a list; the lists are concatenated, and the progress bar
     advances by each task's ``n_views``.
@@ -97,7 +97,7 @@ def run_render_tasks(
 
 
 def _viewpoint_labels(grid: np.ndarray) -> list:
-    """The view set of each viewpoint: a name, or a tuple of names where sets overlap."""
+    """Return the view set of each viewpoint: a name, or a tuple of names where sets overlap."""
     labels = []
     for row in view_set_masks(grid[:, 0], grid[:, 1]):
         sets = tuple(n for n, keep in zip(VIEW_SET_NAMES, row) if keep)

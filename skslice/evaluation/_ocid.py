@@ -31,7 +31,7 @@ WRONG_CONFIDENT = 0.9
 
 
 def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> dict:
-    """The frames under ``root`` by sequence folder: ``{Path: [OCIDFrame, ...]}``.
+    """Return the frames under ``root`` by sequence folder: ``{Path: [OCIDFrame, ...]}``.
 
     :func:`skslice.datasets.read_ocid` with ``annotations``; ValueError when
     there is no sequence, or no frame has an annotation.
@@ -99,7 +99,7 @@ class OCIDReport:
     segmentation: dict | None = None
 
     def to_dict(self) -> dict:
-        """The report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
+        """Return the report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
         out = {
             "sequences": self.sequences,
             "overall": self.overall,
@@ -128,7 +128,7 @@ class OCIDReport:
         return report, tsv
 
     def format(self) -> str:
-        """The tables the command prints: per sequence, by occlusion, per object."""
+        """Return the tables the command prints: per sequence, by occlusion, per object."""
         cfg, o = self.config, self.overall
         what = {"sequence": "one library per sequence", "all": "one library of all"}
         what = what[cfg["protocol"]]
@@ -441,7 +441,7 @@ def evaluate_ocid(
     n_jobs: int | None = None,
     verbose: bool = False,
 ) -> OCIDReport:
-    """The paper's evaluation on frames in OCID's layout.
+    """Return the paper's evaluation on frames in OCID's layout.
 
     For each sequence under ``root`` (a folder holding ``depth/`` and
     ``label/``), train a library on the annotated objects of that sequence

@@ -18,7 +18,7 @@ __all__ = ["frame_clouds", "frame_intrinsics", "recognise_clouds", "recognise_fr
 def frame_intrinsics(
     shape: tuple[int, int], intrinsics: Intrinsics | Sequence[float] | None = None
 ) -> Intrinsics:
-    """The camera of a frame of ``shape`` (height, width).
+    """Return the camera of a frame of ``shape`` (height, width).
 
     Parameters
     ----------
@@ -61,7 +61,7 @@ def frame_clouds(
     intrinsics: Intrinsics | Sequence[float] | None = None,
     ignore: Iterable[int] = TABLE_IGNORE,
 ) -> tuple[dict, list[str]]:
-    """The object clouds of a frame by instance id, and the extraction's notes.
+    """Return the object clouds of a frame by instance id, and the extraction's notes.
 
     :func:`skslice.scene.extract_objects` with its warnings (instances too
     small, a table plane not found, ...) collected as one-line notes instead of
@@ -104,7 +104,7 @@ def _record(cloud, i: int, **fields: Any) -> dict:
 
 @contextlib.contextmanager
 def _threshold(pipeline, unknown_threshold):
-    """The library of ``pipeline`` with ``unknown_threshold`` set for a while (when given)."""
+    """Return the library of ``pipeline`` with ``unknown_threshold`` set for a while (if given)."""
     lib = pipeline[-1]
     if unknown_threshold is None:
         yield

@@ -15,7 +15,7 @@ def accuracy(correct: int, n: int) -> float | None:
 
 
 def percent(x: float | None) -> str:
-    """A share as ``" 86.4%"`` (6 characters), or ``"   -  "`` for None."""
+    """Return a share as ``" 86.4%"`` (6 characters), or ``"   -  "`` for None."""
     return "   -  " if x is None else f"{100 * x:5.1f}%"
 
 
@@ -26,7 +26,7 @@ def _cell(v: Any) -> str:
 
 
 def write_tsv(rows: list[dict], path: str | os.PathLike, empty_header: str = "") -> Path:
-    """Write records as a tab-separated file: a header of their keys, one line each.
+    r"""Write records as a tab-separated file: a header of their keys, one line each.
 
     Lists are written comma-separated and None as an empty cell. Without rows,
     the header is ``empty_header``.
@@ -38,7 +38,7 @@ def write_tsv(rows: list[dict], path: str | os.PathLike, empty_header: str = "")
     >>> path = write_tsv([{"a": 1, "b": [2, 3]}, {"a": None, "b": []}],
     ...                  os.path.join(tempfile.mkdtemp(), "t.tsv"))
     >>> path.read_text().splitlines()
-    ['a\\tb', '1\\t2,3', '\\t']
+    ['a\tb', '1\t2,3', '\t']
     """
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)

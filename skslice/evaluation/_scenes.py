@@ -46,7 +46,7 @@ class SceneInstance:
 
 
 def scene_instances(scenes: list, scene_offset: int = 0) -> list[SceneInstance]:
-    """The objects of synthetic scenes with at least one visible pixel, and their clouds.
+    """Return the objects of synthetic scenes with at least one visible pixel, and their clouds.
 
     Parameters
     ----------

@@ -13,7 +13,7 @@ from .._camera import Intrinsics, backproject
 from .._cloud import ObjectCloud
 from .._labels import TABLE_IGNORE
 
-__all__ = ["extract_objects", "check_frame"]
+__all__ = ["check_frame", "extract_objects"]
 
 # The 8-neighbourhood, as (row, column) offsets.
 _OFFSETS = [(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)]
@@ -140,7 +140,7 @@ def _check_amounts(**values) -> None:
 
 
 def _clean(zc, m, depth_jump, min_component, depth_gap) -> np.ndarray:
-    """The instance's pixels without flying pixels, small components and stray depths."""
+    """Return the instance's pixels without flying pixels, small components and stray depths."""
     keep = m & ~_flying_pixels(zc, m, depth_jump)
     if min_component > 1 and keep.any():
         comp, n_comp = ndimage.label(keep, structure=np.ones((3, 3), dtype=bool))
@@ -156,7 +156,7 @@ def _clean(zc, m, depth_jump, min_component, depth_gap) -> np.ndarray:
 
 
 def _occluders(zc, lc, m, cand, occlusion_margin) -> np.ndarray:
-    """The candidate ring pixels of other instances that lie in front of this one."""
+    """Return the candidate ring pixels of other instances that lie in front of this one."""
     occluding = np.zeros_like(cand)
     if cand.any():
         _, (ir, ic) = ndimage.distance_transform_edt(~m, return_indices=True)
@@ -172,7 +172,7 @@ def _occluders(zc, lc, m, cand, occlusion_margin) -> np.ndarray:
 def _occlusion(
     m_lab, m, vc, occluding, window, shape, struct, min_boundary_fraction, min_occluder_pixels
 ) -> tuple[np.ndarray, bool]:
-    """The boundary pixels of an instance (next to an occluder or the image edge) and its flag."""
+    """Return an instance's boundary pixels (by an occluder or the image edge) and its flag."""
     (r0, r1, c0, c1), (h, w) = window, shape
     r = struct.shape[0] // 2
     n_occ = int(occluding.sum())

@@ -271,7 +271,7 @@ class MeshMatch:
         return np.abs((rays * self.normals).sum(-1))
 
     def full(self, window_array: np.ndarray, fill: Any = 0) -> np.ndarray:
-        """A window array placed into a whole-frame array filled with ``fill``."""
+        """Return a window array placed into a whole-frame array filled with ``fill``."""
         v0, v1, u0, u1 = self.window
         a = np.asarray(window_array)
         out = np.full(
@@ -281,7 +281,7 @@ class MeshMatch:
         return out
 
     def frame(self, model: Any = None, random_state: Any = None) -> tuple:
-        """The real frame with the instance replaced by its render, optionally through a model.
+        """Return the real frame with the instance replaced by its render, optionally modelled.
 
         The instance's real pixels become table (label 2, the plane's depth);
         the rendered object is drawn wherever no closer real object hides it.
@@ -338,7 +338,7 @@ class MeshMatch:
         )
 
     def clouds(self, model: Any = None, random_state: Any = None, **extract_params: Any):
-        """The real and the rendered cloud, both through :func:`extract_objects`.
+        """Return the real and the rendered cloud, both through :func:`extract_objects`.
 
         Parameters
         ----------
@@ -394,7 +394,7 @@ class MeshMatch:
             ext = hi - lo
             zlo, zhi = np.percentile(p[:, 2], [1, 99])
             out[key] = {
-                "n_points": int(len(p)),
+                "n_points": len(p),
                 "extent_long": float(ext[0]),
                 "extent_short": float(ext[1]),
                 "extent_up": float(ext[2]),

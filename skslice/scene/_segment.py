@@ -74,7 +74,7 @@ def _on_table(
 def _components(
     pts: np.ndarray, rc: np.ndarray, shape: tuple[int, int], max_distance: float
 ) -> np.ndarray:
-    """Connected components of pixels whose 8-neighbours lie within ``max_distance`` in 3-D."""
+    """Return connected components of pixels with 8-neighbours within ``max_distance`` in 3-D."""
     h, w = shape
     index = np.full(shape, -1, dtype=np.int64)
     index[rc[:, 0], rc[:, 1]] = np.arange(rc.shape[0])
@@ -357,7 +357,7 @@ def _table_plane(
     random_state: Any,
     min_share: float = 0.25,
 ) -> TablePlane:
-    """The dominant plane of ``pts``, or a plane parallel to it and nearer the camera.
+    """Return the dominant plane of ``pts``, or a plane parallel to it and nearer the camera.
 
     A table seen with much floor around it: the floor may be the dominant plane. A second
     RANSAC over the points off the dominant plane finds the table when it is parallel to
@@ -383,7 +383,7 @@ def _table_plane(
 
 
 def _main_table(near: np.ndarray) -> np.ndarray:
-    """The pixels of ``near`` (plane inliers) in its largest 8-connected piece in the image."""
+    """Return the pixels of ``near`` (plane inliers) in its largest 8-connected image piece."""
     comp, n = ndimage.label(near, structure=np.ones((3, 3), dtype=bool))
     if n <= 1:
         return near
@@ -391,8 +391,9 @@ def _main_table(near: np.ndarray) -> np.ndarray:
 
 
 def _creases(z: np.ndarray, mask: np.ndarray, radius: int, depth: float) -> np.ndarray:
-    """Pixels lying deeper than the mean depth around them: concave creases and the far side
-    of depth jumps, where two objects meet.
+    """Return the pixels lying deeper than the mean depth around them.
+
+    These are concave creases and the far side of depth jumps, where two objects meet.
 
     A pixel of ``mask`` is a crease pixel when the mean depth of its 3x3 neighbourhood
     exceeds that of its ``(2 radius + 1)``-square neighbourhood by more than ``depth``
@@ -413,8 +414,10 @@ def _creases(z: np.ndarray, mask: np.ndarray, radius: int, depth: float) -> np.n
 
 
 def _number_objects(comp: np.ndarray, min_pixels: int) -> np.ndarray:
-    """Object ids from 3 for the pieces of at least ``min_pixels``, in order of first pixel;
-    -1 for the rest (``comp`` is in raster order, -1 = noise)."""
+    """Return object ids from 3 for the pieces of at least ``min_pixels``, -1 for the rest.
+
+    Ids follow the order of each piece's first pixel (``comp`` is in raster order, -1 = noise).
+    """
     keep = comp >= 0
     obj = np.full(comp.shape, -1, dtype=np.int64)
     if not keep.any():
@@ -438,8 +441,11 @@ def _grow(
     reach: int,
     max_distance: float,
 ) -> None:
-    """Give the crease pixels of ``mask`` the label of a neighbouring object pixel whose point
-    lies within ``max_distance`` (the nearest such), step by step up to ``reach`` pixels."""
+    """Give the crease pixels of ``mask`` the label of a neighbouring object pixel.
+
+    That pixel's point lies within ``max_distance`` (the nearest such); the labels grow step
+    by step, up to ``reach`` pixels.
+    """
     h, w = labels.shape
     rc = np.argwhere(mask)
     p = _points(z, mask, K)

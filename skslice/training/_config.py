@@ -175,11 +175,11 @@ class TrainingConfig:
         return hash(repr(self))
 
     def replace(self, **changes: Any) -> TrainingConfig:
-        """A copy with some fields changed (checked like the constructor's)."""
+        """Return a copy with some fields changed (checked like the constructor's)."""
         return dataclasses.replace(self, **changes)
 
     def view_options(self) -> dict[str, Any]:
-        """The options of :func:`skslice.datasets.make_training_views` this sets."""
+        """Return the options of :func:`skslice.datasets.make_training_views` this sets."""
         return {
             "azimuth_step": self.azimuth_step,
             "elevation_step": self.elevation_step,
@@ -191,7 +191,7 @@ class TrainingConfig:
         }
 
     def table_options(self) -> dict[str, Any]:
-        """The options of :func:`skslice.datasets.make_table_views` this sets."""
+        """Return the options of :func:`skslice.datasets.make_table_views` this sets."""
         from .._render import viewpoint_grid
 
         n_views = self.n_views
@@ -209,7 +209,7 @@ class TrainingConfig:
         }
 
     def to_dict(self) -> dict[str, Any]:
-        """A JSON-friendly form: the noise model and pipeline values as their repr.
+        """Return a JSON-friendly form: the noise model and pipeline values as their repr.
 
         ``pipeline_params`` is left out when empty, so that the training
         options of a default configuration read as they always did.

@@ -211,7 +211,7 @@ def _load_skops(path: Path, trusted: bool) -> tuple[dict, Any]:
     data = path.read_bytes()  # read once: skops reads a file's members one open at a time
     try:
         untrusted = sio.get_untrusted_types(data=data)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is the same user error
+    except Exception as exc:
         raise _unreadable(path, exc) from None
     unexpected = sorted(t for t in untrusted if t not in LIBRARY_TYPES)
     if unexpected and not trusted:
@@ -224,7 +224,7 @@ def _load_skops(path: Path, trusted: bool) -> tuple[dict, Any]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             pipeline = sio.loads(data, trusted=untrusted)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         raise _unreadable(path, exc) from None
     return meta, pipeline
 
@@ -243,7 +243,7 @@ def _load_pickle(path: Path, trusted: bool) -> tuple[dict, Any]:
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")
             data = joblib.load(path)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is the same user error
+    except Exception as exc:
         raise _unreadable(path, exc) from None
     if not isinstance(data, dict):
         raise ValueError(f"{str(path)!r} is not an skslice library (written by 'skslice train')")

@@ -30,7 +30,7 @@ def training_set(
     n_jobs: int | None = None,
     verbose: bool = False,
 ) -> tuple[list, np.ndarray]:
-    """The training views of a configuration: ``(X, y)``.
+    """Return the training views of a configuration: ``(X, y)``.
 
     The rendered views (:func:`~skslice.datasets.make_training_views` for
     ``config.views == "grid"``, else :func:`~skslice.datasets.make_table_views`) followed
