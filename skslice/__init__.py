@@ -21,7 +21,12 @@ from ._camera import Intrinsics
 from ._cloud import ObjectCloud
 from ._descriptor import DescriptorBatch
 from ._images import PersistenceImager
-from ._library import ObjectUnityLibrary, default_estimator, published_estimator
+from ._library import (
+    UNKNOWN_THRESHOLD,
+    ObjectUnityLibrary,
+    default_estimator,
+    published_estimator,
+)
 from ._noise import DepthNoise
 from ._normalize import ViewNormalizer
 from ._parallel import fit_in_chunks, transform_in_chunks
@@ -36,6 +41,7 @@ from ._view_sets import candidate_view_sets, geometric_view_set, viewpoint_view_
 __version__ = "0.1.0"
 
 __all__ = [
+    "UNKNOWN_THRESHOLD",
     "DepthNoise",
     "DescriptorBatch",
     "Intrinsics",

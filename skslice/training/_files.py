@@ -210,23 +210,33 @@ def _load_skops(path: Path, trusted: bool) -> tuple[dict, Any]:
     meta = _check_metadata(path, meta)
     data = path.read_bytes()  # read once: skops reads a file's members one open at a time
     try:
+        # one pass: skops refuses any type beyond its defaults and skslice's
+        return meta, _skops_loads(sio, data, sorted(LIBRARY_TYPES))
+    except sio.exceptions.UntrustedTypesFoundException:
+        pass
+    except Exception as exc:
+        raise _unreadable(path, exc) from None
+    try:
         untrusted = sio.get_untrusted_types(data=data)
     except Exception as exc:
         raise _unreadable(path, exc) from None
-    unexpected = sorted(t for t in untrusted if t not in LIBRARY_TYPES)
-    if unexpected and not trusted:
+    if not trusted:
+        unexpected = sorted(t for t in untrusted if t not in LIBRARY_TYPES)
         raise ValueError(
             f"library {str(path)!r} holds types that skslice's libraries do not: "
             f"{', '.join(unexpected)}; it may have been tampered with. Load it only if you "
             "trust its source (load_library(..., trusted=True), or --trusted)"
         )
     try:
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")
-            pipeline = sio.loads(data, trusted=untrusted)
+        return meta, _skops_loads(sio, data, untrusted)
     except Exception as exc:
         raise _unreadable(path, exc) from None
-    return meta, pipeline
+
+
+def _skops_loads(sio, data: bytes, trusted: list) -> Any:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return sio.loads(data, trusted=trusted)
 
 
 def _load_pickle(path: Path, trusted: bool) -> tuple[dict, Any]:
