@@ -322,29 +322,27 @@ def _score_frame(
         counts["missed"] += r is None
         per_object[truth]["n"] += 1
         per_object[truth]["correct"] += ok
-        instances.append(
-            {
-                "sequence": rel,
-                "frame": frame.stem,
-                "label_id": int(i),
-                "object": truth,
-                "known": is_known,
-                "predicted": pred,
-                "correct": bool(ok),
-                "probability": None if r is None else r["probability"],
-                "candidates": [] if r is None else r["candidates"],
-                "abstained": abstained,
-                "occluded": None if r is None else r["occluded"],
-                "occlusion": occl.get(int(i)),
-                "n_slices": None if r is None else r["n_slices"],
-                "view_sets": [] if r is None else r["view_sets"],
-                **(
-                    {}
-                    if matches is None
-                    else {"segment": matches[i]["segment"], "iou": round(matches[i]["iou"], 4)}
-                ),
-            }
-        )
+        row = {"sequence": rel, "frame": frame.stem, "label_id": int(i), "object": truth}
+        row.update(_answer_fields(r, is_known, ok, abstained, occl.get(int(i))))
+        if matches is not None:
+            row.update(segment=matches[i]["segment"], iou=round(matches[i]["iou"], 4))
+        instances.append(row)
+
+
+def _answer_fields(r: dict | None, is_known: bool, ok: bool, abstained: bool, occlusion) -> dict:
+    """Return an instance row's fields of the answer ``r`` (None: no cloud was found)."""
+    return {
+        "known": is_known,
+        "predicted": None if r is None else r["object"],
+        "correct": bool(ok),
+        "probability": None if r is None else r["probability"],
+        "candidates": [] if r is None else r["candidates"],
+        "abstained": abstained,
+        "occluded": None if r is None else r["occluded"],
+        "occlusion": occlusion,
+        "n_slices": None if r is None else r["n_slices"],
+        "view_sets": [] if r is None else r["view_sets"],
+    }
 
 
 def _summary(seq_rows: list, instances: list, per_object: dict) -> tuple[dict, dict, dict]:
@@ -509,26 +507,8 @@ def evaluate_ocid(
     >>> report.overall["n"], len(report.sequences), report.config["protocol"]
     (4, 2, 'sequence')
     """
-    from ..datasets import mesh_names
-    from ..datasets._ocid import _read_annotations
-
-    if protocol not in PROTOCOLS:
-        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
     config = TrainingConfig() if config is None else config
-    root = Path(root)
-    if not root.is_dir():
-        raise ValueError(f"OCID root {str(root)!r} is not a folder")
-    ann_path = Path(annotations) if annotations else root / "annotations.tsv"
-    if not ann_path.is_file():
-        raise ValueError(f"annotations file {str(ann_path)!r} does not exist")
-    available = set(mesh_names(meshes))
-    _check_objects(
-        _read_annotations(ann_path),
-        available,
-        available | set(UNMESHED_OBJECTS) | set(skip_objects),
-        ann_path,
-        meshes,
-    )
+    root, ann_path, available = _checked_inputs(root, annotations, meshes, protocol, skip_objects)
     sequences = ocid_sequences(root, ann_path)
 
     t0 = time.perf_counter()
@@ -556,18 +536,7 @@ def evaluate_ocid(
                 {"threshold": unknown_threshold, "include": include_unknown},
                 segmented,
             )
-        seq_rows.append(
-            {
-                "path": rel,
-                "n": counts["n"],
-                "correct": int(counts["correct"]),
-                "accuracy": accuracy(counts["correct"], counts["n"]),
-                "skipped": counts["skipped"],
-                "missed": counts["missed"],
-                "absent": counts["absent"],
-                "objects": libraries.objects(meshed),
-            }
-        )
+        seq_rows.append({"path": rel, **_counts_row(counts), "objects": libraries.objects(meshed)})
     overall, objects, by_occlusion = _summary(seq_rows, instances, per_object)
     training = config.to_dict()
     training.pop("pipeline_params", None)
@@ -584,15 +553,7 @@ def evaluate_ocid(
         "pipeline_params": {k: repr(v) for k, v in config.pipeline_params.items()},
         "seconds": round(time.perf_counter() - t0, 1),
     }
-    quality = None
-    if segmented is not None:
-        quality = {
-            "overall": segmentation_summary(segmented),
-            "sequences": {
-                s["path"]: segmentation_summary(r for r in segmented if r["sequence"] == s["path"])
-                for s in seq_rows
-            },
-        }
+    quality = None if segmented is None else _segmentation_quality(segmented, seq_rows)
     return OCIDReport(
         seq_rows,
         overall,
@@ -603,6 +564,46 @@ def evaluate_ocid(
         _unknown_summary(instances) if include_unknown else None,
         quality,
     )
+
+
+def _checked_inputs(root, annotations, meshes, protocol: str, skip_objects) -> tuple:
+    """Return the root, the annotations file and the objects with a mesh, once checked."""
+    from ..datasets import mesh_names
+    from ..datasets._ocid import _read_annotations
+
+    if protocol not in PROTOCOLS:
+        raise ValueError(f"protocol must be one of {PROTOCOLS}, got {protocol!r}")
+    root = Path(root)
+    if not root.is_dir():
+        raise ValueError(f"OCID root {str(root)!r} is not a folder")
+    ann_path = Path(annotations) if annotations else root / "annotations.tsv"
+    if not ann_path.is_file():
+        raise ValueError(f"annotations file {str(ann_path)!r} does not exist")
+    available = set(mesh_names(meshes))
+    allowed = available | set(UNMESHED_OBJECTS) | set(skip_objects)
+    _check_objects(_read_annotations(ann_path), available, allowed, ann_path, meshes)
+    return root, ann_path, available
+
+
+def _counts_row(counts: Counter) -> dict:
+    """Return a sequence's counts as its row of the report."""
+    return {
+        "n": counts["n"],
+        "correct": int(counts["correct"]),
+        "accuracy": accuracy(counts["correct"], counts["n"]),
+        "skipped": counts["skipped"],
+        "missed": counts["missed"],
+        "absent": counts["absent"],
+    }
+
+
+def _segmentation_quality(segmented: list, seq_rows: list) -> dict:
+    """Return the segmentation summary overall and per sequence."""
+    per_sequence = {
+        s["path"]: segmentation_summary(r for r in segmented if r["sequence"] == s["path"])
+        for s in seq_rows
+    }
+    return {"overall": segmentation_summary(segmented), "sequences": per_sequence}
 
 
 def _progress(items: list, verbose: bool, desc: str):

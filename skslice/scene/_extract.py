@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import warnings
 from collections.abc import Iterable
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 from scipy import ndimage
@@ -315,64 +315,82 @@ def extract_objects(
         occlusion_margin=occlusion_margin,
         min_boundary_fraction=min_boundary_fraction,
     )
-    h, w = z.shape
     valid = z > 0
     is_object = ~np.isin(lab, list(ignore)) if ignore else np.ones(lab.shape, dtype=bool)
     r = int(boundary_width)
-    struct = np.ones((2 * r + 1, 2 * r + 1), dtype=bool)
+    frame = _Frame(z, lab, valid, is_object, K, np.ones((2 * r + 1, 2 * r + 1), dtype=bool))
     clouds: list[ObjectCloud] = []
     for iid in np.unique(lab[is_object]):
-        iid = int(iid)
-        rows, cols = np.nonzero(lab == iid)
-        pad = r + 1
-        r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, h)
-        c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, w)
-        zc, lc, vc = z[r0:r1, c0:c1], lab[r0:r1, c0:c1], valid[r0:r1, c0:c1]
-        m_lab = lc == iid
-        m = m_lab & vc
-        if m.sum() < max(min_points, 1):
-            warnings.warn(
-                f"instance {iid}: only {int(m.sum())} pixels with depth "
-                f"(min_points={min_points}); skipped",
-                UserWarning,
-                stacklevel=2,
-            )
-            continue
-        keep = _clean(zc, m, depth_jump, min_component, depth_gap)
-        n_keep = int(keep.sum())
-        if n_keep < max(min_points, 1):
-            warnings.warn(
-                f"instance {iid}: only {n_keep} points left after removing flying pixels and "
-                f"stray points (min_points={min_points}); skipped",
-                UserWarning,
-                stacklevel=2,
-            )
-            continue
-        cand = (
-            ndimage.binary_dilation(m_lab, structure=struct)
-            & ~m_lab
-            & vc
-            & is_object[r0:r1, c0:c1]
-            & (lc != iid)
+        cloud = _instance_cloud(
+            frame,
+            int(iid),
+            min_points=min_points,
+            depth_jump=depth_jump,
+            depth_gap=depth_gap,
+            min_component=min_component,
+            occlusion_margin=occlusion_margin,
+            min_occluder_pixels=min_occluder_pixels,
+            min_boundary_fraction=min_boundary_fraction,
         )
-        occluding = _occluders(zc, lc, m, cand, occlusion_margin)
-        boundary_px, occluded = _occlusion(
-            m_lab,
-            m,
-            vc,
-            occluding,
-            (r0, r1, c0, c1),
-            (h, w),
-            struct,
-            min_boundary_fraction,
-            min_occluder_pixels,
-        )
-        full = np.zeros((h, w), dtype=bool)
-        full[r0:r1, c0:c1] = keep
-        bfull = np.zeros((h, w), dtype=bool)
-        bfull[r0:r1, c0:c1] = boundary_px
-        points = backproject(z, full, K)
-        clouds.append(
-            ObjectCloud(points, boundary=bfull[full], occluded=occluded, instance_id=iid)
-        )
+        if cloud is not None:
+            clouds.append(cloud)
     return clouds
+
+
+class _Frame(NamedTuple):
+    """A checked frame: depth (m), labels, reading mask, object mask, camera, boundary square."""
+
+    z: np.ndarray
+    lab: np.ndarray
+    valid: np.ndarray
+    is_object: np.ndarray
+    K: Intrinsics
+    struct: np.ndarray
+
+
+def _skipped(iid: int, n: int, why: str, min_points: int) -> None:
+    warnings.warn(
+        f"instance {iid}: only {n} {why} (min_points={min_points}); skipped",
+        UserWarning,
+        stacklevel=4,  # the caller of extract_objects
+    )
+
+
+def _instance_cloud(frame: _Frame, iid: int, *, min_points: int, **opts) -> ObjectCloud | None:
+    """Return the cloud of instance ``iid`` of ``frame``, or None (with a warning) if too small."""
+    z, lab, valid, is_object, K, struct = frame
+    (h, w), pad = z.shape, struct.shape[0] // 2 + 1
+    rows, cols = np.nonzero(lab == iid)
+    r0, r1 = max(rows.min() - pad, 0), min(rows.max() + pad + 1, h)
+    c0, c1 = max(cols.min() - pad, 0), min(cols.max() + pad + 1, w)
+    zc, lc, vc = z[r0:r1, c0:c1], lab[r0:r1, c0:c1], valid[r0:r1, c0:c1]
+    m_lab = lc == iid
+    m = m_lab & vc
+    if m.sum() < max(min_points, 1):
+        _skipped(iid, int(m.sum()), "pixels with depth", min_points)
+        return None
+    keep = _clean(zc, m, opts["depth_jump"], opts["min_component"], opts["depth_gap"])
+    if keep.sum() < max(min_points, 1):
+        why = "points left after removing flying pixels and stray points"
+        _skipped(iid, int(keep.sum()), why, min_points)
+        return None
+    near = ndimage.binary_dilation(m_lab, structure=struct) & ~m_lab & vc
+    cand = near & is_object[r0:r1, c0:c1] & (lc != iid)
+    occluding = _occluders(zc, lc, m, cand, opts["occlusion_margin"])
+    boundary_px, occluded = _occlusion(
+        m_lab,
+        m,
+        vc,
+        occluding,
+        (r0, r1, c0, c1),
+        (h, w),
+        struct,
+        opts["min_boundary_fraction"],
+        opts["min_occluder_pixels"],
+    )
+    full = np.zeros((h, w), dtype=bool)
+    full[r0:r1, c0:c1] = keep
+    bfull = np.zeros((h, w), dtype=bool)
+    bfull[r0:r1, c0:c1] = boundary_px
+    points = backproject(z, full, K)
+    return ObjectCloud(points, boundary=bfull[full], occluded=occluded, instance_id=iid)

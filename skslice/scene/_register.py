@@ -590,13 +590,7 @@ def match_mesh(
     rng = np.random.default_rng(random_state)
     q = q_all[rng.choice(len(q_all), min(max_points, len(q_all)), replace=False)]
     if init is not None:
-        if not isinstance(init, MeshMatch):
-            raise TypeError(f"init must be a MeshMatch, got {type(init).__name__}")
-        postures = [_Posed(vertices, triangles, init.rest, 4000, random_state)]
-        T_t = np.linalg.inv(T_ct) @ init.pose
-        rot = T_t[:3, :3] @ init.rest.T
-        coarse = [(0.0, 0, rot, T_t[:3, 3] - rot @ postures[0].shift)]
-        tilts = (bool(init.tilted),)
+        postures, coarse, tilts = _start_from(init, vertices, triangles, T_ct, random_state)
         n_refine = 1
     else:
         poses = resting_poses(mesh, name=label)[:max_poses]
@@ -618,30 +612,27 @@ def match_mesh(
                 best = (cost, k, rot_k, t_k, T, d, n, win, tilt, dist, free)
     cost, k, rot, t, T, d, n, win, tilted, dist, free = best
     support = float((postures[k].vertices @ rot.T)[:, 2].min() + t[2])
-    return _assemble(
-        iid,
-        label,
-        T,
-        support,
-        (cost, dist, free),
-        tilted,
-        postures[k],
-        rot,
-        T_ct,
-        plane,
-        K,
-        z,
-        lab,
-        d,
-        n,
-        win,
-        tuple(int(i) for i in ignore),
-    )
+    frame = (T_ct, plane, K, z, lab, tuple(int(i) for i in ignore))
+    posed = (T, support, (cost, dist, free), tilted, postures[k], rot)
+    return _assemble(iid, label, posed, frame, (d, n, win))
 
 
-def _assemble(
-    iid, name, T, support, costs, tilted, posed, rot, T_ct, plane, K, z, lab, d, n, win, ignore
-):
+def _start_from(init, vertices, triangles, T_ct, random_state) -> tuple:
+    """Return the posture, the one start and the tilt of a refinement from a former match."""
+    if not isinstance(init, MeshMatch):
+        raise TypeError(f"init must be a MeshMatch, got {type(init).__name__}")
+    postures = [_Posed(vertices, triangles, init.rest, 4000, random_state)]
+    T_t = np.linalg.inv(T_ct) @ init.pose
+    rot = T_t[:3, :3] @ init.rest.T
+    coarse = [(0.0, 0, rot, T_t[:3, 3] - rot @ postures[0].shift)]
+    return postures, coarse, (bool(init.tilted),)
+
+
+def _assemble(iid, name, posed, frame, render):
+    """Return the :class:`MeshMatch` of a registered pose, its frame and its render."""
+    T, support, costs, tilted, posed, rot = posed
+    T_ct, plane, K, z, lab, ignore = frame
+    d, n, win = render
     v0, v1, u0, u1 = win
     zw, lw = z[v0:v1, u0:u1], lab[v0:v1, u0:u1]
     seen = d > 0
