@@ -8,12 +8,13 @@ pipeline's parameters); :func:`train_library` renders them and fits
 """
 
 from ._config import TrainingConfig
-from ._files import LIBRARY_FORMAT, LibraryFile, load_library, save_library
+from ._files import LIBRARY_FORMAT, LIBRARY_TYPES, LibraryFile, load_library, save_library
 from ._params import parse_pipeline_params
 from ._train import train_library, training_groups, training_set
 
 __all__: list[str] = [
     "LIBRARY_FORMAT",
+    "LIBRARY_TYPES",
     "LibraryFile",
     "TrainingConfig",
     "load_library",
