@@ -27,6 +27,8 @@ extensions = [
     "sphinx_gallery.gen_gallery",
 ]
 
+# The API pages' templates: `:template: class.rst` in api.rst finds _templates/class.rst (a
+# name autosummary does not find falls back to its bare default, without the members).
 templates_path = ["_templates"]
 exclude_patterns = ["_build", "Thumbs.db", ".DS_Store"]
 default_role = "literal"
@@ -36,6 +38,24 @@ autosummary_generate = True
 autodoc_typehints = "none"
 numpydoc_show_class_members = False
 numpydoc_class_members_toctree = False
+
+# numpydoc validation: a docstring problem of a documented public name is a warning, an error
+# under -W. Enforced: every numpydoc check except
+#   SA01 (a See Also section everywhere), ES01 (an extended summary for every method), EX01 (an
+#   Examples section for every method and property, whose use the class's example shows):
+#   useful where they fit, noise where they do not;
+#   RT02 (a Returns entry holds only the type): named returns ("self : object", "X_out :
+#   ndarray of shape ...") are numpydoc's own convention and the one used here.
+# So parameters are documented and described (PR01-PR10), Returns/Yields are present and
+# described (RT01, RT03-RT05, YD01), sections are in order and well formed (GL01-GL10) and
+# summaries are single imperative lines ending with a period (SS01-SS06).
+numpydoc_validation_checks = {"all", "SA01", "ES01", "EX01", "RT02"}
+# Not validated yet: the docstrings of modules that are being changed elsewhere at the moment.
+numpydoc_validation_exclude = {
+    r"^skslice\.(ObjectUnityLibrary|PersistenceImager|SensorModel)\b",
+    r"^skslice\.(accuracy_at_coverage|brier_score|default_estimator)$",
+    r"^skslice\.(expected_calibration_error|reliability_bins)$",
+}
 
 # Gallery: every examples/plot_*.py runs at build time; a failing example fails the build.
 sphinx_gallery_conf = {

@@ -61,14 +61,35 @@ class Intrinsics:
         return np.array([[self.fx, 0.0, self.cx], [0.0, self.fy, self.cy], [0.0, 0.0, 1.0]])
 
     def pixel_rays(self) -> np.ndarray:
-        """Unnormalised ray directions ``((u - cx) / fx, (v - cy) / fy, 1)``, shape (h, w, 3)."""
+        """Return the unnormalised ray direction of every pixel.
+
+        Returns
+        -------
+        rays : ndarray of shape (height, width, 3)
+            ``((u - cx) / fx, (v - cy) / fy, 1)`` at row ``v``, column ``u``: a camera-frame
+            direction whose z component is 1, so ``depth[..., None] * rays`` is the pixel's
+            point in metres.
+        """
         v, u = np.mgrid[0 : self.height, 0 : self.width].astype(np.float64)
         return np.stack(
             [(u - self.cx) / self.fx, (v - self.cy) / self.fy, np.ones_like(u)], axis=-1
         )
 
     def project(self, points: np.ndarray) -> np.ndarray:
-        """Pixel coordinates (u, v) of camera-frame points, shape (n, 2)."""
+        """Return the pixel coordinates of camera-frame points.
+
+        Parameters
+        ----------
+        points : array-like of shape (n, 3)
+            Points in the camera frame (x right, y down, z along the optical axis), in metres;
+            z must be non-zero.
+
+        Returns
+        -------
+        uv : ndarray of shape (n, 2)
+            Column ``u`` and row ``v`` of each point's projection, in pixels (not rounded, not
+            clipped to the image).
+        """
         p = np.asarray(points, dtype=np.float64)
         return np.stack(
             [self.fx * p[:, 0] / p[:, 2] + self.cx, self.fy * p[:, 1] / p[:, 2] + self.cy], axis=1

@@ -251,6 +251,17 @@ class ObjectCloud:
     def replace(self, **changes: Any) -> ObjectCloud:
         """Return a copy of this record with some fields changed (validated again).
 
+        Parameters
+        ----------
+        **changes
+            New values of fields of the record, by field name (``points``, ``boundary``,
+            ``view_set``, ...), checked and converted as the constructor does.
+
+        Returns
+        -------
+        cloud : ObjectCloud
+            A new record; this one is unchanged.
+
         Examples
         --------
         >>> import numpy as np

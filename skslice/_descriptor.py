@@ -115,7 +115,26 @@ class DescriptorBatch:
     def from_records(
         cls, features: np.ndarray, records: list, n_observed: list, image_shape: tuple
     ) -> DescriptorBatch:
-        """Build a batch, reading view information from records where they have it."""
+        """Build a batch, reading view information from records where they have it.
+
+        Parameters
+        ----------
+        features : ndarray of shape (n_samples, n_slices * slice_size)
+            Per sample, the slice images flattened and concatenated in slice order.
+        records : list of ObjectCloud
+            One record per sample; its ``occluded``, ``view_sets``, ``face_areas`` and
+            ``viewed_face`` fill the batch's fields (an object without one of them leaves that
+            field unknown).
+        n_observed : list of int
+            Slices each cloud actually had (before padding or truncation).
+        image_shape : tuple of int
+            Pixels of one slice image (birth, persistence).
+
+        Returns
+        -------
+        batch : DescriptorBatch
+            The batch of ``features`` with the records' view information.
+        """
         n = len(records)
         areas = np.full((n, 3), np.nan)
         faces = np.full(n, -1, dtype=np.int64)
@@ -185,18 +204,53 @@ class DescriptorBatch:
         return new
 
     def first_slices(self, k: int) -> np.ndarray:
-        """Return the features of the first ``k`` slices (padded slices included)."""
+        """Return the features of the first ``k`` slices (padded slices included).
+
+        Parameters
+        ----------
+        k : int
+            Number of leading slices to keep (at most :attr:`n_slices`).
+
+        Returns
+        -------
+        features : ndarray of shape (n_samples, k * slice_size)
+            The first ``k * slice_size`` columns of :attr:`features` (a view, not a copy).
+        """
         return self.features[:, : k * self.slice_size]
 
     def row_chunks(self, size: int | None = None):
-        """Return the feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        """Yield the feature rows in chunks of consecutive samples.
+
+        Parameters
+        ----------
+        size : int, default=None
+            Samples per chunk (the last chunk may be shorter); None means 256.
+
+        Yields
+        ------
+        start, stop : int
+            The samples ``start:stop`` of the chunk.
+        rows : ndarray of shape (stop - start, n_slices * slice_size)
+            Their feature rows.
+        """
         size = ROW_CHUNK if size is None else size
         for a in range(0, len(self), size):
             b = min(len(self), a + size)
             yield a, b, self.features[a:b]
 
     def slice_images(self, cells: np.ndarray) -> np.ndarray:
-        """Return the images of the cells ``sample * n_slices + slice``, one per row."""
+        """Return the persistence images of some (sample, slice) cells.
+
+        Parameters
+        ----------
+        cells : ndarray of int of shape (n_cells,)
+            Cell indices ``sample * n_slices + slice``.
+
+        Returns
+        -------
+        images : ndarray of shape (n_cells, slice_size)
+            One flattened slice image per cell, in the order of ``cells``.
+        """
         return self.features.reshape(-1, self.slice_size)[cells]
 
     def __repr__(self) -> str:
@@ -373,7 +427,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
         return self._features
 
     def row_chunks(self, size: int | None = None):
-        """Return the feature rows in chunks: ``(start, stop, rows)`` for consecutive samples."""
+        """Yield ``(start, stop, rows)`` chunks as :meth:`DescriptorBatch.row_chunks` does."""
         if self._features is not None:
             yield from super().row_chunks(size)
             return
@@ -383,7 +437,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
             yield a, b, self._rows(a, b)
 
     def slice_images(self, cells: np.ndarray) -> np.ndarray:
-        """Return the images of the cells ``sample * n_slices + slice``, one per row."""
+        """Return the images of cells as :meth:`DescriptorBatch.slice_images` does."""
         if self._features is not None:
             return super().slice_images(cells)
         cells = np.asarray(cells, dtype=np.int64)

@@ -108,11 +108,34 @@ class DepthNoise:
             raise ValueError(f"DepthNoise.grazing_angle must be in (0, 90] degrees, got {g!r}")
 
     def sigma(self, z: Any) -> np.ndarray:
-        """Return standard deviation of the depth noise at depth ``z`` (metres)."""
+        """Return the standard deviation of the depth noise at some depths.
+
+        Parameters
+        ----------
+        z : float or array-like
+            Depths in metres.
+
+        Returns
+        -------
+        sigma : ndarray of the shape of ``z``
+            ``sigma_coef * z**2``, in metres.
+        """
         return self.sigma_coef * np.asarray(z, dtype=np.float64) ** 2
 
     def quantization_step(self, z: Any) -> np.ndarray:
-        """Approximate depth quantisation step at depth ``z`` (metres)."""
+        """Return the approximate depth quantisation step at some depths.
+
+        Parameters
+        ----------
+        z : float or array-like
+            Depths in metres.
+
+        Returns
+        -------
+        step : ndarray of the shape of ``z``
+            ``disparity_step * z**2 / focal_baseline``, in metres: the depth change of one
+            disparity step at that depth.
+        """
         return self.disparity_step * np.asarray(z, dtype=np.float64) ** 2 / self.focal_baseline
 
     def _edges(self, depth: np.ndarray, mask: np.ndarray) -> np.ndarray:

@@ -36,6 +36,9 @@ def slicing_pipeline(*, n_jobs: int | None = None, memory=None, **params) -> Pip
     Returns
     -------
     pipeline : Pipeline
+        The five steps, unfitted: ``fit(clouds, names)`` with a list of
+        :class:`ObjectCloud` and their object names trains it, ``predict(clouds)``
+        returns object names.
 
     Examples
     --------

@@ -86,6 +86,7 @@ def geometric_view_set(face_areas, viewed_face: int) -> str:
     Returns
     -------
     view_set : {"front", "side", "top"}
+        The name given by the rank of ``face_areas[viewed_face]``.
 
     Examples
     --------

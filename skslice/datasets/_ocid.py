@@ -30,7 +30,7 @@ _TS = re.compile(r"(\d{4})-(\d{2})-(\d{2})-(\d{2})-(\d{2})-(\d{2})")
 class OCIDFrame:
     """One frame of an OCID-style sequence.
 
-    Attributes
+    Parameters
     ----------
     sequence : pathlib.Path
         The sequence folder (the one holding ``depth/`` and ``label/``).
@@ -40,14 +40,14 @@ class OCIDFrame:
         Depth in millimetres, 0 = no reading.
     labels : ndarray of shape (height, width), uint16
         Instance ids.
-    rgb : ndarray of shape (height, width, 3), uint8, or None
+    rgb : ndarray of shape (height, width, 3), uint8, or None, default=None
         The colour image, when the sequence has one.
-    objects : mapping of int to str
+    objects : mapping of int to str, default={}
         Object name of each annotated instance id in this frame.
-    annotations : tuple of dict
+    annotations : tuple of dict, default=()
         The annotation rows of this frame, all columns kept (values as strings,
         ``label_id`` as int).
-    ignore : tuple of int
+    ignore : tuple of int, default=(0, 1, 2)
         Label ids that are not objects: ``(0, 1, 2)`` in table scenes,
         ``(0, 1)`` in floor scenes (a sequence is a floor scene when a folder
         of its path is called ``floor``).
@@ -88,8 +88,27 @@ class OCIDFrame:
 def read_png(path: str | os.PathLike, kind: str = "depth") -> np.ndarray:
     """Read an OCID PNG: ``kind`` "depth" or "label" (16-bit, one channel) or "rgb".
 
-    Raises a ValueError naming the file when a depth image is not 16-bit
-    single-channel (an 8-bit depth would silently lose its millimetres).
+    Parameters
+    ----------
+    path : path
+        The PNG file.
+    kind : {"depth", "label", "rgb"}, default="depth"
+        What the file holds: a 16-bit single-channel depth image (millimetres), a
+        single-channel label image (instance ids, 8 or 16 bit), or a colour image (grey or
+        RGBA images are converted to RGB).
+
+    Returns
+    -------
+    image : ndarray of shape (height, width) of uint16, or (height, width, 3) of uint8
+        The depth in millimetres (0 = no reading) or the label ids; for ``kind="rgb"``
+        the colour image.
+
+    Raises
+    ------
+    ValueError
+        Naming the file, when it cannot be read or does not hold what ``kind`` says: a
+        depth image that is not 16-bit single-channel (an 8-bit depth would silently lose
+        its millimetres), a label image with several channels, values outside 0..65535.
 
     Examples
     --------
@@ -309,6 +328,8 @@ def write_ocid(
     Returns
     -------
     root : pathlib.Path
+        ``root`` as a path: the folder holding ``annotations.tsv`` and ``<subset>/``, the
+        argument :func:`read_ocid` takes.
 
     Examples
     --------

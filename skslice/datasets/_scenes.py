@@ -21,7 +21,7 @@ __all__ = ["Scene", "SceneObject", "make_cluttered_scenes", "resting_poses"]
 class SceneObject:
     """Ground truth of one object of a synthetic scene.
 
-    Attributes
+    Parameters
     ----------
     label_id : int
         Its instance id in the scene's ``labels``.
@@ -63,7 +63,7 @@ class SceneObject:
 class Scene:
     """A synthetic frame under OCID's conventions, and its ground truth.
 
-    Attributes
+    Parameters
     ----------
     depth : ndarray of shape (height, width), uint16
         Millimetres along the optical axis, 0 = no reading.
@@ -79,8 +79,8 @@ class Scene:
         ``visible_pixels == 0``).
     camera_pose : ndarray of shape (4, 4)
         Camera frame to table frame (table top at z = 0, z up).
-    ignore : tuple of int
-        The label ids that are not objects, ``(0, 1, 2)``.
+    ignore : tuple of int, default=(0, 1, 2)
+        The label ids that are not objects.
 
     Examples
     --------
@@ -541,7 +541,7 @@ def make_cluttered_scenes(
     rgb: bool = False,
     pad: int = 200,
 ) -> list[Scene]:
-    """Synthetic table-top scenes like OCID's: depth, instance labels and ground truth.
+    """Make synthetic table-top scenes like OCID's: depth, instance labels and ground truth.
 
     Each scene places ``n_objects`` meshes (distinct when there are enough) on a
     table top, each in a stable resting pose (:func:`resting_poses`: on any
@@ -591,6 +591,9 @@ def make_cluttered_scenes(
     Returns
     -------
     scenes : list of Scene
+        ``n_scenes`` scenes, each with its depth (millimetres), labels (0 no depth,
+        1 floor, 2 table, objects from 3), camera and one :class:`SceneObject` per placed
+        object.
 
     Examples
     --------

@@ -28,6 +28,7 @@ def scene_figure(scene, rows: list[dict], path: str | os.PathLike, title: str = 
     Returns
     -------
     path : pathlib.Path
+        ``path`` as a path, once the figure is written.
     """
     import matplotlib
     from matplotlib.figure import Figure  # no pyplot: no GUI backend, nothing global

@@ -33,8 +33,25 @@ WRONG_CONFIDENT = 0.9
 def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> dict:
     """Return the frames under ``root`` by sequence folder: ``{Path: [OCIDFrame, ...]}``.
 
-    :func:`skslice.datasets.read_ocid` with ``annotations``; ValueError when
-    there is no sequence, or no frame has an annotation.
+    Parameters
+    ----------
+    root : path
+        A folder in OCID's layout (the dataset root or any folder inside it).
+    annotations : path
+        The annotation TSV (columns ``frame``, ``label_id``, ``object``), as
+        :func:`skslice.datasets.read_ocid` takes it.
+
+    Returns
+    -------
+    sequences : dict of pathlib.Path to list of OCIDFrame
+        Each sequence folder (in sorted path order) with its frames in time order, as
+        :func:`skslice.datasets.read_ocid` yields them.
+
+    Raises
+    ------
+    ValueError
+        When there is no sequence under ``root``, or no frame has an annotation (the
+        ``frame`` stems of the TSV match no file name).
     """
     from ..datasets import read_ocid
 
@@ -55,7 +72,7 @@ def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> d
 class OCIDReport:
     """The result of :func:`evaluate_ocid`.
 
-    Attributes
+    Parameters
     ----------
     sequences : list of dict
         Per sequence: ``path``, ``n`` (instances recognised), ``correct``,
@@ -78,12 +95,12 @@ class OCIDReport:
         What was run: protocol, paths, training configuration, seconds.
     instances : list of dict
         One record per instance recognised.
-    unknown : dict or None
+    unknown : dict or None, default=None
         With ``include_unknown``: ``n`` (instances of objects without a
         mesh), ``rejected`` (of those, answered unknown) and
         ``false_rejects`` (instances of objects with a mesh answered
         unknown); else None.
-    segmentation : dict or None
+    segmentation : dict or None, default=None
         With ``segment=True``: the quality of the frames' own segmentation
         against their label images, ``overall`` and per sequence path
         (:func:`segmentation_summary`); None otherwise.
@@ -99,7 +116,16 @@ class OCIDReport:
     segmentation: dict | None = None
 
     def to_dict(self) -> dict:
-        """Return the report as plain JSON data (what ``skslice evaluate-ocid --json`` prints)."""
+        """Return the report as plain JSON data (what ``skslice evaluate-ocid --json`` prints).
+
+        Returns
+        -------
+        report : dict
+            ``sequences``, ``overall``, ``per_object``, ``by_occlusion`` and ``config``,
+            and ``unknown`` and ``segmentation`` when the report has them (not the
+            per-instance records, which :meth:`write` puts in a TSV); only lists, dicts,
+            strings, numbers, booleans and None.
+        """
         out = {
             "sequences": self.sequences,
             "overall": self.overall,
@@ -114,11 +140,35 @@ class OCIDReport:
         return out
 
     def to_json(self, indent: int | None = 2) -> str:
-        """:meth:`to_dict` as a JSON string."""
+        """Return :meth:`to_dict` as a JSON string.
+
+        Parameters
+        ----------
+        indent : int or None, default=2
+            Spaces per indentation level, as for :func:`json.dumps`; None writes one line.
+
+        Returns
+        -------
+        text : str
+            The JSON text (no trailing newline).
+        """
         return json.dumps(self.to_dict(), indent=indent)
 
     def write(self, folder: str | os.PathLike) -> tuple[Path, Path]:
-        """Write ``ocid_<protocol>.json`` and ``ocid_<protocol>_instances.tsv`` to ``folder``."""
+        """Write ``ocid_<protocol>.json`` and ``ocid_<protocol>_instances.tsv`` to ``folder``.
+
+        Parameters
+        ----------
+        folder : path
+            The output folder (created if missing; existing files of the same protocol are
+            replaced).
+
+        Returns
+        -------
+        report, instances : pathlib.Path
+            The JSON file of :meth:`to_json` and the TSV of the per-instance records (one
+            row per instance, ``sequence`` first).
+        """
         out = Path(folder)
         out.mkdir(parents=True, exist_ok=True)
         protocol = self.config["protocol"]
@@ -128,7 +178,16 @@ class OCIDReport:
         return report, tsv
 
     def format(self) -> str:
-        """Return the tables the command prints: per sequence, by occlusion, per object."""
+        """Return the tables the command prints: per sequence, by occlusion, per object.
+
+        Returns
+        -------
+        text : str
+            Lines separated by newlines (no trailing newline): the protocol, a table of
+            instances, correct answers, accuracy and skipped instances per sequence and
+            overall, the probabilities' calibration, the accuracy by occlusion flag and
+            per object, the segmentation quality when there is one, and the run time.
+        """
         cfg, o = self.config, self.overall
         what = {"sequence": "one library per sequence", "all": "one library of all"}
         what = what[cfg["protocol"]]
@@ -484,6 +543,8 @@ def evaluate_ocid(
     Returns
     -------
     report : OCIDReport
+        The counts and accuracies per sequence, overall, per object and by occlusion, the
+        configuration that was run and one record per recognised instance.
 
     Examples
     --------

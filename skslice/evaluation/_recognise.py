@@ -31,6 +31,8 @@ def frame_intrinsics(
     Returns
     -------
     intrinsics : Intrinsics
+        ``intrinsics`` itself when it is an :class:`~skslice.Intrinsics` (checked against
+        ``shape``), else a camera of that image size.
 
     Examples
     --------
@@ -67,10 +69,24 @@ def frame_clouds(
     small, a table plane not found, ...) collected as one-line notes instead of
     shown.
 
+    Parameters
+    ----------
+    depth : array-like of shape (height, width)
+        Depth in millimetres (uint16, 0 = no reading), as OCID stores it.
+    labels : array-like of shape (height, width)
+        Instance ids.
+    intrinsics : Intrinsics or (fx, fy, cx, cy), default=None
+        The camera (:func:`frame_intrinsics`).
+    ignore : iterable of int, default=(0, 1, 2)
+        Label ids that are not objects (OCID's table-top scenes).
+
     Returns
     -------
     clouds : dict of int to ObjectCloud
+        The extracted object clouds (camera-frame points in metres, with ``boundary`` and
+        ``occluded`` set), by instance id; an instance too small to describe is missing.
     notes : list of str
+        The first line of each warning of the extraction, in the order issued.
     """
     from ..scene import extract_objects
 

@@ -10,12 +10,38 @@ __all__ = ["accuracy", "percent", "write_tsv"]
 
 
 def accuracy(correct: int, n: int) -> float | None:
-    """``correct / n`` rounded to 4 decimals; None when ``n`` is 0."""
+    """Return the share ``correct / n`` rounded to 4 decimals, or None when ``n`` is 0.
+
+    Parameters
+    ----------
+    correct : int
+        Number of correct answers.
+    n : int
+        Number of answers.
+
+    Returns
+    -------
+    accuracy : float or None
+        ``round(correct / n, 4)``, in [0, 1]; None for no answers (not 0: nothing was
+        measured).
+    """
     return round(correct / n, 4) if n else None
 
 
 def percent(x: float | None) -> str:
-    """Return a share as ``" 86.4%"`` (6 characters), or ``"   -  "`` for None."""
+    """Return a share as ``" 86.4%"`` (6 characters), or ``"   -  "`` for None.
+
+    Parameters
+    ----------
+    x : float or None
+        A share in [0, 1] (e.g. from :func:`accuracy`), or None when nothing was measured.
+
+    Returns
+    -------
+    text : str
+        ``100 * x`` with one decimal and a percent sign, right-aligned in 6 characters so
+        that the columns of a table line up.
+    """
     return "   -  " if x is None else f"{100 * x:5.1f}%"
 
 
@@ -30,6 +56,21 @@ def write_tsv(rows: list[dict], path: str | os.PathLike, empty_header: str = "")
 
     Lists are written comma-separated and None as an empty cell. Without rows,
     the header is ``empty_header``.
+
+    Parameters
+    ----------
+    rows : list of dict
+        The records; the keys of the first one are the columns (in their order), and every
+        record must have them.
+    path : path
+        The file to write (replaced if it exists); missing parent folders are created.
+    empty_header : str, default=""
+        The header line written when ``rows`` is empty.
+
+    Returns
+    -------
+    path : pathlib.Path
+        ``path`` as a path.
 
     Examples
     --------

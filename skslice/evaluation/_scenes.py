@@ -23,7 +23,7 @@ __all__ = [
 class SceneInstance:
     """One visible object of a synthetic scene and its extracted cloud.
 
-    Attributes
+    Parameters
     ----------
     scene : int
         The scene's position in the list.
@@ -138,10 +138,27 @@ def score_scenes(
 
 
 def scene_scores(rows: list[dict], objects: list | None = None) -> dict:
-    """Accuracy of :func:`score_scenes` rows: per object, overall, by occlusion.
+    """Return the accuracy of :func:`score_scenes` rows: per object, overall, by occlusion.
 
     Only extracted objects count. Each entry is ``{"correct", "n", "accuracy"}``;
     ``not_extracted`` counts the visible objects extraction missed.
+
+    Parameters
+    ----------
+    rows : list of dict
+        Rows of :func:`score_scenes` (keys ``object``, ``predicted``, ``occluded``,
+        ``extracted``).
+    objects : list of str, default=None
+        The objects to list in ``per_object``, in that order (an object without rows gets
+        ``n`` 0 and accuracy None); None means the objects of ``rows``, sorted.
+
+    Returns
+    -------
+    scores : dict
+        ``per_object`` (dict of object name to entry), ``overall``, ``occluded`` and
+        ``not_occluded`` (the rows' ``occluded`` flag: more than ``occluded_above`` of
+        the object hidden), each an entry ``{"correct", "n", "accuracy"}`` (accuracy in
+        [0, 1], None for no rows), and ``not_extracted`` (int).
 
     Examples
     --------
@@ -169,7 +186,22 @@ def scene_scores(rows: list[dict], objects: list | None = None) -> dict:
 
 
 def format_scene_scores(scores: dict, occluded_above: float = 0.1) -> str:
-    """:func:`scene_scores` as the table ``skslice demo`` prints.
+    """Return :func:`scene_scores` as the table ``skslice demo`` prints.
+
+    Parameters
+    ----------
+    scores : dict
+        What :func:`scene_scores` returns.
+    occluded_above : float, default=0.1
+        The hidden share above which :func:`score_scenes` counted an object occluded;
+        only the label of the occluded row shows it.
+
+    Returns
+    -------
+    table : str
+        One line per object, then overall, occluded and not occluded (correct/n and
+        accuracy), and a line counting the objects not extracted when there are any; lines
+        separated by newlines, no trailing newline.
 
     Examples
     --------

@@ -104,10 +104,20 @@ def recognise_segmented(
 
 
 def segmentation_summary(rows: Iterable[dict]) -> dict:
-    """Segmentation quality over per-instance rows with ``iou``, ``merged``, ``split``.
+    """Return the segmentation quality over per-instance rows with ``iou``, ``merged``, ``split``.
 
-    Returns ``n``, ``found`` (instances with IoU >= 0.7), ``found_share``,
-    ``mean_iou``, ``merged`` and ``split`` (counts).
+    Parameters
+    ----------
+    rows : iterable of dict
+        One row per annotated instance, as :func:`skslice.scene.match_segments` gives them:
+        ``iou`` (float in [0, 1]), ``merged`` and ``split`` (bool).
+
+    Returns
+    -------
+    summary : dict
+        ``n`` (rows), ``found`` (instances with IoU >= 0.7), ``found_share``
+        (``found / n``, None without rows), ``mean_iou`` (rounded to 4 decimals, None
+        without rows), ``merged`` and ``split`` (counts).
 
     Examples
     --------

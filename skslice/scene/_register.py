@@ -51,6 +51,8 @@ def table_frame(plane: TablePlane) -> np.ndarray:
     Returns
     -------
     transform : ndarray of shape (4, 4)
+        The rigid transform taking table-frame points (metres) to camera-frame points;
+        its last column is the table-frame origin in the camera frame.
 
     Examples
     --------
@@ -171,7 +173,7 @@ class MeshMatch:
     The image arrays cover the pixel window ``window = (v0, v1, u0, u1)`` of the
     frame (rows ``v0:v1``, columns ``u0:u1``).
 
-    Attributes
+    Parameters
     ----------
     instance_id : int
         The instance's label id.
@@ -206,20 +208,21 @@ class MeshMatch:
     intrinsics : Intrinsics
         The camera.
     window : tuple of int
-        ``(v0, v1, u0, u1)``.
-    real : ndarray of bool
+        ``(v0, v1, u0, u1)``: the window arrays below have shape
+        ``(v1 - v0, u1 - u0)``.
+    real : ndarray of bool of shape (v1 - v0, u1 - u0)
         Pixels labelled as the instance that have a depth reading.
-    render : ndarray of bool
+    render : ndarray of bool of shape (v1 - v0, u1 - u0)
         Pixels where the render sees the object and no closer real object hides it.
-    hidden : ndarray of bool
+    hidden : ndarray of bool of shape (v1 - v0, u1 - u0)
         Pixels where the render sees the object but a closer real object hides it.
-    depth : ndarray of float
+    depth : ndarray of float of shape (v1 - v0, u1 - u0)
         The rendered object's depth (metres), 0 where it is not seen.
-    normals : ndarray of shape (h, w, 3)
+    normals : ndarray of shape (v1 - v0, u1 - u0, 3)
         Camera-frame unit normals of the rendered object, 0 where it is not seen.
-    frame_depth, frame_labels : ndarray
+    frame_depth, frame_labels : ndarray of shape (height, width)
         The whole real frame: depth in metres and labels.
-    ignore : tuple of int
+    ignore : tuple of int, default=(0, 1, 2)
         Label ids that are not objects.
     """
 
@@ -271,7 +274,22 @@ class MeshMatch:
         return np.abs((rays * self.normals).sum(-1))
 
     def full(self, window_array: np.ndarray, fill: Any = 0) -> np.ndarray:
-        """Return a window array placed into a whole-frame array filled with ``fill``."""
+        """Return a window array placed into a whole-frame array filled with ``fill``.
+
+        Parameters
+        ----------
+        window_array : array-like of shape (v1 - v0, u1 - u0, ...)
+            An array over :attr:`window` (e.g. :attr:`render` or :attr:`depth`); trailing
+            dimensions are kept.
+        fill : scalar, default=0
+            The value outside the window.
+
+        Returns
+        -------
+        frame_array : ndarray of shape (height, width, ...)
+            Of the dtype of ``window_array``, ``window_array`` at rows ``v0:v1`` and
+            columns ``u0:u1``, ``fill`` elsewhere.
+        """
         v0, v1, u0, u1 = self.window
         a = np.asarray(window_array)
         out = np.full(
@@ -293,7 +311,8 @@ class MeshMatch:
         Parameters
         ----------
         model : SensorModel or DepthNoise, default=None
-        random_state : int, numpy Generator or None
+            The sensor model the rendered pixels go through; None leaves them exact.
+        random_state : int, numpy Generator or None, default=None
             Seed of the model.
 
         Returns
@@ -301,6 +320,9 @@ class MeshMatch:
         depth : ndarray of shape (height, width)
             Metres, 0 = no reading.
         labels : ndarray of shape (height, width) of int64
+            The frame's labels, with the instance's id on the rendered object's pixels, the
+            table's (2) on the rest of the real instance's pixels, and 0 where the model
+            dropped a reading.
         """
         from .._noise import DepthNoise
 
@@ -342,7 +364,9 @@ class MeshMatch:
 
         Parameters
         ----------
-        model, random_state
+        model : SensorModel or DepthNoise, default=None
+            As for :meth:`frame`.
+        random_state : int, numpy Generator or None, default=None
             As for :meth:`frame`.
         **extract_params
             Passed to :func:`extract_objects`.
@@ -368,7 +392,7 @@ class MeshMatch:
         return real, render
 
     def compare(self, model: Any = None, random_state: Any = None) -> dict:
-        """Point count, extents, depth range and lowest height of the real and rendered clouds.
+        """Return the point count, extents, depth range and lowest height of both clouds.
 
         Both clouds come from :meth:`clouds`. Extents are the ranges between
         the 1st and 99th percentiles of the points along ``axes``
@@ -376,6 +400,13 @@ class MeshMatch:
         along its normal: robust to a few stray pixels); ``depth_range`` the
         same range of the camera z coordinate; ``lowest`` the height above the
         support below which 1 % of the points lie. All in metres.
+
+        Parameters
+        ----------
+        model : SensorModel or DepthNoise, default=None
+            As for :meth:`frame`.
+        random_state : int, numpy Generator or None, default=None
+            As for :meth:`frame`.
 
         Returns
         -------
@@ -549,6 +580,8 @@ def match_mesh(
     Returns
     -------
     match : MeshMatch
+        The best registration: its pose, resting face, support height and cost, and the
+        render by the frame's camera (window arrays and the whole real frame).
 
     Raises
     ------

@@ -18,7 +18,7 @@ __all__ = ["TablePlane", "fit_table_plane"]
 class TablePlane:
     """A plane ``normal @ p + offset = 0`` in the camera frame (metres).
 
-    Attributes
+    Parameters
     ----------
     normal : ndarray of shape (3,)
         Unit normal, pointing towards the camera's side of the plane.
@@ -52,7 +52,18 @@ class TablePlane:
     rms: float
 
     def distance(self, points: Any) -> np.ndarray:
-        """Signed distances of camera-frame points from the plane (positive: camera side).
+        """Return the signed distances of camera-frame points from the plane.
+
+        Parameters
+        ----------
+        points : array-like of shape (n, 3)
+            Points in the camera frame, metres.
+
+        Returns
+        -------
+        distance : ndarray of shape (n,)
+            ``points @ normal + offset``, in metres: positive on the camera's side of the
+            plane (above the table), negative beyond it.
 
         Examples
         --------
@@ -105,6 +116,8 @@ def fit_table_plane(
     Returns
     -------
     plane : TablePlane
+        The refined plane (unit normal towards the camera), with the camera's height above
+        it, its tilt, and the inlier count and RMS distance of the fit.
 
     Examples
     --------

@@ -175,11 +175,30 @@ class TrainingConfig:
         return hash(repr(self))
 
     def replace(self, **changes: Any) -> TrainingConfig:
-        """Return a copy with some fields changed (checked like the constructor's)."""
+        """Return a copy with some fields changed (checked like the constructor's).
+
+        Parameters
+        ----------
+        **changes
+            New values of fields, by name (``azimuth_step=30``, ``views="table"``, ...).
+
+        Returns
+        -------
+        config : TrainingConfig
+            A new configuration; this one is unchanged (it is frozen).
+        """
         return dataclasses.replace(self, **changes)
 
     def view_options(self) -> dict[str, Any]:
-        """Return the options of :func:`skslice.datasets.make_training_views` this sets."""
+        """Return the options of :func:`skslice.datasets.make_training_views` this sets.
+
+        Returns
+        -------
+        options : dict
+            Keyword arguments of :func:`~skslice.datasets.make_training_views`:
+            ``azimuth_step``, ``elevation_step``, ``distance``, ``view_sets``, ``mirror``,
+            ``noise`` and ``random_state``.
+        """
         return {
             "azimuth_step": self.azimuth_step,
             "elevation_step": self.elevation_step,
@@ -191,7 +210,16 @@ class TrainingConfig:
         }
 
     def table_options(self) -> dict[str, Any]:
-        """Return the options of :func:`skslice.datasets.make_table_views` this sets."""
+        """Return the options of :func:`skslice.datasets.make_table_views` this sets.
+
+        Returns
+        -------
+        options : dict
+            Keyword arguments of :func:`~skslice.datasets.make_table_views`: ``n_views``
+            (``n_views``, or the number of viewpoints of the grid when None),
+            ``occluders`` (0 unless ``views="table+occluders"``), ``focal_jitter``,
+            ``label_band``, ``noise``, ``mirror``, ``view_sets`` and ``random_state``.
+        """
         from .._render import viewpoint_grid
 
         n_views = self.n_views
@@ -213,6 +241,12 @@ class TrainingConfig:
 
         ``pipeline_params`` is left out when empty, so that the training
         options of a default configuration read as they always did.
+
+        Returns
+        -------
+        config : dict
+            Every field by name, with ``noise`` as its repr (when set) and the values of
+            ``pipeline_params`` as theirs: what a library file's metadata records.
         """
         out: dict[str, Any] = {
             f.name: getattr(self, f.name)

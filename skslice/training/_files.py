@@ -62,7 +62,7 @@ LIBRARY_TYPES = (
 class LibraryFile:
     """A library read by :func:`load_library`: the pipeline and its metadata.
 
-    Attributes
+    Parameters
     ----------
     pipeline : Pipeline
         The fitted :func:`~skslice.slicing_pipeline`.
@@ -137,6 +137,7 @@ def save_library(
     Returns
     -------
     path : pathlib.Path
+        ``path`` as a path, once the file is complete.
 
     Examples
     --------
@@ -276,6 +277,8 @@ def load_library(path: str | os.PathLike, *, trusted: bool = False) -> LibraryFi
     Returns
     -------
     library : LibraryFile
+        The fitted pipeline, ready to ``predict``, with the file's metadata (objects,
+        training configuration, skslice version, creation time).
 
     Raises
     ------

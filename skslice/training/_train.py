@@ -51,7 +51,10 @@ def training_set(
     Returns
     -------
     X : list of ObjectCloud
-    y : ndarray of str
+        The rendered views (points in metres, with their view sets, occlusion flag and
+        mirroring), then their occluded copies, copy by copy.
+    y : ndarray of str of shape (len(X),)
+        The object name of each view.
 
     Examples
     --------
@@ -82,7 +85,7 @@ def training_set(
 
 
 def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.ndarray:
-    """Group ids of the views :func:`training_set` returns: one per rendered viewpoint.
+    """Return the group ids of the views :func:`training_set` returns: one per viewpoint.
 
     A viewpoint's mirrorings and its occluded copies share its group (they are
     near-copies), so that the library's calibration split
@@ -98,6 +101,8 @@ def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.nd
     Returns
     -------
     groups : ndarray of int of shape (n_views,)
+        Viewpoint ``i``'s id, from 0, for each view: its mirrorings and occluded copies
+        get the same one.
 
     Examples
     --------
@@ -137,13 +142,6 @@ def train_library(
     verbose : bool, default=False
         A progress bar while rendering, and the times of the fit, on stderr.
 
-    Notes
-    -----
-    The pipeline is fitted with :func:`~skslice.fit_in_chunks`: the same fit
-    as ``Pipeline.fit``, in memory that holds the views' diagrams rather than
-    their clouds, slices and images (the 25 bundled objects: see
-    ``benchmarks/bench_descriptor.py``).
-
     Returns
     -------
     pipeline : Pipeline
@@ -154,6 +152,13 @@ def train_library(
     ValueError
         For fewer than two objects, and when some view set holds too few
         views of some object to calibrate its models (a grid too coarse).
+
+    Notes
+    -----
+    The pipeline is fitted with :func:`~skslice.fit_in_chunks`: the same fit
+    as ``Pipeline.fit``, in memory that holds the views' diagrams rather than
+    their clouds, slices and images (the 25 bundled objects: see
+    ``benchmarks/bench_descriptor.py``).
 
     Examples
     --------
