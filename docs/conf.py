@@ -42,8 +42,9 @@ numpydoc_class_members_toctree = False
 # numpydoc validation: a docstring problem of a documented public name is a warning, an error
 # under -W. Enforced: every numpydoc check except
 #   SA01 (a See Also section everywhere), ES01 (an extended summary for every method), EX01 (an
-#   Examples section for every method and property, whose use the class's example shows):
-#   useful where they fit, noise where they do not;
+#   Examples section for every method and property, whose use the class's example shows; every
+#   public class and function has one, checked by _check_examples below): useful where they
+#   fit, noise where they do not;
 #   RT02 (a Returns entry holds only the type): named returns ("self : object", "X_out :
 #   ndarray of shape ...") are numpydoc's own convention and the one used here.
 # So parameters are documented and described (PR01-PR10), Returns/Yields are present and
@@ -83,6 +84,15 @@ def _optional_pages(app, docname, source):
         source[0] = source[0].replace("   scaling\n", "")
 
 
+API_MODULES = (
+    "skslice",
+    "skslice.datasets",
+    "skslice.scene",
+    "skslice.training",
+    "skslice.evaluation",
+)
+
+
 def _check_api_complete(app):
     """Warn (an error under -W) about a public name that docs/api.rst does not list."""
     import importlib
@@ -94,13 +104,7 @@ def _check_api_complete(app):
         listed = set(re.findall(r"^\s+([A-Za-z_][A-Za-z0-9_]*)\s*$", f.read(), re.M))
         f.seek(0)
         listed |= set(re.findall(r"^\.\. data:: ([A-Za-z_][A-Za-z0-9_]*)", f.read(), re.M))
-    for module in (
-        "skslice",
-        "skslice.datasets",
-        "skslice.scene",
-        "skslice.training",
-        "skslice.evaluation",
-    ):
+    for module in API_MODULES:
         for name in importlib.import_module(module).__all__:
             if name not in listed and not name.startswith("__"):
                 logging.getLogger(__name__).warning(
@@ -110,7 +114,32 @@ def _check_api_complete(app):
                 )
 
 
+def _check_examples(app):
+    """Warn (an error under -W) about a public class or function without an Examples section.
+
+    numpydoc's EX01 would ask it of every method and property too; this asks it of what
+    ``__all__`` exports.
+    """
+    import importlib
+    import inspect
+
+    from numpydoc.docscrape import NumpyDocString
+    from sphinx.util import logging
+
+    for module in API_MODULES:
+        mod = importlib.import_module(module)
+        for name in mod.__all__:
+            obj = getattr(mod, name)
+            if not (inspect.isclass(obj) or inspect.isroutine(obj)):
+                continue
+            if not NumpyDocString(inspect.getdoc(obj) or "")["Examples"]:
+                logging.getLogger(__name__).warning(
+                    "%s.%s is public but its docstring has no Examples section", module, name
+                )
+
+
 def setup(app):
-    """Connect the page filter and the API completeness check."""
+    """Connect the page filter and the API checks (completeness, examples)."""
     app.connect("source-read", _optional_pages)
     app.connect("builder-inited", _check_api_complete)
+    app.connect("builder-inited", _check_examples)

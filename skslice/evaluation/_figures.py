@@ -29,6 +29,23 @@ def scene_figure(scene, rows: list[dict], path: str | os.PathLike, title: str = 
     -------
     path : pathlib.Path
         ``path`` as a path, once the figure is written.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.evaluation import scene_figure
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> scene, = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=1)
+    >>> rows = [{"label_id": o.label_id, "object": o.name, "predicted": "box"}
+    ...         for o in scene.objects]
+    >>> path = scene_figure(scene, rows, os.path.join(tempfile.mkdtemp(), "scene.png"))
+    >>> path.suffix, path.stat().st_size > 0
+    ('.png', True)
+
+    The rows of :func:`score_scenes` have these keys.
     """
     import matplotlib
     from matplotlib.figure import Figure  # no pyplot: no GUI backend, nothing global

@@ -52,6 +52,20 @@ def ocid_sequences(root: str | os.PathLike, annotations: str | os.PathLike) -> d
     ValueError
         When there is no sequence under ``root``, or no frame has an annotation (the
         ``frame`` stems of the TSV match no file name).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes, write_ocid
+    >>> from skslice.evaluation import ocid_sequences
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> root = write_ocid(make_cluttered_scenes(meshes, 2, n_objects=2, random_state=1),
+    ...                   tempfile.mkdtemp())
+    >>> sequences = ocid_sequences(root, root / "annotations.tsv")
+    >>> [(path.name, [frame.stem for frame in frames]) for path, frames in sequences.items()]
+    [('seq000', ['result_2000-01-01-00-00-00']), ('seq001', ['result_2000-01-01-00-00-01'])]
     """
     from ..datasets import read_ocid
 
@@ -104,6 +118,39 @@ class OCIDReport:
         With ``segment=True``: the quality of the frames' own segmentation
         against their label images, ``overall`` and per sequence path
         (:func:`segmentation_summary`); None otherwise.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import open3d as o3d
+    >>> from skslice.datasets import load_meshes, make_cluttered_scenes, write_ocid
+    >>> from skslice.evaluation import evaluate_ocid
+    >>> from skslice.training import TrainingConfig
+    >>> folder = tempfile.mkdtemp()
+    >>> for name, mesh in [("box", o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05)),
+    ...                    ("can", o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12))]:
+    ...     _ = o3d.io.write_triangle_mesh(os.path.join(folder, f"{name}.ply"), mesh)
+    >>> scenes = make_cluttered_scenes(load_meshes(path=folder), 2, n_objects=2, random_state=1)
+    >>> root = write_ocid(scenes, os.path.join(folder, "ocid"))
+    >>> report = evaluate_ocid(root, meshes=folder, protocol="all",
+    ...                        config=TrainingConfig(azimuth_step=60, elevation_step=40))
+    >>> print(report.format())  # doctest: +ELLIPSIS
+    protocol: all (one library of all)
+    sequence                          instances  correct  accuracy  skipped
+    synthetic/table/top/mixed/seq000          2        2    100.0%        0
+    synthetic/table/top/mixed/seq001          2        2    100.0%        0
+    overall                                   4        4    100.0%        0
+    mean over sequences: 100.0%
+    probabilities: ECE ..., 0 wrong answer(s) with probability >= 0.9, 0 answered unknown
+    by occlusion flag: occluded 1/1 (100.0%), not occluded 3/3 (100.0%)
+    per object:
+      box                            2/2   100.0%
+      can                            2/2   100.0%
+    time: ... s
+    >>> sorted(report.to_dict())
+    ['by_occlusion', 'config', 'overall', 'per_object', 'sequences']
+    >>> [path.name for path in report.write(os.path.join(folder, "results"))]
+    ['ocid_all.json', 'ocid_all_instances.tsv']
     """
 
     sequences: list

@@ -87,6 +87,28 @@ def frame_clouds(
         ``occluded`` set), by instance id; an instance too small to describe is missing.
     notes : list of str
         The first line of each warning of the extraction, in the order issued.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.evaluation import frame_clouds
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> scene, = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=1)
+    >>> clouds, notes = frame_clouds(scene.depth, scene.labels, ignore=scene.ignore)
+    >>> sorted(clouds), notes
+    ([3, 4], [])
+
+    An object of a small image is too small to describe:
+
+    >>> K = Intrinsics(fx=80.0, fy=80.0, cx=39.5, cy=29.5, width=80, height=60)
+    >>> small_box = o3d.geometry.TriangleMesh.create_box(0.1, 0.06, 0.04)
+    >>> small, = make_cluttered_scenes({"box": small_box}, 1, n_objects=1, random_state=0,
+    ...                                intrinsics=K)
+    >>> frame_clouds(small.depth, small.labels, K)
+    ({}, ['instance 3: only 30 pixels with depth (min_points=50); skipped'])
     """
     from ..scene import extract_objects
 
@@ -172,6 +194,21 @@ def recognise_clouds(
         was taken), ``observed_slices``, ``view_set`` (of that model),
         ``view_sets`` (all consulted) and ``error`` (None, or why the cloud
         could not be described; ``object`` is then None).
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.evaluation import frame_clouds, recognise_clouds
+    >>> from skslice.training import TrainingConfig, train_library
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> pipe = train_library(meshes, TrainingConfig(azimuth_step=60, elevation_step=40))
+    >>> scene, = make_cluttered_scenes(meshes, 1, n_objects=2, random_state=1)
+    >>> clouds, _ = frame_clouds(scene.depth, scene.labels, ignore=scene.ignore)
+    >>> records = recognise_clouds(pipe, list(clouds.values()))
+    >>> [(r["id"], r["object"], r["unknown"]) for r in records]
+    [(3, 'box', False), (4, 'can', False)]
     """
     if not clouds:
         return []

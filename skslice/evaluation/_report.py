@@ -24,6 +24,12 @@ def accuracy(correct: int, n: int) -> float | None:
     accuracy : float or None
         ``round(correct / n, 4)``, in [0, 1]; None for no answers (not 0: nothing was
         measured).
+
+    Examples
+    --------
+    >>> from skslice.evaluation import accuracy
+    >>> accuracy(2, 3), accuracy(0, 0)
+    (0.6667, None)
     """
     return round(correct / n, 4) if n else None
 
@@ -41,6 +47,12 @@ def percent(x: float | None) -> str:
     text : str
         ``100 * x`` with one decimal and a percent sign, right-aligned in 6 characters so
         that the columns of a table line up.
+
+    Examples
+    --------
+    >>> from skslice.evaluation import percent
+    >>> percent(0.8642), percent(1.0), percent(None)
+    (' 86.4%', '100.0%', '   -  ')
     """
     return "   -  " if x is None else f"{100 * x:5.1f}%"
 

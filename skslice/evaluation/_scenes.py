@@ -36,6 +36,18 @@ class SceneInstance:
     cloud : ObjectCloud or None
         Its cloud from :func:`skslice.scene.extract_objects`; None when
         extraction did not return it (too few pixels).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import ObjectCloud
+    >>> from skslice.evaluation import SceneInstance
+    >>> inst = SceneInstance(scene=0, label_id=3, object="box", hidden_fraction=0.25,
+    ...                      cloud=ObjectCloud(np.zeros((5, 3)), instance_id=3))
+    >>> inst.object, inst.cloud.n_points
+    ('box', 5)
+
+    :func:`scene_instances` makes them from synthetic scenes.
     """
 
     scene: int
@@ -110,6 +122,21 @@ def score_scenes(
     rows : list of dict
         Keys ``scene``, ``label_id``, ``object``, ``predicted`` (None when not
         extracted), ``hidden_fraction``, ``occluded``, ``extracted``.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.evaluation import scene_scores, score_scenes
+    >>> from skslice.training import TrainingConfig, train_library
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> pipe = train_library(meshes, TrainingConfig(azimuth_step=60, elevation_step=40))
+    >>> rows = score_scenes(pipe, make_cluttered_scenes(meshes, 2, n_objects=2, random_state=1))
+    >>> [(r["scene"], r["object"], r["predicted"]) for r in rows]
+    [(0, 'box', 'box'), (0, 'can', 'can'), (1, 'can', 'can'), (1, 'box', 'box')]
+    >>> scene_scores(rows)["overall"]
+    {'correct': 4, 'n': 4, 'accuracy': 1.0}
     """
     from tqdm.auto import tqdm
 
@@ -254,6 +281,17 @@ def extraction_scores(
         ``n_extracted`` returned objects whose ``occluded`` flag equals
         ``hidden_fraction > occluded_above``; ``flag_agreement_visible``: the
         same among the objects at least ``min_visible`` visible.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.evaluation import extraction_scores
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> scores = extraction_scores(make_cluttered_scenes(meshes, 2, n_objects=2, random_state=1))
+    >>> scores["found"], scores["n_visible"], scores["flag_agreement"]
+    (1.0, 4, 1.0)
     """
     from ..scene import extract_objects
 

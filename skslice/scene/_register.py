@@ -224,6 +224,24 @@ class MeshMatch:
         The whole real frame: depth in metres and labels.
     ignore : tuple of int, default=(0, 1, 2)
         Label ids that are not objects.
+
+    Examples
+    --------
+    >>> import open3d as o3d
+    >>> from skslice import Intrinsics
+    >>> from skslice.datasets import make_cluttered_scenes
+    >>> from skslice.scene import match_mesh
+    >>> box = o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05)
+    >>> K = Intrinsics(fx=300.0, fy=300.0, cx=159.5, cy=119.5, width=320, height=240)
+    >>> scene, = make_cluttered_scenes({"box": box}, 1, n_objects=1, random_state=1,
+    ...                                intrinsics=K)
+    >>> m = match_mesh(scene.depth, scene.labels, 3, box, K, n_yaw=4, max_poses=3)
+    >>> v0, v1, u0, u1 = m.window
+    >>> m.render.shape == (v1 - v0, u1 - u0), m.full(m.render).shape
+    (True, (240, 320))
+    >>> depth, labels = m.frame()  # the instance replaced by its render
+    >>> int((labels == 3).sum()) == int(m.render.sum())
+    True
     """
 
     instance_id: int

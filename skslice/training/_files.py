@@ -76,6 +76,22 @@ class LibraryFile:
         When, ISO 8601 (UTC).
     path : pathlib.Path
         The file.
+
+    Examples
+    --------
+    >>> import os, tempfile
+    >>> import open3d as o3d
+    >>> import skslice
+    >>> from skslice.training import TrainingConfig, load_library, save_library, train_library
+    >>> meshes = {"box": o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05),
+    ...           "can": o3d.geometry.TriangleMesh.create_cylinder(0.035, 0.12)}
+    >>> cfg = TrainingConfig(azimuth_step=120, elevation_step=80, mirror=False, view_sets=None)
+    >>> pipe = train_library(meshes, cfg)
+    >>> lib = load_library(save_library(pipe, os.path.join(tempfile.mkdtemp(), "lib.skops")))
+    >>> lib.path.name, lib.objects, lib.skslice_version == skslice.__version__
+    ('lib.skops', ['box', 'can'], True)
+    >>> lib.training["azimuth_step"], lib.training["mirror"]
+    (120.0, False)
     """
 
     pipeline: Any = field(repr=False)
