@@ -138,8 +138,21 @@ def _check_examples(app):
                 )
 
 
+def _skip_tuple_fields(app, what, name, obj, skip, options):
+    """Leave out a NamedTuple's field accessors ("Alias for field number 0").
+
+    The class's docstring describes its fields; the accessors' generated docstrings would
+    repeat them without a description (and fail numpydoc's summary checks).
+    """
+    doc = getattr(obj, "__doc__", None) or ""
+    if what == "class" and doc.startswith("Alias for field number "):
+        return True
+    return None
+
+
 def setup(app):
-    """Connect the page filter and the API checks (completeness, examples)."""
+    """Connect the page filter, the API checks (completeness, examples) and the member filter."""
     app.connect("source-read", _optional_pages)
+    app.connect("autodoc-skip-member", _skip_tuple_fields)
     app.connect("builder-inited", _check_api_complete)
     app.connect("builder-inited", _check_examples)

@@ -25,7 +25,7 @@ DEMO_OBJECTS = (
 class DemoResult:
     """What :func:`run_demo` measured and wrote.
 
-    Attributes
+    Parameters
     ----------
     objects : list of str
         The library's objects.
@@ -43,6 +43,25 @@ class DemoResult:
         Wall time of the whole demo.
     train_seconds : float
         Wall time of the training.
+
+    Examples
+    --------
+    >>> from pathlib import Path
+    >>> from skslice.evaluation import DemoResult, scene_scores
+    >>> rows = [{"object": "mug", "predicted": "mug", "occluded": True, "extracted": True},
+    ...         {"object": "box", "predicted": "mug", "occluded": False, "extracted": True}]
+    >>> result = DemoResult(["box", "mug"], 1, rows, scene_scores(rows), Path("demo.png"),
+    ...                     Path("demo.tsv"), seconds=42.0, train_seconds=30.0)
+    >>> print(result.format())  # doctest: +NORMALIZE_WHITESPACE
+    demo: 2 objects, 1 scenes, 2 objects recognised
+    object                   correct  accuracy
+    box                        0/1     0.0%
+    mug                        1/1   100.0%
+    overall                    1/2    50.0%
+    occluded (>10% hidden)     1/1   100.0%
+    not occluded               0/1     0.0%
+    figure: demo.png
+    time: 42 s (training 30 s)
     """
 
     objects: list

@@ -18,7 +18,7 @@ __all__ = ["InputFrame", "format_record", "read_frames"]
 class InputFrame(NamedTuple):
     """One frame to recognise: its name, depth and label images and the ids that are not objects.
 
-    Attributes
+    Parameters
     ----------
     name : str
         The frame's name: its path relative to the OCID root, or the depth file's path.
@@ -30,6 +30,17 @@ class InputFrame(NamedTuple):
         Label ids that are not objects.
     segmented : bool
         Whether ``labels`` come from the frame's own segmentation.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice.evaluation import InputFrame
+    >>> frame = InputFrame("f0.png", np.zeros((2, 3), np.uint16), np.full((2, 3), 2, np.uint16),
+    ...                    (0, 1, 2), segmented=False)
+    >>> frame.name, frame.depth.shape, frame.segmented
+    ('f0.png', (2, 3), False)
+
+    :func:`read_frames` yields them.
     """
 
     name: str
