@@ -1,21 +1,23 @@
 """Table-top segmentation from depth alone (``skslice.scene.segment_tabletop``), measured.
 
 On the real OCID frames of ../shared/data/ocid (two sequences, 9 frames, 34 instances) and on
-synthetic cluttered scenes of 10 bundled YCB meshes (exact labels):
+two sets of synthetic cluttered scenes of 10 bundled YCB meshes (exact labels): clean depth with
+objects at least 5 mm apart, and depth with sensor noise (``DepthNoise()``: independent noise,
+disparity steps, whole millimetres) with objects allowed to touch (``min_gap=0``):
 
 - per-instance IoU with the annotated mask, the share found with IoU >= 0.7, merges (two objects
   in one segment) and splits, by hidden fraction (synthetic) or annotated occlusion (real);
 - the two ways of splitting the points into objects (``method="components"``, ``"dbscan"``);
 - CPU time per 640x480 frame on one thread;
-- with ``--sweep``: each parameter varied around its default, on the first 50 scenes and both
-  real sequences;
+- with ``--sweep``: each parameter varied around its default, on the first 50 scenes of each
+  synthetic set and both real sequences;
 - with ``--recognition``: end-to-end accuracy with the frame's own labels against the
   segmentation (a library per real sequence of its annotated objects; one library of the 10
   meshes for the synthetic scenes; each annotated object takes the prediction of the segment
   matched to it, an object with no segment counts as wrong).
 
     OMP_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_segmentation.py \
-        [--scenes 200] [--seed 3] [--sweep] [--recognition] [--step DEG]
+        [--scenes 200] [--touching 100] [--seed 3] [--sweep] [--recognition] [--step DEG]
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from pathlib import Path
 
 import numpy as np
 
+from skslice import DepthNoise
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
 from skslice.evaluation import recognise_frame, recognise_segmented
 from skslice.scene import match_segments, segment_tabletop
@@ -58,10 +61,13 @@ OBJECTS = [
 ]
 BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.01)]
 SWEEP = {
-    "min_height": [0.004, 0.008, 0.012, 0.016, 0.02],
-    "crease_depth": [None, 0.0015, 0.002, 0.003, 0.004],
-    "crease_radius": [4, 6, 8],
-    "max_distance": [0.005, 0.0075, 0.01, 0.015],
+    "crease_depth": [None, 0.001, 0.0015, 0.002, 0.003],
+    "crease_length": [5, 7, 9, 11],
+    "crease_offset": [1, 2, 3],
+    "crease_quantile": [0.0, 0.8, 0.9, 0.95, 0.99],
+    "crease_strong": [1.0, 1.5, 2.0, 3.0],
+    "max_distance": [0.0075, 0.01, 0.015],
+    "min_height": [0.008, 0.012, 0.016],
 }
 
 
@@ -108,18 +114,23 @@ def _summary(rows: list[dict]) -> str:
     )
 
 
-def report_quality(frames: list, scenes: list, method: str) -> None:
+def report_quality(frames: list, scenes: list, touching: list, method: str) -> None:
     print(f"\n== method={method!r}")
-    rows, times = score_scenes(scenes, method=method)
-    vis = [r for r in rows if r["hidden"] <= 0.3]
-    print(f"synthetic, >= 70 % visible      {_summary(vis)}")
-    for lo, hi in BINS:
-        part = [r for r in rows if lo <= r["hidden"] < hi]
-        print(f"  hidden {lo:.0%}-{min(hi, 1):.0%}".ljust(32), _summary(part))
+    times = []
+    for name, part_scenes in (("synthetic", scenes), ("noisy, touching", touching)):
+        if not part_scenes:
+            continue
+        rows, t = score_scenes(part_scenes, method=method)
+        times += t
+        vis = [r for r in rows if r["hidden"] <= 0.3]
+        print(f"{name}, >= 70 % visible".ljust(32), _summary(vis))
+        for lo, hi in BINS:
+            part = [r for r in rows if lo <= r["hidden"] < hi]
+            print(f"  hidden {lo:.0%}-{min(hi, 1):.0%}".ljust(32), _summary(part))
     t = np.array(times) * 1000
     print(
         f"CPU time per frame: median {np.median(t):.0f} ms, 90th percentile "
-        f"{np.percentile(t, 90):.0f} ms, max {t.max():.0f} ms ({t.size} frames of "
+        f"{np.percentile(t, 90):.0f} ms, max {t.max():.0f} ms ({t.size} synthetic frames of "
         f"{scenes[0].depth.shape[1]}x{scenes[0].depth.shape[0]})"
     )
     if frames:
@@ -133,21 +144,30 @@ def report_quality(frames: list, scenes: list, method: str) -> None:
                 print(f"  occlusion {level}".ljust(32), _summary(part))
 
 
-def sweep(frames: list, scenes: list) -> None:
-    print("\n== one parameter at a time around the defaults (found = IoU >= 0.7)")
-    print("parameter        value    synthetic >=70% visible    seqC          seqA")
+def _cell(rows: list[dict]) -> str:
+    """Found share (n), merged share, split share of ``rows``."""
+    if not rows:
+        return "-"
+    iou = np.array([r["iou"] for r in rows])
+    merged = np.mean([r["merged"] for r in rows])
+    split = np.mean([r["split"] for r in rows])
+    return f"{np.mean(iou >= 0.7):6.1%} (n={iou.size}) M {merged:5.1%} S {split:5.1%}"
+
+
+def sweep(frames: list, scenes: list, touching: list) -> None:
+    print(
+        "\n== one parameter at a time around the defaults (found = IoU >= 0.7; M merged, S split)"
+    )
+    print("parameter       value    synthetic >=70% visible | noisy touching >=70% | seqC | seqA")
     for name, values in SWEEP.items():
         for v in values:
-            rows, _ = score_scenes(scenes, **{name: v})
-            vis = np.array([r["iou"] for r in rows if r["hidden"] <= 0.3])
-            real = score_real(frames, **{name: v}) if frames else []
             cells = []
-            for key in ("seqC", "seqA"):
-                iou = np.array([r["iou"] for r in real if r["sequence"] == key])
-                cells.append(f"{np.mean(iou >= 0.7):5.1%} (n={iou.size})" if iou.size else "-")
-            print(
-                f"{name:16s} {v!s:8s} {np.mean(vis >= 0.7):5.1%} (n={vis.size})".ljust(52), *cells
-            )
+            for sc in (scenes, touching):
+                rows, _ = score_scenes(sc, **{name: v})
+                cells.append(_cell([r for r in rows if r["hidden"] <= 0.3]))
+            real = score_real(frames, **{name: v}) if frames else []
+            cells += [_cell([r for r in real if r["sequence"] == k]) for k in ("seqC", "seqA")]
+            print(f"{name:15s} {v!s:8s}", " | ".join(cells), flush=True)
 
 
 def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
@@ -217,6 +237,7 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--scenes", type=int, default=200)
+    ap.add_argument("--touching", type=int, default=100, help="noisy scenes, objects touching")
     ap.add_argument("--seed", type=int, default=3)
     ap.add_argument("--sweep", action="store_true")
     ap.add_argument("--recognition", action="store_true")
@@ -230,16 +251,25 @@ def main() -> None:
     args = ap.parse_args()
     t0 = time.perf_counter()
     scenes = make_cluttered_scenes(load_meshes(OBJECTS), args.scenes, random_state=args.seed)
+    touching = make_cluttered_scenes(
+        load_meshes(OBJECTS),
+        args.touching,
+        random_state=args.seed + 1,
+        noise=DepthNoise(),
+        min_gap=0.0,
+    )
     frames = real_frames()
     n_obj = sum(o.visible_pixels > 0 for sc in scenes for o in sc.objects)
+    n_touch = sum(o.visible_pixels > 0 for sc in touching for o in sc.objects)
     print(
-        f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view, "
-        f"{time.perf_counter() - t0:.0f} s to render); {len(frames)} real frames"
+        f"{len(scenes)} synthetic scenes (seed {args.seed}, {n_obj} objects in view) and "
+        f"{len(touching)} noisy ones with touching objects (seed {args.seed + 1}, {n_touch} "
+        f"objects), {time.perf_counter() - t0:.0f} s to render; {len(frames)} real frames"
     )
     for method in args.methods:
-        report_quality(frames, scenes, method)
+        report_quality(frames, scenes, touching, method)
     if args.sweep:
-        sweep(frames, scenes[:50])
+        sweep(frames, scenes[:50], touching[:50])
     if args.recognition:
         recognition(frames, scenes, args.step)
 

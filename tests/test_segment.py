@@ -53,8 +53,9 @@ def test_depth_jump_separates_objects_touching_in_the_image():
 def test_concave_crease_separates_objects_at_equal_depth():
     depth = _table()
     cols = np.arange(40, 121)
-    # two faces meeting in a valley at column 80, 1.5 mm deeper per pixel towards it
-    depth[30:90, 40:121] = 0.88 + 0.0015 * (40 - np.abs(cols - 80))[None, :]
+    # two faces meeting in a valley at column 80, 2 mm deeper per pixel towards it: the
+    # valley pixel lies 4 mm behind the lines 2 pixels to either side
+    depth[30:90, 40:121] = 0.88 + 0.002 * (40 - np.abs(cols - 80))[None, :]
     with_creases = segment_tabletop(depth, K)
     without = segment_tabletop(depth, K, crease_depth=None)
     assert len(np.unique(without[without >= 3])) == 1
@@ -212,7 +213,7 @@ def test_real_ocid_frames(ocid_root):
     ]
     assert len(ious) == 34
     # a regression floor under the measured figure (see benchmarks/bench_segmentation.py)
-    assert np.mean(np.array(ious) >= 0.7) >= 0.65
+    assert np.mean(np.array(ious) >= 0.7) >= 0.9
 
 
 def test_match_segments_counts_merges_and_splits():
@@ -246,3 +247,81 @@ def test_match_segments_bad_input():
         match_segments(np.zeros((2, 2)), np.zeros((2, 2), int))
     with pytest.raises(ValueError, match="split_share"):
         match_segments(np.zeros((2, 2), int), np.zeros((2, 2), int), split_share=0.8)
+
+
+def _flush_boxes(rng: np.random.Generator, sigma: float) -> np.ndarray:
+    """Two boxes 12 cm tall standing flush side by side, columns 50-79 and 80-109.
+
+    Their rounded top edges leave a groove along the seam: 3 mm deep over most of
+    it and 10 mm deep over its first 8 rows, where the boxes' corners meet (as
+    between the two boxes standing flush in OCID's seq C).
+    """
+    depth = _table()
+    depth[40:80, 50:110] = 0.88
+    groove = np.array([0.0015, 0.003, 0.003, 0.0015])
+    depth[40:80, 78:82] += groove
+    depth[40:48, 78:82] += 0.007 * groove / 0.003
+    return depth + rng.normal(0, sigma, depth.shape)
+
+
+def test_boxes_standing_flush_are_split_at_the_groove():
+    depth = _flush_boxes(np.random.default_rng(1), 0.0005)
+    labels = segment_tabletop(depth, K)
+    without = segment_tabletop(depth, K, crease_depth=None)
+    assert len(np.unique(without[without >= 3])) == 1  # connected in 3-D without the test
+    left, right = labels[60, 60], labels[60, 100]
+    assert left >= 3
+    assert right >= 3
+    assert left != right
+    assert sorted(np.unique(labels[labels >= 3]).tolist()) == sorted([left, right])
+    truth = np.zeros_like(labels, dtype=np.int64)
+    truth[40:80, 50:80], truth[40:80, 80:110] = 3, 4
+    ious = [m["iou"] for m in match_segments(labels, truth)]
+    assert min(ious) > 0.9
+
+
+def test_single_box_with_a_shallow_groove_or_noise_stays_whole():
+    rng = np.random.default_rng(2)
+    # the shallow part of the groove alone, without a deep end: not a crease
+    depth = _table()
+    depth[40:80, 50:110] = 0.88
+    depth[40:80, 78:82] += [0.0015, 0.003, 0.003, 0.0015]
+    depth += rng.normal(0, 0.0005, depth.shape)
+    labels = segment_tabletop(depth, K)
+    assert len(np.unique(labels[labels >= 3])) == 1
+    assert (labels[40:80, 50:110] >= 3).mean() > 0.97
+    # white noise of 3 mm: the threshold rises to the table's noise, the box stays whole
+    noisy = _table()
+    noisy[40:80, 50:110] = 0.88
+    noisy += rng.normal(0, 0.003, noisy.shape)
+    labels = segment_tabletop(noisy, K)
+    assert len(np.unique(labels[labels >= 3])) == 1
+    assert (labels[40:80, 50:110] >= 3).mean() > 0.95
+
+
+def test_object_lying_against_a_lower_one_is_split_at_the_step():
+    # a slab 4.5 cm tall and, lying against its left side, a flat bar 6 cm tall whose
+    # end rests on the slab's edge: 1.5 cm higher, a step of one pixel
+    depth = _table()
+    depth[45:75, 40:120] = 0.955
+    depth[55:65, 15:90] = 0.94
+    depth += np.random.default_rng(3).normal(0, 0.0005, depth.shape)
+    labels = segment_tabletop(depth, K, min_pixels=100)
+    bar, slab = labels[60, 50], labels[50, 110]
+    assert bar >= 3
+    assert slab >= 3
+    assert bar != slab
+    assert (labels[55:65, 15:90] == bar).mean() > 0.9
+    assert (labels[45:55, 40:120] == slab).mean() > 0.9
+
+
+def test_ball_with_noise_is_not_cut():
+    depth = _table()
+    v, u = np.mgrid[0:120, 0:160]
+    r2 = (u - 80.0) ** 2 + (v - 60.0) ** 2
+    ball = r2 < 30**2
+    depth[ball] = 0.95 - np.sqrt(30.0**2 - r2[ball]) / 570.3 * 0.95
+    depth += np.random.default_rng(4).normal(0, 0.001, depth.shape)
+    labels = segment_tabletop(depth, K)
+    assert len(np.unique(labels[labels >= 3])) == 1
+    assert (labels[ball] >= 3).mean() > 0.95

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
@@ -20,9 +21,24 @@ from ._table import TablePlane, plane_from_points
 __all__ = ["segment_tabletop"]
 
 _METHODS = ("components", "dbscan")
+_INTEGERS = (
+    "min_pixels",
+    "dbscan_min_points",
+    "n_iter",
+    "max_points",
+    "crease_length",
+    "crease_offset",
+)
+_KINDS = {
+    "table_margin": "a non-negative number",
+    "crease_quantile": "a number in [0, 1]",
+    "crease_strong": "a number >= 1",
+}
 # right, down, down-right, down-left neighbours: each pixel pair of the 8-neighbourhood once
 _PAIRS = [(0, 1), (1, 0), (1, 1), (1, -1)]
 _SQUARE = np.ones((3, 3), dtype=bool)
+# table pixels this far around the objects (pixels) measure the frame's noise for the crease test
+_TABLE_RING = 24
 _NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
 
 
@@ -111,17 +127,19 @@ def _dbscan(pts: np.ndarray, max_distance: float, min_points: int) -> np.ndarray
 def _check_params(**params: Any) -> None:
     for name, value in params.items():
         ok = isinstance(value, (int, float, np.number)) and np.isfinite(value)
-        if name in ("min_pixels", "dbscan_min_points", "n_iter", "max_points"):
+        if name in _INTEGERS:
             ok = ok and int(value) == value and value >= 1
         elif name == "table_margin":
             ok = ok and value >= 0
+        elif name == "crease_quantile":
+            ok = ok and 0 <= value <= 1
+        elif name == "crease_strong":
+            ok = ok and value >= 1
         else:
             ok = ok and value > 0
         if not ok:
-            kind = (
-                "a positive integer"
-                if name in ("min_pixels", "dbscan_min_points", "n_iter", "max_points")
-                else ("a non-negative number" if name == "table_margin" else "a positive number")
+            kind = _KINDS.get(
+                name, "a positive integer" if name in _INTEGERS else "a positive number"
             )
             raise ValueError(f"{name} must be {kind}, got {value!r}")
 
@@ -138,8 +156,11 @@ def segment_tabletop(
     max_distance: float = 0.01,
     min_pixels: int = 200,
     min_table_pixels: int = 1000,
-    crease_radius: int = 6,
-    crease_depth: float | None = 0.002,
+    crease_depth: float | None = 0.0015,
+    crease_length: int = 7,
+    crease_offset: int = 2,
+    crease_quantile: float = 0.9,
+    crease_strong: float = 2.0,
     method: str = "components",
     dbscan_min_points: int = 10,
     n_iter: int = 100,
@@ -167,24 +188,31 @@ def segment_tabletop(
        pixels (an object cut by the image border). Walls and people beyond the
        table fall outside both; the floor lies below the plane.
     3. *creases*: where two objects touch, the surface folds away from the
-       camera (a concave crease, or the far side of a depth jump). A pixel
-       whose mean depth over its 3x3 neighbourhood exceeds the mean over the
-       ``(2 crease_radius + 1)``-square around it by more than
-       ``crease_depth`` (both means over the pixels of step 2 only) lies in
-       such a fold; these pixels, grown by one pixel,
-       are set aside (their
-       neighbours' links are cut). Convex edges and curved surfaces bulge towards the
-       camera and are never set aside.
+       camera (a concave crease, a groove between two boxes standing flush, or
+       the far side of a depth jump). For each pixel and each of four
+       orientations (rows, columns, both diagonals), the mean depth along a
+       line of ``crease_length`` pixels through it is compared with the mean
+       of the two parallel lines ``crease_offset`` pixels to either side (all
+       means over the pixels of step 2 only); the pixel's *valley depth* is
+       the largest excess over the orientations. The threshold is
+       ``crease_depth`` or, when the frame is noisier, the
+       ``crease_quantile`` of the same measure over the table's pixels within
+       24 pixels of the objects (a plane, whose valleys are noise). Pixels above the
+       threshold are kept when 8-connected through such pixels to one above
+       ``crease_strong`` times it (hysteresis: a weak groove continuing a
+       strong one); these, grown by one pixel, are set aside (their
+       neighbours' links are cut). Convex edges and curved surfaces bulge
+       towards the camera and are never set aside.
     4. *objects*: the remaining pixels split into pieces by connectivity.
        ``method="components"``: two 8-neighbouring pixels belong to one object
        when their points lie within ``max_distance`` of each other in 3-D, so a
        depth jump (one object in front of another) separates them;
        ``method="dbscan"``: open3d's DBSCAN of the points (``eps=max_distance``,
        ``dbscan_min_points``), connectivity in 3-D only. Pieces of fewer than
-       ``min_pixels`` pixels become background. The crease pixels then join the
-       objects again, growing them pixel by pixel (up to ``crease_radius + 1``
-       steps) across neighbours within ``max_distance`` in 3-D; what no object
-       reaches stays background.
+       ``min_pixels`` pixels are dropped. The crease pixels and the dropped
+       pieces then join the objects again, growing them pixel by pixel across
+       neighbours within ``max_distance`` in 3-D (the nearest object first);
+       what no object reaches stays background.
 
     Objects get ids 3, 4, ... in raster order of their first pixel. The result
     is deterministic: the RANSAC sampling is seeded by ``random_state``.
@@ -218,11 +246,19 @@ def segment_tabletop(
         Smallest object kept, pixels.
     min_table_pixels : int, default=1000
         Fewer inliers of the dominant plane than this: no table in view, an error.
-    crease_radius : int, default=6
-        Half-width of the neighbourhood of the crease test, pixels.
-    crease_depth : float or None, default=0.002
-        How much deeper than its surroundings a pixel must lie to be a crease
-        between two objects, metres; None: no crease test.
+    crease_depth : float or None, default=0.0015
+        How much deeper than the lines beside it a pixel must lie, at least,
+        to be a crease between two objects, metres; None: no crease test.
+    crease_length : int, default=7
+        Length of the lines of the crease test, pixels.
+    crease_offset : int, default=2
+        Distance of the side lines from the pixel's line, pixels.
+    crease_quantile : float, default=0.9
+        Quantile of the valley depths of the table's pixels that the crease
+        threshold is raised to in noisy frames, in [0, 1].
+    crease_strong : float, default=2.0
+        A connected run of crease pixels is kept only when one of them lies
+        this many times the threshold deep (at least 1).
     method : {"components", "dbscan"}, default="components"
         How the points on the table are split into objects.
     dbscan_min_points : int, default=10
@@ -273,7 +309,13 @@ def segment_tabletop(
         dbscan_min_points=dbscan_min_points,
         n_iter=n_iter,
         max_points=max_points,
+        crease_length=crease_length,
+        crease_offset=crease_offset,
+        crease_quantile=crease_quantile,
+        crease_strong=crease_strong,
     )
+    if crease_depth is not None:
+        _check_params(crease_depth=crease_depth)
     if not max_height > min_height:
         raise ValueError(f"max_height ({max_height}) must exceed min_height ({min_height})")
     z, _, K = check_frame(
@@ -318,14 +360,9 @@ def segment_tabletop(
         return labels
     core = cand
     if crease_depth is not None:
-        # the crease test only needs the candidates' bounding box (and its margin)
-        pad = int(crease_radius) + 1
-        rows, cols = np.nonzero(cand.any(axis=1))[0], np.nonzero(cand.any(axis=0))[0]
-        r0, c0 = max(rows[0] - pad, 0), max(cols[0] - pad, 0)
-        r1, c1 = rows[-1] + pad + 1, cols[-1] + pad + 1
-        core = cand.copy()
-        core[r0:r1, c0:c1] &= ~_creases(
-            z[r0:r1, c0:c1], cand[r0:r1, c0:c1], int(crease_radius), float(crease_depth)
+        crease = (int(crease_length), int(crease_offset), float(crease_depth))
+        core = cand & ~_crease_mask(
+            z, cand, table, crease, crease_quantile, crease_strong, int(min_pixels)
         )
     rc = np.argwhere(core)
     pts = _points(z, core, K)
@@ -336,9 +373,9 @@ def segment_tabletop(
     obj = _number_objects(comp, min_pixels)
     sel = obj >= 0
     labels[rc[sel, 0], rc[sel, 1]] = obj[sel].astype(np.uint16)
-    valley = cand & ~core
-    if valley.any() and sel.any():
-        _grow(labels, valley, z, K, int(crease_radius) + 1, max_distance)
+    rest = cand & (labels < FIRST_OBJECT)  # crease pixels and pieces under min_pixels
+    if rest.any() and sel.any():
+        _grow(labels, rest, z, K, max_distance)
     return labels
 
 
@@ -390,27 +427,110 @@ def _main_table(near: np.ndarray) -> np.ndarray:
     return comp == int(np.argmax(np.bincount(comp.ravel())[1:])) + 1
 
 
-def _creases(z: np.ndarray, mask: np.ndarray, radius: int, depth: float) -> np.ndarray:
-    """Return the pixels lying deeper than the mean depth around them.
+def _crease_mask(
+    z: np.ndarray,
+    cand: np.ndarray,
+    table: np.ndarray,
+    crease: tuple[int, int, float],
+    quantile: float,
+    strong: float,
+    min_pixels: int,
+) -> np.ndarray:
+    """Return the crease pixels of ``cand``.
 
-    These are concave creases and the far side of depth jumps, where two objects meet.
-
-    A pixel of ``mask`` is a crease pixel when the mean depth of its 3x3 neighbourhood
-    exceeds that of its ``(2 radius + 1)``-square neighbourhood by more than ``depth``
-    metres (both means over the pixels of ``mask`` only: the table around an object does
-    not count). Convex edges and curved surfaces bulge towards the camera and are never
-    marked. The marked pixels are grown by one pixel.
+    ``crease`` is (line length, side-line offset, least threshold). The test runs
+    in boxes around the pieces of ``cand`` (8-connected in the image) of at least
+    ``min_pixels``, the only ones that can hold an object; the threshold rises to
+    the ``quantile`` of the valley depths of the ``table`` pixels in the boxes when
+    that is larger. Runs of crease pixels without one ``strong`` times the
+    threshold deep are dropped; the rest is grown by one pixel.
     """
-    z = np.where(mask, z, 0.0)
-    valid = mask.astype(np.float64)
-    size = 2 * radius + 1
-    s_near = ndimage.uniform_filter(z, 3, mode="nearest")
-    n_near = ndimage.uniform_filter(valid, 3, mode="nearest")
-    s_far = ndimage.uniform_filter(z, size, mode="nearest")
-    n_far = ndimage.uniform_filter(valid, size, mode="nearest")
-    with np.errstate(invalid="ignore", divide="ignore"):
-        diff = s_near / n_near - s_far / n_far
-    return mask & ndimage.binary_dilation(mask & (diff > depth), structure=_SQUARE)
+    length, offset, depth = crease
+    boxes = _piece_boxes(cand, min_pixels, length // 2 + offset + 1 + _TABLE_RING)
+    noise = [_valleys(z[b], table[b], length, offset)[table[b]] for b in boxes]
+    noise = np.concatenate(noise) if noise else np.zeros(0)
+    noise = noise[np.isfinite(noise)]
+    threshold = depth
+    if noise.size >= 100:
+        threshold = max(threshold, float(np.quantile(noise, quantile)))
+    out = np.zeros_like(cand)
+    for box in boxes:
+        mb = cand[box]
+        v = _valleys(z[box], mb, length, offset)
+        with np.errstate(invalid="ignore"):
+            weak = mb & (v > threshold)
+            deep = weak & (v > strong * threshold)
+        runs, n = ndimage.label(weak, structure=_SQUARE)
+        keep = np.zeros(n + 1, dtype=bool)
+        keep[runs[deep]] = True
+        keep[0] = False
+        out[box] |= mb & ndimage.binary_dilation(keep[runs], structure=_SQUARE)
+    return out
+
+
+def _piece_boxes(mask: np.ndarray, min_pixels: int, pad: int) -> list[tuple[slice, slice]]:
+    """Return the boxes around the 8-connected pieces of ``mask`` of ``min_pixels`` or more.
+
+    Each bounding box is grown by ``pad`` pixels; overlapping boxes are merged into one.
+    """
+    h, w = mask.shape
+    pieces, _ = ndimage.label(mask, structure=_SQUARE)
+    sizes = np.bincount(pieces.ravel())
+    boxes = [
+        [max(r.start - pad, 0), min(r.stop + pad, h), max(c.start - pad, 0), min(c.stop + pad, w)]
+        for k, (r, c) in enumerate(ndimage.find_objects(pieces), start=1)
+        if sizes[k] >= min_pixels
+    ]
+    merged = True
+    while merged:
+        merged = False
+        for i, j in itertools.combinations(range(len(boxes)), 2):
+            a, b = boxes[i], boxes[j]
+            if a[0] < b[1] and b[0] < a[1] and a[2] < b[3] and b[2] < a[3]:
+                boxes[i] = [min(a[0], b[0]), max(a[1], b[1]), min(a[2], b[2]), max(a[3], b[3])]
+                del boxes[j]
+                merged = True
+                break
+    return [(slice(r0, r1), slice(c0, c1)) for r0, r1, c0, c1 in boxes]
+
+
+def _valleys(z: np.ndarray, mask: np.ndarray, length: int, offset: int) -> np.ndarray:
+    """Return how far each pixel's line lies behind the two lines beside it, metres.
+
+    For each orientation (rows, columns, both diagonals) the mean depth over the
+    ``mask`` pixels of a line of ``length`` pixels through the pixel, less the mean
+    of the two parallel lines ``offset`` pixels to either side; a line needs half
+    its pixels in ``mask``. The largest over the orientations; NaN where none has
+    all three lines.
+    """
+    half = length // 2
+    pad = half + offset
+    zm = np.pad(np.where(mask, z, 0.0).astype(np.float32), pad)
+    m = np.pad(mask.astype(np.float32), pad)
+    h, w = z.shape
+    big = (h + 2 * offset, w + 2 * offset)
+    best = np.full(z.shape, -np.inf, dtype=np.float32)
+    total, count = np.empty(big, dtype=np.float32), np.empty(big, dtype=np.float32)
+    for (ar, ac), (dr, dc) in _ORIENTATIONS:
+        # sums along the line: pixels k * (ar, ac) for k in -half..half
+        total[:], count[:] = 0.0, 0.0
+        for k in range(-half, length - half):
+            r, c = half + k * ar, half + k * ac
+            total += zm[r : r + big[0], c : c + big[1]]
+            count += m[r : r + big[0], c : c + big[1]]
+        mean = np.divide(
+            total, count, out=np.full(big, np.nan, np.float32), where=count >= 0.5 * length
+        )
+        o = offset
+        side = mean[o + o * dr : o + o * dr + h, o + o * dc : o + o * dc + w]
+        side = side + mean[o - o * dr : o - o * dr + h, o - o * dc : o - o * dc + w]
+        np.fmax(best, mean[o : o + h, o : o + w] - 0.5 * side, out=best)
+    best[np.isneginf(best)] = np.nan
+    return best
+
+
+# each orientation: the step along the line, and the step across it
+_ORIENTATIONS = [((0, 1), (1, 0)), ((1, 0), (0, 1)), ((1, 1), (1, -1)), ((1, -1), (1, 1))]
 
 
 def _number_objects(comp: np.ndarray, min_pixels: int) -> np.ndarray:
@@ -438,35 +558,50 @@ def _grow(
     mask: np.ndarray,
     z: np.ndarray,
     K: Intrinsics,
-    reach: int,
     max_distance: float,
 ) -> None:
-    """Give the crease pixels of ``mask`` the label of a neighbouring object pixel.
+    """Give the pixels of ``mask`` the label of a neighbouring object pixel.
 
-    That pixel's point lies within ``max_distance`` (the nearest such); the labels grow step
-    by step, up to ``reach`` pixels.
+    Step by step, each pixel with an object pixel among its 8 neighbours whose
+    point lies within ``max_distance`` takes the label of the nearest such, until
+    no pixel grows. Each step only tries the pixels next to those grown in the
+    step before.
     """
     h, w = labels.shape
     rc = np.argwhere(mask)
     p = _points(z, mask, K)
-    for _ in range(reach):
-        best = np.full(rc.shape[0], np.inf)
-        new = np.zeros(rc.shape[0], dtype=labels.dtype)
-        for dr, dc in _NEIGHBOURS:
-            r, c = rc[:, 0] + dr, rc[:, 1] + dc
-            inside = np.nonzero((r >= 0) & (r < h) & (c >= 0) & (c < w))[0]
-            r, c = r[inside], c[inside]
+    index = np.full((h, w), -1, dtype=np.int64)
+    index[rc[:, 0], rc[:, 1]] = np.arange(rc.shape[0])
+    done = np.zeros(rc.shape[0], dtype=bool)
+    active = np.arange(rc.shape[0])
+    while active.size:
+        best = np.full(active.size, np.inf)
+        new = np.zeros(active.size, dtype=labels.dtype)
+        for i, r, c in _neighbours(rc[active], (h, w)):
             lab = labels[r, c]
             has = lab >= FIRST_OBJECT
-            i, r, c, lab = inside[has], r[has], c[has], lab[has]
+            i, r, c, lab = i[has], r[has], c[has], lab[has]
             zn = z[r, c]
             q = np.stack([(c - K.cx) * zn / K.fx, (r - K.cy) * zn / K.fy, zn], axis=1)
-            d = np.sum((q - p[i]) ** 2, axis=1)
+            d = np.sum((q - p[active[i]]) ** 2, axis=1)
             closer = d < best[i]
             best[i[closer]] = d[closer]
             new[i[closer]] = lab[closer]
         grown = best <= max_distance**2
-        if not grown.any():
-            break
-        labels[rc[grown, 0], rc[grown, 1]] = new[grown]
-        rc, p = rc[~grown], p[~grown]
+        g = active[grown]
+        labels[rc[g, 0], rc[g, 1]] = new[grown]
+        done[g] = True
+        nxt = np.concatenate([index[r, c] for _, r, c in _neighbours(rc[g], (h, w))])
+        nxt = np.unique(nxt[nxt >= 0])
+        active = nxt[~done[nxt]]
+
+
+def _neighbours(rc: np.ndarray, shape: tuple[int, int]):
+    """Yield the neighbours of the pixels ``rc`` in the image, one neighbour offset at a time.
+
+    Each item: the positions in ``rc`` whose neighbour lies in the image, its rows, columns.
+    """
+    for dr, dc in _NEIGHBOURS:
+        r, c = rc[:, 0] + dr, rc[:, 1] + dc
+        inside = np.nonzero((r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1]))[0]
+        yield inside, r[inside], c[inside]
