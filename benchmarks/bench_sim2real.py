@@ -180,8 +180,9 @@ def figure(rows, model, path, picks):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    chosen = [r for name in picks for r in rows if r["match"].name == name][: len(picks)]
-    chosen = list({r["match"].name: r for r in chosen}.values())
+    # one instance per object asked for (its first registration), in the order asked
+    chosen = [next((r for r in rows if r["match"].name == name), None) for name in picks]
+    chosen = [r for r in chosen if r is not None]
     fig, axes = plt.subplots(len(chosen), 4, figsize=(10, 2.6 * len(chosen)))
     axes = np.atleast_2d(axes)
     for row_axes, r in zip(axes, chosen):
@@ -224,8 +225,8 @@ def summary_rows(per, variants, seqs):
     lines = [
         "| variant | sequence | instances | "
         + " | ".join(KEYS)
-        + " | lowest real / render (mm, median) |",
-        "| --- | --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- |",
+        + " | lowest real / render (mm, median) | lowest (ratio of the medians) |",
+        "| --- | --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- | --- |",
     ]
     for v in variants:
         for s in seqs:
@@ -235,9 +236,15 @@ def summary_rows(per, variants, seqs):
             lines.append(
                 f"| {v} | {s} | {len(rr)} | "
                 + " | ".join(fmt(geo([x[k] for x in rr])) for k in KEYS)
-                + f" | {low_r:.1f} / {low_q:.1f} |"
+                + f" | {low_r:.1f} / {low_q:.1f} | {low_r / low_q:.3f} |"
             )
     return lines
+
+
+def lowest_ratio(per, variant):
+    """Median real lowest point over median modelled lowest point, all instances."""
+    rr = [p[variant] for p in per if p[variant] is not None]
+    return np.median([x["lowest_real"] for x in rr]) / np.median([x["lowest_render"] for x in rr])
 
 
 def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_frames):
@@ -278,6 +285,7 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
             f"{k} {'yes' if abs(geo([p['SensorModel()'][k] for p in per if p['SensorModel()']]) - 1) <= 0.05 else 'no'}"  # noqa: E501
             for k in KEYS
         )
+        + f", lowest {'yes' if abs(lowest_ratio(per, 'SensorModel()') - 1) <= 0.05 else 'no'}"
         + ".",
         "",
     ]
@@ -373,15 +381,18 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
 
 
 HOW = {
-    "table_band": "per instance, the height above the support that best separates missing from "
-    "present interior pixels (fewest misclassified) below 4 cm; the median",
-    "table_band_spread": "the interquartile range of those per-instance heights / 1.349",
+    "table_band": "per instance whose render reaches its support, the band that gives the "
+    "render, through the model with the other fitted values and through extract_objects, the "
+    "real cloud's lowest point (1st percentile of the heights; bisection in 0-4 cm); the median",
+    "table_band_spread": "set to 0 (the scatter of the per-instance bands is given below)",
     "incidence_angle": "maximum-likelihood logistic (with a floor) of missing against incidence "
-    "angle, interior pixels above the band",
+    "angle, interior pixels above a provisional band (the height that best separates missing "
+    "from present interior pixels below 4 cm, plus its spread and 5 mm)",
     "incidence_width": "the same fit",
     "dropout": "the same fit (its floor)",
     "erosion": "missing share beyond the drop-out curve in the 4 outer rings of the rendered "
-    "silhouette, summed, less the real share of the 4 rings outside it",
+    "silhouette (counted from its sides and top), summed, less the real share of the 4 rings "
+    "outside it",
     "sigma_coef": "1.4826 MAD of real − rendered depth on interior pixels (a plane per "
     "instance removed), less the quantisation, / mean z²",
 }
@@ -399,6 +410,17 @@ def parameter_table(fitted):
     for k in HOW:
         n = n_band if k.startswith("table_band") else fitted.n_instances_
         L.append(f"| {k} | {fitted.params_[k]:.4g} | {HOW[k]} | {n} |")
+    h = st["height"]
+    bands = np.asarray(h["per_instance"]) * 1e3
+    L += [
+        "",
+        f"Per-instance bands (mm, {len(bands)} instances): median {np.median(bands):.1f}, "
+        f"interquartile range {np.percentile(bands, 25):.1f}–{np.percentile(bands, 75):.1f} "
+        f"(scatter {h['scatter'] * 1e3:.1f} mm), {int(np.sum(bands == 0))} at 0 (the render "
+        "through the model without a band is already no lower than the real cloud). The "
+        "provisional band of the pixel classification (the rule of the earlier fit, which took "
+        f"it as the band): {h['threshold'] * 1e3:.1f} mm.",
+    ]
     return L + [""]
 
 
@@ -482,7 +504,14 @@ def main(argv=None):
         rows,
         model,
         RESULTS / f"sim2real{suffix}.png",
-        ["036_wood_block", "053_mini_soccer_ball", "002_master_chef_can", "056_tennis_ball"],
+        [
+            "036_wood_block",
+            "004_sugar_box",
+            "077_rubiks_cube",
+            "053_mini_soccer_ball",
+            "002_master_chef_can",
+            "056_tennis_ball",
+        ],
     )
     lines = write_report(
         RESULTS / f"sim2real{suffix}.md",
@@ -508,7 +537,7 @@ def main(argv=None):
             "annotation with depth, blue: real only):",
             "",
             ".. image:: ../benchmarks/results/sim2real.png",
-            "   :alt: real against rendered pixels of four instances",
+            "   :alt: real against rendered pixels of six instances of both sequences",
             "",
         ]
         (ROOT / "docs" / "sim2real_results.inc").write_text(

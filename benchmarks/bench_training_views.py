@@ -34,7 +34,14 @@ from pathlib import Path
 
 import numpy as np
 
-from skslice import DepthNoise, Intrinsics, render_view, slicing_pipeline, viewpoint_grid
+from skslice import (
+    DepthNoise,
+    Intrinsics,
+    SensorModel,
+    render_view,
+    slicing_pipeline,
+    viewpoint_grid,
+)
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
 from skslice.scene import extract_objects
 from skslice.training import TrainingConfig, training_set
@@ -49,27 +56,18 @@ OCID = (
     else next((p for p in _NEAR if p.is_dir()), _NEAR[0])
 )
 
-#: The sensor model the configurations "+ sensor model" train with: drop-out at grazing angles
-#: and depth edges, and, for table views, the annotation stopping 10.5 mm above the table (the
-#: mean band of the sensor model's fit to the dev frames).
-SENSOR = DepthNoise(grazing_angle=70.0, edge_dropout=0.5)
-BAND = 0.0105
+#: The sensor model the configurations "+ model" train with: the bundled fit to the dev frames.
+MODEL = SensorModel()
 
 #: name -> training configuration fields.
 CONFIGS = {
     "grid": {"views": "grid"},
-    "grid+sensor": {"views": "grid", "noise": SENSOR},
-    "table+sensor": {"views": "table", "noise": SENSOR, "label_band": BAND},
-    "table+occluders+sensor": {"views": "table+occluders", "noise": SENSOR, "label_band": BAND},
-    "table+occluders+noise": {
+    "grid+model": {"views": "grid", "noise": MODEL},
+    "table+model": {"views": "table", "noise": MODEL},
+    "table+occluders+model": {"views": "table+occluders", "noise": MODEL},
+    "table+occluders+model+focal": {
         "views": "table+occluders",
-        "noise": DepthNoise(),
-        "label_band": BAND,
-    },
-    "table+occluders+sensor+focal": {
-        "views": "table+occluders",
-        "noise": SENSOR,
-        "label_band": BAND,
+        "noise": MODEL,
         "focal_jitter": 0.03,
     },
 }
@@ -173,6 +171,8 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
     _log(f"{name}: diagrams in {t_head:.0f} s")
     row = {
         "config": name,
+        "commit": _commit(),
+        "started": time.strftime("%Y-%m-%d %H:%M"),
         "options": {k: repr(v) for k, v in options.items()},
         "n_train": len(X),
         "render_s": round(t_render, 1),
@@ -214,6 +214,21 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
                 row[f"real_seq@{s}"] = (k + k2, n + n2)
     _log(f"{name}: {json.dumps(row)}")
     return row
+
+
+def _commit() -> str:
+    import subprocess
+
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
+            capture_output=True,
+            text=True,
+            check=True,
+        )
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return out.stdout.strip()
 
 
 def _score(pred, truth) -> tuple[int, int]:
@@ -272,6 +287,13 @@ def main(argv=None) -> None:
         help="table views per mesh (default: the configuration's)",
     )
     ap.add_argument("--out", type=Path, default=None, help="write the table (markdown) here")
+    ap.add_argument(
+        "--previous",
+        type=Path,
+        nargs="*",
+        default=[],
+        help="JSON rows of earlier runs with the same tests, put first in the table",
+    )
     args = ap.parse_args(argv)
     t_start = time.perf_counter()
     real_names = set()
@@ -299,7 +321,7 @@ def main(argv=None) -> None:
         size.update(azimuth_step=args.step, elevation_step=args.step)
     if args.n_views is not None:
         size["n_views"] = args.n_views
-    rows = []
+    rows = [r for path in args.previous for r in json.loads(path.read_text())]
     for c in args.configs:
         rows.append(run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs))
         _write(args, rows, tests, meshes, t_start)
@@ -312,15 +334,15 @@ def _write(args, rows, tests, meshes, t_start) -> None:
     total = (time.perf_counter() - t_start) / 60
     if args.out is not None:
         cfgs = "\n".join(
-            f"- `{c}`: `TrainingConfig("
-            + ", ".join(f"{k}={v!r}" for k, v in CONFIGS[c].items())
-            + ")`"
-            for c in [r["config"] for r in rows]
+            f"- `{r['config']}`: `TrainingConfig("
+            + ", ".join(f"{k}={v}" for k, v in r["options"].items())
+            + f")` (code {r.get('commit', '?')}, started {r.get('started', '?')})"
+            for r in rows
         )
         args.out.write_text(
             "# Training views: grid against table-top frames\n\n"
-            f"Produced by `python -m benchmarks.bench_training_views` in {total:.1f} min "
-            f"({len(meshes)} objects, {args.scenes} scenes, {args.n_jobs} jobs).\n\n"
+            f"Produced by `python -m benchmarks.bench_training_views` ({len(meshes)} objects, "
+            f"{args.scenes} scenes, {args.n_jobs} jobs; this run {total:.1f} min).\n\n"
             f"{cfgs}\n\n{text}\n\n"
             "Train s: render + describe + fit, for the library of all objects.\n"
         )

@@ -29,6 +29,10 @@ FITTED = (
     "sigma_coef",
 )
 
+#: Contour pixels lower than this (metres) above the table form the silhouette's base: the
+#: table band acts there, not the erosion (the object meets the table without a depth edge).
+BASE = 0.005
+
 
 class SensorModel(BaseEstimator):
     """The sensor and the annotation of real frames, applied to rendered ones.
@@ -48,7 +52,11 @@ class SensorModel(BaseEstimator):
     3. **erosion of the silhouette**: the outermost ``erosion`` pixels of each
        instance's mask (a fractional part: the next ring with that
        probability) are labelled as the nearest pixel outside it (the table
-       where that pixel has no label); the depth stays;
+       where that pixel has no label); the depth stays. When the table plane
+       is known the rings are counted from the sides and the top of the
+       silhouette only, not from its base (contour pixels less than 5 mm above
+       the table), where the object meets the table without a depth edge and
+       the table band acts instead;
     4. **table band**: pixels within ``b`` metres of the table plane are
        labelled as the table (annotations made by depth differences to the
        empty table do not reach it); ``b`` is drawn per instance from a normal
@@ -62,11 +70,12 @@ class SensorModel(BaseEstimator):
 
     Parameters
     ----------
-    table_band : float, default=0.0105
+    table_band : float, default=0.0041
         Mean height above the table (metres) below which object pixels are
         labelled as the table. 0 disables the band.
-    table_band_spread : float, default=0.0057
-        Its standard deviation from instance to instance, metres.
+    table_band_spread : float, default=0.0
+        Its standard deviation from instance to instance, metres (the fit
+        sets 0, see :meth:`fit_matches`).
     incidence_angle : float or None, default=90.0
         Incidence angle (degrees) at which half the pixels lose their reading;
         None disables the drop-out by incidence.
@@ -134,8 +143,8 @@ class SensorModel(BaseEstimator):
 
     def __init__(
         self,
-        table_band: float = 0.0105,
-        table_band_spread: float = 0.0057,
+        table_band: float = 0.0041,
+        table_band_spread: float = 0.0,
         incidence_angle: float | None = 90.0,
         incidence_width: float = 6.3,
         dropout: float = 0.02,
@@ -301,12 +310,14 @@ class SensorModel(BaseEstimator):
         kept = mask & ~dropped
         eroded = np.zeros_like(mask)
         if v["erosion"] > 0:  # holes left by the drop-out are not edges of the silhouette
-            eroded = _ring_mask(mask, float(v["erosion"]), rng) & kept
-        kept &= ~eroded
+            base = None if height is None else height < BASE
+            eroded = _ring_mask(mask, float(v["erosion"]), rng, base) & kept
         band = np.zeros_like(mask)
         if height is not None and v["table_band"] > 0:
+            # eroded pixels in the band are table too, not the neighbour they would go to
             b = max(v["table_band"] + v["table_band_spread"] * rng.standard_normal(), 0.0)
             band = kept & (height < b)
+        eroded &= ~band
         return zn, dropped, eroded, band
 
     def apply_view(
@@ -473,17 +484,31 @@ class SensorModel(BaseEstimator):
         The render's pixels seen by no closer real object are compared with the
         instance's real labelled pixels with depth ("missing": rendered, not in
         the real mask). From the interior (more than 3 pixels inside the
-        rendered silhouette): the table band is the height threshold that best
-        separates missing from present pixels below 4 cm (fewest misclassified
-        pixels); above the band plus 5 mm, the drop-out curve is the
+        rendered silhouette): a provisional table band, the height threshold
+        that best separates missing from present pixels below 4 cm (fewest
+        misclassified pixels); above it plus 5 mm, the drop-out curve is the
         maximum-likelihood logistic in the incidence angle (with a floor,
         ``dropout``). The erosion is the sum over the four outermost rings of
-        the silhouette of the missing share beyond what the drop-out curve
-        predicts, less the share of real pixels in the four rings just outside
-        it (misregistration moves pixels both ways). ``sigma_coef`` comes from
-        the robust spread (1.4826 MAD) of real minus rendered depth on the
-        interior, after removing a plane per instance (registration error) and
-        the variance of the quantisation, divided by the mean ``z**2``.
+        the silhouette (counted from its sides and top) of the missing share
+        beyond what the drop-out curve predicts, less the share of real pixels
+        in the four rings just outside it (misregistration moves pixels both
+        ways). ``sigma_coef`` comes from the robust spread (1.4826 MAD) of real
+        minus rendered depth on the interior, after removing a plane per
+        instance (registration error) and the variance of the quantisation,
+        divided by the mean ``z**2``.
+
+        The table band is then fitted through the path the real clouds take,
+        as what is missing relative to the render there: per instance whose
+        render reaches down to its support, the band that gives the render,
+        through the model with the parameters above and through
+        :func:`~skslice.scene.extract_objects`, the real cloud's lowest point
+        (the height under which 1 % of its points lie; found by bisection
+        between 0 and 4 cm); ``table_band`` is the median over instances. The
+        per-instance bands scatter (``statistics_["height"]["scatter"]``), but
+        ``table_band_spread`` is set to 0: a band drawn at random per instance
+        does not give an instance its own, and as the band acts one-sided
+        (clipped at 0) a spread lifts the modelled lowest points above the
+        real ones.
 
         Parameters
         ----------
@@ -549,12 +574,23 @@ def _cos_incidence(normals: Any, rays: np.ndarray) -> np.ndarray:
     return np.abs((n * rays).sum(-1)) / np.where(norm > 0, norm, 1.0)
 
 
-def _ring_mask(mask: np.ndarray, erosion: float, rng: np.random.Generator) -> np.ndarray:
-    """Return the outer ``erosion`` rings of ``mask`` (the fraction: the next ring, at random)."""
+def _ring_mask(
+    mask: np.ndarray, erosion: float, rng: np.random.Generator, base: np.ndarray | None = None
+) -> np.ndarray:
+    """Return the outer ``erosion`` rings of ``mask`` (a fractional part: the next ring at random).
+
+    With ``base`` (pixels at the foot of the object), the rings are counted
+    from the contour pixels outside ``base`` only.
+    """
     whole = int(np.floor(erosion))
     frac = erosion - whole
     # 1 on the contour (a 4-neighbour outside), 2 on the next ring, ...
     ring = ndimage.distance_transform_cdt(mask, metric="taxicab")
+    if base is not None:
+        side = mask & (ring == 1) & ~base
+        if not side.any():
+            return np.zeros_like(mask)
+        ring = np.where(mask, ndimage.distance_transform_cdt(~side, metric="taxicab") + 1, 0)
     eat = mask & (ring <= whole)
     if frac > 0:
         eat |= mask & (ring == whole + 1) & (rng.random(mask.shape) < frac)

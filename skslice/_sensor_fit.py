@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage, optimize
 
+from ._sensor import BASE
+
 __all__ = ["estimate_parameters", "pixel_table"]
 
 #: Pixels this many rings or more inside the rendered silhouette are "interior".
 INTERIOR = 4
-#: Contour pixels lower than this (metres) above the support form the silhouette's base.
-BASE = 0.005
 #: Rings of the silhouette (inside and outside) that measure the erosion.
 RINGS = 4
 #: Heights (metres) considered for the table band.
@@ -19,6 +19,10 @@ BAND_RANGE = 0.04
 MIN_BAND_PIXELS = 30
 #: Height above the band (metres) from which pixels measure the drop-out by incidence.
 ABOVE_BAND = 0.005
+#: Percentile of the heights above the support that is an instance's "lowest" point.
+LOWEST_PERCENTILE = 1.0
+#: Bisection steps of an instance's band (BAND_RANGE / 2**9: better than 0.1 mm).
+BAND_STEPS = 9
 
 
 def pixel_table(match) -> dict:
@@ -176,13 +180,123 @@ def _sigma(tables: list, values: dict) -> tuple[float, dict]:
     return sigma, {"residual_spread": mad, "mean_z": float(np.sqrt(z2)), "n_pixels": len(r)}
 
 
+def _lowest(cloud, match) -> float:
+    """Height above the match's support below which ``LOWEST_PERCENTILE`` % of the points lie."""
+    h = match.support_plane.distance(cloud.points)
+    return float(np.percentile(h, LOWEST_PERCENTILE))
+
+
+def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
+    """The lowest point of the match's render through the model with a fixed ``band``.
+
+    The render goes through :meth:`MeshMatch.frame` and
+    :func:`~skslice.scene.extract_objects`, the path of the real cloud, in the
+    render's pixel window (extraction of one instance does not look further).
+    """
+    import warnings
+
+    from ._camera import Intrinsics
+    from ._sensor import SensorModel
+    from .scene import extract_objects
+
+    model = SensorModel(**{**params, "table_band": band, "table_band_spread": 0.0})
+    depth, labels = match.frame(model, random_state=seed)
+    v0, v1, u0, u1 = match.window
+    K = match.intrinsics
+    Kw = Intrinsics(K.fx, K.fy, K.cx - u0, K.cy - v0, u1 - u0, v1 - v0)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        clouds = extract_objects(
+            depth[v0:v1, u0:u1], labels[v0:v1, u0:u1], Kw, ignore=match.ignore
+        )
+    cloud = next((c for c in clouds if c.instance_id == match.instance_id), None)
+    return np.nan if cloud is None else _lowest(cloud, match)
+
+
+def _real_lowest(match) -> float:
+    import warnings
+
+    from .scene import extract_objects
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        clouds = extract_objects(
+            match.frame_depth, match.frame_labels, match.intrinsics, ignore=match.ignore
+        )
+    cloud = next((c for c in clouds if c.instance_id == match.instance_id), None)
+    return np.nan if cloud is None else _lowest(cloud, match)
+
+
+def _instance_band(match, params: dict, seed: int) -> tuple[float, float]:
+    """The band that gives the modelled render the real cloud's lowest point, by bisection.
+
+    Returns ``(band, real lowest)``; the band is NaN when the instance does not
+    measure one (no real or modelled cloud), 0 when even no band leaves the
+    render's lowest point above the real one, BAND_RANGE when a band of
+    BAND_RANGE still leaves it below.
+    """
+    target = _real_lowest(match)
+    if not np.isfinite(target):
+        return np.nan, target
+    lo, hi = 0.0, BAND_RANGE
+    low0 = _modelled_lowest(match, params, lo, seed)
+    if not np.isfinite(low0):
+        return np.nan, target
+    if low0 >= target:
+        return 0.0, target
+    if _modelled_lowest(match, params, hi, seed) <= target:
+        return BAND_RANGE, target
+    for _ in range(BAND_STEPS):
+        mid = (lo + hi) / 2
+        low = _modelled_lowest(match, params, mid, seed)
+        if np.isfinite(low) and low < target:
+            lo = mid
+        else:
+            hi = mid
+    return (lo + hi) / 2, target
+
+
+def _band_through_extraction(matches: list, tables: list, params: dict) -> tuple:
+    """Table band and spread such that the modelled renders' lowest points are the real ones.
+
+    Per instance with at least MIN_BAND_PIXELS interior rendered pixels below
+    BAND_RANGE (an instance whose render does not reach down to the support
+    cannot measure the band), the band of :func:`_instance_band` with the
+    other parameters as fitted; their median. The spread is 0: the bands of
+    single instances scatter (``scatter``, the interquartile range / 1.349,
+    registration error included), but a band drawn at random per instance
+    does not give each instance its own, and since the band acts one-sided
+    (clipped at 0; a pixel row of a side face is about 4 mm high at 1 m) a
+    spread raises the modelled lowest points above the real ones.
+    """
+    per, lowest = [], []
+    for i, (m, t) in enumerate(zip(matches, tables)):
+        if (t["interior"] & (t["height"] < BAND_RANGE)).sum() < MIN_BAND_PIXELS:
+            continue
+        b, low = _instance_band(m, params, seed=i)
+        if np.isfinite(b):
+            per.append(b)
+            lowest.append(low)
+    stats = {"per_instance": np.array(per), "real_lowest": np.array(lowest)}
+    if not per:
+        return 0.0, 0.0, stats
+    q25, q50, q75 = np.percentile(per, [25, 50, 75])
+    stats["scatter"] = float((q75 - q25) / 1.349)
+    return float(q50), 0.0, stats
+
+
 def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     """Return the fitted parameters and the statistics behind them, from registered instances.
 
-    The table band and the drop-out curve are estimated in turn, twice: the
-    band from the interior pixels that the current curve does not expect to
-    lose (drop probability below one half), the curve from the interior
-    pixels above the band.
+    A provisional table band and the drop-out curve are estimated in turn,
+    twice: the band from the interior pixels that the current curve does not
+    expect to lose (drop probability below one half), the curve from the
+    interior pixels above the band (and the band's spread). The erosion and
+    the depth noise follow. The band applied is then fitted again through the
+    path the real clouds take: per instance, the band that gives the render,
+    through the model with the other parameters fitted and through
+    :func:`~skslice.scene.extract_objects`, the real cloud's lowest point
+    (the height under which 1 % of the points lie).
     """
     tables = [pixel_table(m) for m in matches]
     for t in tables:
@@ -203,6 +317,18 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
             t["base_ok"] = t["interior"] & (drop(t["angle"]) < 0.5)
     erosion, ero_stats = _erosion(tables, drop)
     sigma, sig_stats = _sigma(tables, values)
+    params = {
+        "incidence_angle": angle,
+        "incidence_width": width,
+        "dropout": floor,
+        "erosion": erosion,
+        "sigma_coef": sigma,
+    }
+    fixed = {k: values[k] for k in ("disparity_step", "focal_baseline", "depth_unit")}
+    band_stats["threshold"], band_stats["threshold_spread"] = band, spread
+    band_stats["threshold_per_instance"] = band_stats.pop("per_instance")
+    band, spread, path_stats = _band_through_extraction(matches, tables, {**fixed, **params})
+    band_stats.update(path_stats)
     params = {
         "table_band": band,
         "table_band_spread": spread,

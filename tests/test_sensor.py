@@ -309,3 +309,48 @@ def test_training_views_through_the_model_do_not_depend_on_jobs():
     assert list(ya) == list(yb)
     assert all(np.array_equal(p.points, q.points) for p, q in zip(a, b))
     assert all(p.n_points < q.n_points for p, q in zip(a, clean))
+
+
+def test_cluttered_scenes_through_the_model():
+    mesh_dict = meshes()
+    kw = dict(n_objects=3, random_state=7, intrinsics=K)
+    (clean,) = make_cluttered_scenes(mesh_dict, 1, **kw)
+    # a model that does nothing gives the clean scene
+    off = SensorModel(
+        table_band=0.0,
+        incidence_angle=None,
+        dropout=0.0,
+        erosion=0.0,
+        sigma_coef=0.0,
+        disparity_step=0.0,
+        depth_unit=0.0,
+    )
+    (same,) = make_cluttered_scenes(mesh_dict, 1, noise=off, **kw)
+    assert np.array_equal(same.depth, clean.depth) and np.array_equal(same.labels, clean.labels)
+    model = SensorModel(table_band=0.02, table_band_spread=0.0, erosion=1.0, dropout=0.1)
+    (a,) = make_cluttered_scenes(mesh_dict, 1, noise=model, **kw)
+    (b,) = make_cluttered_scenes(mesh_dict, 1, noise=model, **kw)
+    assert np.array_equal(a.depth, b.depth) and np.array_equal(a.labels, b.labels)
+    # the ground truth describes the clean scene; the table and the floor are left alone
+    assert [o.visible_pixels for o in a.objects] == [o.visible_pixels for o in clean.objects]
+    background = np.isin(clean.labels, (1, 2))
+    assert np.array_equal(a.depth[background], clean.depth[background])
+    # every object loses pixels: a tenth by drop-out (depth 0), a ring, the band
+    for obj in clean.objects:
+        n_clean = int((clean.labels == obj.label_id).sum())
+        n_model = int((a.labels == obj.label_id).sum())
+        assert n_model < 0.9 * n_clean
+    lost = (clean.labels >= 3) & (a.depth == 0)
+    assert 0.07 < lost.sum() / (clean.labels >= 3).sum() < 0.13
+    # no object pixel is left within the band above the table (heights from the camera pose)
+    obj = (a.labels >= 3) & (a.depth > 0)
+    p = K.pixel_rays()[obj] * (a.depth[obj, None] / 1000.0)
+    height = p @ a.camera_pose[2, :3] + a.camera_pose[2, 3]
+    assert height.min() > 0.02 - 0.004  # depth noise and whole millimetres move it a little
+    assert ((clean.labels >= 3) & (height_map(clean) < 0.015)).any()  # the clean scene has some
+
+
+def height_map(scene):
+    z = scene.depth / 1000.0
+    p = K.pixel_rays() * z[..., None]
+    return np.where(z > 0, p @ scene.camera_pose[2, :3] + scene.camera_pose[2, 3], np.inf)

@@ -424,7 +424,10 @@ def _depth_and_labels(rng, cast: _Raycast, n_obj: int, noise, cam_pose, K):
     labels = np.zeros(th.shape, dtype=np.uint16)
     labels[ok] = lut[cast.geometry[ok]]
     clean_labels = labels
-    if noise is not None:
+    if hasattr(noise, "apply_frame"):  # a SensorModel: the objects' pixels, with the table plane
+        th, labels = _sensor_frame(noise, th, ok, labels, cast, cam_pose, K, rng)
+        ok = th > 0
+    elif noise is not None:
         normals_cam = cast.normals @ cam_pose[:3, :3]
         th, ok = noise(
             np.where(ok, th, 0.0),
@@ -438,6 +441,32 @@ def _depth_and_labels(rng, cast: _Raycast, n_obj: int, noise, cam_pose, K):
     depth[ok] = np.clip(np.round(th[ok] * 1000.0), 1, 65535).astype(np.uint16)
     labels[ok & (depth == 0)] = 0
     return depth, labels, clean_labels, ok
+
+
+def _sensor_frame(model, th, ok, labels, cast: _Raycast, cam_pose, K, rng):
+    """Depth (metres) and labels of the frame through a sensor model (``apply_frame``)."""
+    from ..scene import TablePlane
+
+    h = float(cam_pose[2, 3])
+    plane = TablePlane(
+        cam_pose[2, :3].copy(),  # the table's normal in the camera frame
+        h,
+        n_inliers=0,
+        height=h,
+        tilt=float(np.degrees(np.arccos(np.clip(-cam_pose[2, 2], -1.0, 1.0)))),
+        rms=0.0,
+    )
+    depth, out = model.apply_frame(
+        np.where(ok, th, 0.0),
+        labels.astype(np.int64),
+        normals=cast.normals @ cam_pose[:3, :3],
+        plane=plane,
+        intrinsics=K,
+        ignore=(0, BACKGROUND_LABEL, TABLE_LABEL),
+        table_label=TABLE_LABEL,
+        random_state=int(rng.randint(2**31 - 1)),
+    )
+    return depth, out.astype(np.uint16)
 
 
 def _shade(cast: _Raycast, labels: np.ndarray, ok: np.ndarray) -> np.ndarray:
@@ -507,9 +536,12 @@ def _ground_truth(placed, solids, cast, clean_labels, cam_pose, Kp, rays_pad) ->
 
 def _check_scene_args(meshes, n_scenes, noise, intrinsics, camera_height, camera_tilt):
     from .._noise import DepthNoise
+    from .._sensor import SensorModel
 
-    if noise is not None and not isinstance(noise, DepthNoise):
-        raise TypeError(f"noise must be a skslice.DepthNoise or None, got {noise!r}")
+    if noise is not None and not isinstance(noise, (DepthNoise, SensorModel)):
+        raise TypeError(
+            f"noise must be a skslice.DepthNoise, a skslice.SensorModel or None, got {noise!r}"
+        )
     if not isinstance(meshes, dict) or not meshes:
         raise TypeError("meshes must be a non-empty dict of name -> open3d TriangleMesh")
     if int(n_scenes) != n_scenes or n_scenes < 0:
@@ -572,10 +604,15 @@ def make_cluttered_scenes(
         Seed; the same seed and meshes give the same scenes.
     intrinsics : Intrinsics, default=None
         The camera; None means OCID's.
-    noise : DepthNoise, default=None
+    noise : DepthNoise or SensorModel, default=None
         Sensor noise (:class:`skslice.DepthNoise`), applied to the rendered
         depth with the surfaces' normals; pixels it drops get depth 0 and
-        label 0. The ground truth (hidden fraction, visible pixels) describes
+        label 0. A :class:`skslice.SensorModel` (the sensor and the annotation
+        of real frames) acts on the objects' pixels only, with the surfaces'
+        normals and the table plane: besides its drop-out and depth noise,
+        pixels it erodes off a silhouette take the label of their nearest
+        outside pixel and pixels of its table band the table's, keeping their
+        depth. The ground truth (hidden fraction, visible pixels) describes
         the clean rendering: dropouts are not occlusion.
     camera_height : (float, float), default=(0.95, 1.10)
         Range of the camera's height above the table, metres.

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .._noise import DepthNoise
+from .._sensor import SensorModel
 
 __all__ = ["TrainingConfig"]
 
@@ -44,8 +45,9 @@ class TrainingConfig:
         (:func:`skslice.datasets.make_training_views`).
     mirror : bool, default=True
         Each view four times, once per mirroring.
-    noise : DepthNoise, default=None
-        Depth-sensor noise of the training views; None: exact depth.
+    noise : DepthNoise or SensorModel, default=None
+        Depth-sensor noise of the training views (a :class:`~skslice.SensorModel`:
+        the sensor and the annotation fitted to real frames); None: exact depth.
     view_sets : {"viewpoint", "geometric"} or None, default="viewpoint"
         The view set of each training view; None: one view-independent set.
     distance : float, default=1.0
@@ -92,7 +94,7 @@ class TrainingConfig:
     azimuth_step: float = 20.0
     elevation_step: float = 20.0
     mirror: bool = True
-    noise: DepthNoise | None = None
+    noise: DepthNoise | SensorModel | None = None
     view_sets: str | None = "viewpoint"
     distance: float = 1.0
     random_state: int | None = 0
@@ -122,9 +124,10 @@ class TrainingConfig:
             put("noise", DepthNoise())
         elif self.noise is False:
             put("noise", None)
-        elif self.noise is not None and not isinstance(self.noise, DepthNoise):
+        elif self.noise is not None and not isinstance(self.noise, (DepthNoise, SensorModel)):
             raise TypeError(
-                f"TrainingConfig.noise must be a DepthNoise or None, got {self.noise!r}"
+                "TrainingConfig.noise must be a DepthNoise, a SensorModel or None, got "
+                f"{self.noise!r}"
             )
         if self.view_sets == "none":
             put("view_sets", None)
