@@ -102,7 +102,12 @@ def test_fit_recovers_known_parameters():
     p = fitted.params_
     assert fitted.n_instances_ >= 5
     assert abs(p["table_band"] - TRUE["table_band"]) < 0.003
-    assert p["table_band_spread"] < 0.004
+    assert p["table_band_spread"] == 0.0  # the fit sets no spread; the scatter is a statistic
+    assert fitted.statistics_["height"]["scatter"] < 0.004
+    # the band is fitted through extraction: the renders' lowest points are the real ones
+    bands = fitted.statistics_["height"]["per_instance"]
+    assert len(bands) >= 5
+    assert np.sum(np.abs(bands - TRUE["table_band"]) < 0.004) >= len(bands) - 1
     assert abs(p["incidence_angle"] - TRUE["incidence_angle"]) < 6.0
     assert abs(p["dropout"] - TRUE["dropout"]) < 0.03
     assert abs(p["erosion"] - TRUE["erosion"]) < 0.7
@@ -160,6 +165,33 @@ def test_erosion_band_and_dropout_do_what_they_say():
     assert abs(lost.mean() - 0.3) < 0.06
     assert (lab[:20] == 2).all()
     assert (z[:20] == 1.0).all()
+
+
+def test_erosion_spares_the_base_of_the_silhouette():
+    # a 20 x 30 face rising from the table: its two bottom rows are less than 5 mm high
+    depth = np.zeros((60, 80))
+    mask = np.zeros((60, 80), dtype=bool)
+    mask[20:40, 20:50], depth[20:40, 20:50] = True, 1.0
+    height = np.where(mask, (39 - np.arange(60))[:, None] * 0.004 + np.zeros((1, 80)), 0.0)
+    model = SensorModel(
+        erosion=1.0,
+        table_band=0.0,
+        incidence_angle=None,
+        dropout=0.0,
+        sigma_coef=0.0,
+        disparity_step=0.0,
+        depth_unit=0.0,
+    )
+    _, keep = model.apply_view(depth, mask, None, height, random_state=0)
+    # the top row and the two sides above the base rows go; the bottom rows stay
+    assert keep.sum() == 600 - (30 + 2 * 17)
+    assert keep[38:40, 20:50].all() and not keep[20, 20:50].any()
+    # without the heights the whole contour is eroded
+    _, keep = model.apply_view(depth, mask, None, None, random_state=0)
+    assert keep.sum() == 18 * 28
+    # a band takes the base rows, eroded or not, to the table
+    _, keep = model.set_params(table_band=0.006).apply_view(depth, mask, None, height)
+    assert not keep[38:40].any() and keep.sum() == 600 - (30 + 2 * 17) - 2 * 30
 
 
 def test_drop_probability_curve():
