@@ -187,7 +187,7 @@ def _lowest(cloud, match) -> float:
 
 
 def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
-    """The lowest point of the match's render through the model with a fixed ``band``.
+    """Return the lowest point of the match's render through the model with a fixed ``band``.
 
     The render goes through :meth:`MeshMatch.frame` and
     :func:`~skslice.scene.extract_objects`, the path of the real cloud, in the
@@ -228,7 +228,7 @@ def _real_lowest(match) -> float:
 
 
 def _instance_band(match, params: dict, seed: int) -> tuple[float, float]:
-    """The band that gives the modelled render the real cloud's lowest point, by bisection.
+    """Find the band that gives the modelled render the real cloud's lowest point (bisection).
 
     Returns ``(band, real lowest)``; the band is NaN when the instance does not
     measure one (no real or modelled cloud), 0 when even no band leaves the

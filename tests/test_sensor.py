@@ -185,13 +185,15 @@ def test_erosion_spares_the_base_of_the_silhouette():
     _, keep = model.apply_view(depth, mask, None, height, random_state=0)
     # the top row and the two sides above the base rows go; the bottom rows stay
     assert keep.sum() == 600 - (30 + 2 * 17)
-    assert keep[38:40, 20:50].all() and not keep[20, 20:50].any()
+    assert keep[38:40, 20:50].all()
+    assert not keep[20, 20:50].any()
     # without the heights the whole contour is eroded
     _, keep = model.apply_view(depth, mask, None, None, random_state=0)
     assert keep.sum() == 18 * 28
     # a band takes the base rows, eroded or not, to the table
     _, keep = model.set_params(table_band=0.006).apply_view(depth, mask, None, height)
-    assert not keep[38:40].any() and keep.sum() == 600 - (30 + 2 * 17) - 2 * 30
+    assert not keep[38:40].any()
+    assert keep.sum() == 600 - (30 + 2 * 17) - 2 * 30
 
 
 def test_drop_probability_curve():
@@ -358,11 +360,13 @@ def test_cluttered_scenes_through_the_model():
         depth_unit=0.0,
     )
     (same,) = make_cluttered_scenes(mesh_dict, 1, noise=off, **kw)
-    assert np.array_equal(same.depth, clean.depth) and np.array_equal(same.labels, clean.labels)
+    assert np.array_equal(same.depth, clean.depth)
+    assert np.array_equal(same.labels, clean.labels)
     model = SensorModel(table_band=0.02, table_band_spread=0.0, erosion=1.0, dropout=0.1)
     (a,) = make_cluttered_scenes(mesh_dict, 1, noise=model, **kw)
     (b,) = make_cluttered_scenes(mesh_dict, 1, noise=model, **kw)
-    assert np.array_equal(a.depth, b.depth) and np.array_equal(a.labels, b.labels)
+    assert np.array_equal(a.depth, b.depth)
+    assert np.array_equal(a.labels, b.labels)
     # the ground truth describes the clean scene; the table and the floor are left alone
     assert [o.visible_pixels for o in a.objects] == [o.visible_pixels for o in clean.objects]
     background = np.isin(clean.labels, (1, 2))
