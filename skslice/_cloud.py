@@ -274,8 +274,9 @@ class ObjectCloud:
     def _evolve(self, **changes: Any) -> ObjectCloud:
         """Replace like :meth:`replace` for fields the caller has validated."""
         new = object.__new__(ObjectCloud)
-        for f in self.__dataclass_fields__:
-            object.__setattr__(new, f, changes.get(f, getattr(self, f)))
+        fields = new.__dict__
+        fields.update(self.__dict__)
+        fields.update(changes)
         return new
 
     def __repr__(self) -> str:

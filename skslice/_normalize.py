@@ -8,6 +8,7 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
 
+from . import _kernels
 from ._base import RecordTransformer
 from ._cloud import ObjectCloud, as_object_cloud, check_batch
 from ._parallel import chunked_map
@@ -158,14 +159,9 @@ def _rot_y(alpha_deg: float) -> np.ndarray:
 
 def _occluded_end_flips(clouds: list, x: np.ndarray, seg: _Segments, occlusion_end: float):
     """Per cloud, whether its occluded end lies at -x (more boundary points there)."""
-    occ = np.array(
-        [c.boundary is not None and bool(c.occluded) and bool(c.boundary.any()) for c in clouds]
-    )
+    occ, b = _boundaries(clouds, seg)
     if not occ.any():
         return occ
-    b = np.concatenate(
-        [c.boundary if o else np.zeros(c.n_points, dtype=bool) for c, o in zip(clouds, occ)]
-    )
     lo, hi = seg.min(x), seg.max(x)
     band = occlusion_end * (hi - lo)
     at_start = np.add.reduceat(b & (x <= seg.spread(lo + band)), seg.starts)
@@ -183,6 +179,28 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
         ],
         axis=1,
     )
+
+
+def _box_axes(clouds, centred, seg, mean, cov, bounding_box: str, scale: float):
+    """Box axes (m, 3, 3) as rows, z signed away from the camera, y = z x x; and the camera.
+
+    ``centred(i)`` gives the centred points of cloud ``i`` as a (3, n) array.
+    """
+    axes = np.linalg.eigh(cov)[1][:, :, ::-1].transpose(0, 2, 1).copy()  # largest first
+    if bounding_box == "minimal":
+        for i, c in enumerate(clouds):
+            pts = c.points * scale if scale != 1.0 else c.points
+            axes[i] = _minimal_axes(pts, centred(i), axes[i], cov[i])
+
+    # Deterministic signs. z: the camera on the negative side (the authors'
+    # "camera at the bottom"); x: positive third moment, or towards the
+    # occluded end; y completes a right-handed frame (a proper rotation).
+    cam_c = np.stack([c.camera for c in clouds]) * scale - mean
+    axes[(cam_c * axes[:, 2]).sum(axis=1) > 0, 2] *= -1.0
+    # y = z x x flips with x, exactly: project on all three axes at once, then
+    # negate the x and y rows of the clouds whose x turns out to point backwards
+    axes[:, 1] = _cross(axes[:, 2], axes[:, 0])
+    return axes, cam_c
 
 
 def _frames(
@@ -205,21 +223,11 @@ def _frames(
     radius = np.maximum(hi - mean.T, mean.T - lo).max(axis=0) * (1.0 + 2.0**-40)
     radius_exp = _magnitude_exp(radius)
     cov = _covariances(P, radius_exp, seg, proj)
-    axes = np.linalg.eigh(cov)[1][:, :, ::-1].transpose(0, 2, 1).copy()  # largest first
-    if bounding_box == "minimal":
-        for i, c in enumerate(clouds):
-            a, b = seg.starts[i], seg.starts[i] + seg.sizes[i]
-            pts = c.points * scale if scale != 1.0 else c.points
-            axes[i] = _minimal_axes(pts, P[:, a:b], axes[i], cov[i])
 
-    # Deterministic signs. z: the camera on the negative side (the authors'
-    # "camera at the bottom"); x: positive third moment, or towards the
-    # occluded end; y completes a right-handed frame (a proper rotation).
-    cam_c = np.stack([c.camera for c in clouds]) * scale - mean
-    axes[(cam_c * axes[:, 2]).sum(axis=1) > 0, 2] *= -1.0
-    # y = z x x flips with x, exactly: project on all three axes at once, then
-    # negate the x and y rows of the clouds whose x turns out to point backwards
-    axes[:, 1] = _cross(axes[:, 2], axes[:, 0])
+    def centred(i):
+        return P[:, seg.starts[i] : seg.starts[i] + seg.sizes[i]]
+
+    axes, cam_c = _box_axes(clouds, centred, seg, mean, cov, bounding_box, scale)
     _project(axes, P, seg, proj)
     x = proj[0]
     flip_x = _third_moments(x, radius_exp, seg) < 0
@@ -233,6 +241,65 @@ def _frames(
     if flip.any():
         proj[1] *= seg.spread(np.where(flip, -1.0, 1.0))
     return axes, mean, cam_c
+
+
+#: The six distinct entries of a symmetric 3x3 matrix, in the kernels' order.
+PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
+
+
+def _boundaries(clouds: list, seg: _Segments) -> tuple[np.ndarray, np.ndarray]:
+    """Which clouds are occluded with boundary points, and the concatenated boundary masks."""
+    occ = np.array(
+        [c.boundary is not None and bool(c.occluded) and bool(c.boundary.any()) for c in clouds]
+    )
+    if not occ.any():
+        return occ, np.zeros(0, dtype=bool)
+    b = np.concatenate(
+        [c.boundary if o else np.zeros(c.n_points, dtype=bool) for c, o in zip(clouds, occ)]
+    )
+    return occ, b
+
+
+def _frames_compiled(
+    clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scale: float, end: float
+):
+    """:func:`_frames` with the point passes compiled, on points ``P`` (N, 3).
+
+    ``P`` is centred in place. Returns the axes, means, camera offsets, the box
+    coordinates (N, 3) before the sign rules, and the per-cloud signs of x and
+    y; the same values as :func:`_frames`, bit for bit.
+    """
+    starts, sizes = seg.starts, seg.sizes
+    lo, hi = _kernels.minmax(P, starts, sizes)
+    grid = seg.grid(_magnitude_exp(np.maximum(hi, -lo).max(axis=0)))
+    mean = np.ldexp(_kernels.grid_sums(P, starts, sizes, grid), -grid[:, None]) / sizes[:, None]
+    radius = np.maximum(hi - mean.T, mean.T - lo).max(axis=0) * (1.0 + 2.0**-40)
+    radius_exp = _magnitude_exp(radius)
+    half = seg.grid(2 * radius_exp) // 2
+    sums = _kernels.centre_products(P, starts, sizes, mean, half)
+    cov = np.empty((sizes.size, 3, 3))
+    for col, (i, j) in enumerate(PAIRS):
+        cov[:, i, j] = cov[:, j, i] = np.ldexp(sums[:, col], -2 * half) / sizes
+
+    def centred(i):
+        return np.ascontiguousarray(P[starts[i] : starts[i] + sizes[i]].T)
+
+    axes, cam_c = _box_axes(clouds, centred, seg, mean, cov, bounding_box, scale)
+    proj = np.empty_like(P)
+    grid3 = seg.grid(3 * (radius_exp + 1))
+    mode = _kernels.projection_mode() if _pointwise_products() else _kernels.PLAIN
+    cubes = _kernels.project_cubes(P, starts, sizes, axes, grid3, mode, proj)
+    flip_x = np.ldexp(cubes, -grid3) < 0
+    sign_x = np.where(flip_x, -1.0, 1.0)
+    occ, boundary = _boundaries(clouds, seg)
+    towards_end = occ.copy()
+    if occ.any():
+        at_start, at_end = _kernels.end_counts(proj, starts, sizes, boundary, occ, sign_x, end)
+        towards_end &= at_start > at_end
+    flip = flip_x ^ towards_end
+    axes[flip, :2] *= -1.0
+    sign_x *= np.where(towards_end, -1.0, 1.0)
+    return axes, mean, cam_c, proj, sign_x, np.where(flip, -1.0, 1.0)
 
 
 #: Columns per matrix product of the projection (one BLAS thread: 3 * 3 * 16384
@@ -284,33 +351,47 @@ def _viewed_faces(extent: np.ndarray, cam_box: np.ndarray) -> np.ndarray:
     return np.argmax(ratio, axis=1)
 
 
+def _compiled() -> bool:
+    """Return whether the compiled kernels reproduce this numpy path here (see _kernels)."""
+    if not _kernels.enabled():
+        return False
+    return not _pointwise_products() or _kernels.projection_mode() is not None
+
+
+def _mirror_signs(clouds: list) -> np.ndarray:
+    """Per cloud, the signs (m, 3) of its mirror augmentation (x and/or y negated)."""
+    mirror = np.fromiter((c.mirror for c in clouds), dtype=np.int64, count=len(clouds))
+    flip = np.ones((len(clouds), 3))
+    flip[mirror & 1 == 1, 0] = -1.0
+    flip[mirror & 2 == 2, 1] = -1.0
+    return flip
+
+
 def _normalize_group(
     clouds: list, alpha: float, bounding_box: str, scale: float, occlusion_end: float
 ) -> list[ObjectCloud]:
     """Normalise clouds together: every step over all their points at once."""
     m = len(clouds)
     seg = _Segments(np.fromiter((c.n_points for c in clouds), dtype=np.int64, count=m))
+    if _kernels.enabled() and (
+        _kernels.projection_mode() is not None or not _pointwise_products()
+    ):
+        return _normalize_group_compiled(clouds, seg, alpha, bounding_box, scale, occlusion_end)
     P = np.concatenate([c.points.T for c in clouds], axis=1)  # (3, N): contiguous rows
     if scale != 1.0:
         P *= scale
     proj = np.empty_like(P)
     axes, mean, cam_c = _frames(clouds, P, seg, bounding_box, scale, occlusion_end, proj)
     lo, hi = seg.min(proj), seg.max(proj)  # (3, m)
-    extent = (hi - lo).T
-    viewed_face = _viewed_faces(extent, _matvec3(axes, cam_c) - ((lo + hi) / 2).T)
 
     # The rest of the map in one step: mirror (x and/or y negated), the turn by
     # alpha about y, then the shift that puts the minimum at 0. In the box frame
     # q = R proj - shift, so the whole map is p -> A p + t with A = R axes scale.
-    mirror = np.fromiter((c.mirror for c in clouds), dtype=np.int64, count=m)
-    flip = np.ones((m, 3))
-    flip[mirror & 1 == 1, 0] = -1.0
-    flip[mirror & 2 == 2, 1] = -1.0
+    flip = _mirror_signs(clouds)
     for k in (0, 1):
         if (flip[:, k] < 0).any():
             proj[k] *= seg.spread(flip[:, k])  # exact negation
     rot = _rot_y(alpha)
-    R = rot[None] * flip[:, None, :]  # R_y(alpha) @ diag(flip): x, z mix only
     q, t = P, seg.tmp  # the centred points are no longer needed
     np.multiply(proj[0], rot[0, 0], out=q[0])
     np.multiply(proj[2], rot[0, 2], out=t)
@@ -324,10 +405,37 @@ def _normalize_group(
         q[k] -= seg.spread(shift[k])
     np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
     q.setflags(write=False)
+    frame = (axes, mean, cam_c, lo, hi, shift, flip, rot, scale)
+    return _records(clouds, seg, q.T, frame)
+
+
+def _normalize_group_compiled(
+    clouds: list, seg: _Segments, alpha: float, bounding_box: str, scale: float, end: float
+) -> list[ObjectCloud]:
+    """:func:`_normalize_group` with the point passes compiled: the same records, bit for bit."""
+    P = np.concatenate([c.points for c in clouds])  # (N, 3)
+    if scale != 1.0:
+        P *= scale
+    axes, mean, cam_c, proj, sx, sy = _frames_compiled(clouds, P, seg, bounding_box, scale, end)
+    flip, rot = _mirror_signs(clouds), _rot_y(alpha)
+    q = P  # the centred points are no longer needed
+    lo, hi, shift = _kernels.finish(
+        proj, seg.starts, seg.sizes, sx, sy, flip[:, 0], flip[:, 1], rot, q
+    )
+    q.setflags(write=False)
+    return _records(clouds, seg, q, (axes, mean, cam_c, lo, hi, shift, flip, rot, scale))
+
+
+def _records(clouds: list, seg: _Segments, points: np.ndarray, frame: tuple) -> list:
+    """The normalised records: points (N, 3) of the group, the map, the camera and the box."""
+    axes, mean, cam_c, lo, hi, shift, flip, rot, scale = frame
+    extent = (hi - lo).T
+    viewed_face = _viewed_faces(extent, _matvec3(axes, cam_c) - ((lo + hi) / 2).T)
+    R = rot[None] * flip[:, None, :]  # R_y(alpha) @ diag(flip): x, z mix only
     A = _mat3(R, axes) * scale
     tvec = -_matvec3(R, _matvec3(axes, mean)) - shift.T
     camera = _matvec3(A, np.stack([c.camera for c in clouds])) + tvec
-    transform = np.zeros((m, 4, 4))
+    transform = np.zeros((len(clouds), 4, 4))
     transform[:, :3, :3], transform[:, :3, 3], transform[:, 3, 3] = A, tvec, 1.0
     for arr in (camera, transform, extent):
         arr.setflags(write=False)
@@ -336,7 +444,7 @@ def _normalize_group(
         a = seg.starts[i]
         out.append(
             c._evolve(
-                points=q[:, a : a + seg.sizes[i]].T,  # (n, 3), a view of the group's rows
+                points=points[a : a + seg.sizes[i]],  # (n, 3), a view of the group's array
                 camera=camera[i],
                 transform=transform[i],
                 box_extent=extent[i],

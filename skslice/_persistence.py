@@ -35,6 +35,7 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
 
+from . import _kernels
 from ._base import RecordTransformer
 from ._cloud import ObjectCloud, _as_2col_tuple, check_batch
 from ._parallel import chunked_map
@@ -86,6 +87,52 @@ def _column_index(x: np.ndarray, column_width: float) -> np.ndarray:
     return t.astype(np.int64)
 
 
+def _compiled_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -> list | None:
+    """The diagrams of the slices of ``xy`` by the compiled kernel; None where it does not apply.
+
+    The kernel keeps one buffer of the columns of a slice: for x beyond a few
+    million columns (not a normalised cloud) the numpy path groups by sorting.
+    """
+    if not _kernels.enabled() or xy[:, 0].max() / column_width > 4 * xy.shape[0] + 65536:
+        return None
+    dgm, per_slice = _kernels.column_extents(xy, sizes, column_width)
+    ends = np.cumsum(per_slice).tolist()
+    return [dgm[a:b] for a, b in zip([0, *ends[:-1]], ends)]
+
+
+def _numpy_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -> list:
+    """The diagrams of the slices of ``xy`` (``sizes`` points each), vectorised in numpy."""
+    n_slices = sizes.size
+    col = _column_index(xy[:, 0], column_width)
+    n_cols = int(col.max()) + 1
+    key = np.repeat(np.arange(0, n_slices * n_cols, n_cols, dtype=np.int64), sizes)
+    key += col  # slice * n_cols + column
+    y = xy[:, 1]
+    n_keys = n_slices * n_cols
+    if n_keys <= 4 * key.size + 65536:
+        # dense keys: per-column extremes by unbuffered scatter, no sort
+        ymax = np.full(n_keys, -np.inf)
+        ymin = np.full(n_keys, np.inf)
+        np.maximum.at(ymax, key, y)
+        np.minimum.at(ymin, key, y)
+        pers = ymax - ymin  # -inf for empty columns
+        gkey = np.flatnonzero(pers > 0)
+        pers = pers[gkey]
+    else:  # very sparse keys: group by sorting
+        order = np.argsort(key)
+        key = key[order]
+        y = y[order]
+        starts = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
+        pers = np.maximum.reduceat(y, starts) - np.minimum.reduceat(y, starts)
+        keep = pers > 0
+        gkey = key[starts][keep]
+        pers = pers[keep]
+    birth = (gkey % n_cols + 1) * column_width
+    dgm = np.column_stack([birth, birth + pers])
+    per_slice = np.bincount(gkey // n_cols, minlength=n_slices)
+    return np.split(dgm, np.cumsum(per_slice)[:-1])
+
+
 def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
     """Closed-form diagrams of many clouds at once.
 
@@ -119,34 +166,12 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
         diagrams = [np.empty((0, 2)) for _ in range(n_slices)]
     else:
         xy = np.concatenate(flat, axis=0)
-        col = _column_index(xy[:, 0], column_width)
-        n_cols = int(col.max()) + 1
-        key = np.repeat(np.arange(0, n_slices * n_cols, n_cols, dtype=np.int64), sizes)
-        key += col  # slice * n_cols + column
-        y = xy[:, 1]
-        n_keys = n_slices * n_cols
-        if n_keys <= 4 * key.size + 65536:
-            # dense keys: per-column extremes by unbuffered scatter, no sort
-            ymax = np.full(n_keys, -np.inf)
-            ymin = np.full(n_keys, np.inf)
-            np.maximum.at(ymax, key, y)
-            np.minimum.at(ymin, key, y)
-            pers = ymax - ymin  # -inf for empty columns
-            gkey = np.flatnonzero(pers > 0)
-            pers = pers[gkey]
-        else:  # very sparse keys: group by sorting
-            order = np.argsort(key)
-            key = key[order]
-            y = y[order]
-            starts = np.flatnonzero(np.concatenate(([True], key[1:] != key[:-1])))
-            pers = np.maximum.reduceat(y, starts) - np.minimum.reduceat(y, starts)
-            keep = pers > 0
-            gkey = key[starts][keep]
-            pers = pers[keep]
-        birth = (gkey % n_cols + 1) * column_width
-        dgm = np.column_stack([birth, birth + pers])
-        per_slice = np.bincount(gkey // n_cols, minlength=n_slices)
-        diagrams = np.split(dgm, np.cumsum(per_slice)[:-1])
+        if xy[:, 0].min() < 0:
+            for i, slices in enumerate(per_cloud_slices):
+                _check_x(slices, f"per_cloud_slices[{i}]")
+        diagrams = _compiled_diagrams(xy, sizes, column_width)
+        if diagrams is None:
+            diagrams = _numpy_diagrams(xy, sizes, column_width)
     out, at = [], 0
     for k in per_cloud:
         out.append(tuple(diagrams[at : at + k]))
@@ -244,16 +269,25 @@ def gudhi_diagram(slice_xy: np.ndarray, column_width: float, all_pairs: bool = F
 
 
 def _check_slices(slices, where: str, validated: bool = False) -> tuple:
-    out = tuple(slices) if validated else _as_2col_tuple(slices, where)
+    """Return the slices as a tuple, checked (records: their x once the diagrams fail)."""
+    if validated:
+        return tuple(slices)
+    out = _as_2col_tuple(slices, where)
     for i, s in enumerate(out):
-        if not validated and not np.isfinite(s).all():
+        if not np.isfinite(s).all():
             raise ValueError(f"{where}[{i}] holds NaN or infinity")
+    _check_x(out, where)
+    return out
+
+
+def _check_x(slices: tuple, where: str) -> None:
+    """ValueError naming the first slice with a negative x."""
+    for i, s in enumerate(slices):
         if s.shape[0] and s[:, 0].min() < 0:
             raise ValueError(
                 f"{where}[{i}] has negative x ({s[:, 0].min():.4g}); the slicing filtration "
                 "needs x >= 0 (normalise and slice the cloud first)"
             )
-    return out
 
 
 class SlicePersistence(RecordTransformer):
@@ -347,7 +381,13 @@ class SlicePersistence(RecordTransformer):
                 records.append(None)
                 slices.append(s)
         work = _Diagrams(float(self.column_width), self.method)
-        diagrams = chunked_map(work, slices, self.n_jobs)
+        try:
+            diagrams = chunked_map(work, slices, self.n_jobs)
+        except ValueError:
+            # the records' slices are checked for negative x only when the diagrams fail
+            for i, (rec, s) in enumerate(zip(records, slices)):
+                _check_x(s, f"X[{i}].slices" if rec is not None else f"X[{i}]")
+            raise
         out = []
         for rec, s, d in zip(records, slices, diagrams):
             if rec is None:
@@ -364,6 +404,8 @@ class _Diagrams:
     def __call__(self, per_cloud_slices: list) -> list:
         if self.method == "exact":
             return exact_diagrams(per_cloud_slices, self.column_width)
+        for i, slices in enumerate(per_cloud_slices):
+            _check_x(slices, f"per_cloud_slices[{i}]")
         return [
             tuple(gudhi_diagram(s, self.column_width) for s in slices)
             for slices in per_cloud_slices

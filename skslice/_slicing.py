@@ -7,6 +7,7 @@ from numbers import Integral, Real
 import numpy as np
 from sklearn.utils._param_validation import Interval, StrOptions
 
+from . import _kernels
 from ._base import RecordTransformer
 from ._cloud import ObjectCloud, as_object_cloud, check_batch
 from ._parallel import chunked_map
@@ -30,23 +31,50 @@ def _stable_order(key: np.ndarray) -> np.ndarray:
     return np.argsort(key, kind="stable")
 
 
+def _too_many_slices(points: np.ndarray, thickness: float) -> ValueError:
+    z = points[:, 2] - points[:, 2].min()
+    n = int(np.floor(z.max() / thickness)) + 1
+    return ValueError(
+        f"thickness {thickness!r} cuts a cloud of height {float(z.max()):.4g} into "
+        f"{n} slices (more than {MAX_SLICES}); is the cloud in metres?"
+    )
+
+
+def _split_slices(xy: np.ndarray, counts: np.ndarray, n_slices: np.ndarray, empty: str):
+    """Per cloud, the tuple of its slices: views of ``xy`` cut at the slice counts."""
+    if empty == "drop":
+        owner = np.repeat(np.arange(n_slices.size), n_slices)
+        kept = counts > 0
+        n_slices = np.bincount(owner[kept], minlength=n_slices.size)
+        counts = counts[kept]
+    ends = np.cumsum(counts).tolist()
+    parts = [xy[a:b] for a, b in zip([0, *ends[:-1]], ends)]
+    out, at = [], 0
+    for k in n_slices.tolist():
+        out.append(tuple(parts[at : at + k]))
+        at += k
+    return out
+
+
 def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
     """Return the slices of a group of clouds: all their points cut and sorted at once."""
     m = len(points)
     sizes = np.fromiter((p.shape[0] for p in points), dtype=np.int64, count=m)
     starts = np.zeros(m, dtype=np.int64)
     np.cumsum(sizes[:-1], out=starts[1:])
+    if _kernels.enabled():
+        P = np.concatenate(points)  # (N, 3)
+        xy, counts, n_slices = _kernels.slice_sort(P, starts, sizes, thickness, MAX_SLICES)
+        if n_slices.size and n_slices[0] < 0:
+            raise _too_many_slices(points[-1 - int(n_slices[0])], thickness)
+        xy.setflags(write=False)
+        return _split_slices(xy, counts, n_slices, empty)
     P = np.concatenate([p.T for p in points], axis=1)  # (3, N): contiguous rows
     lo = np.minimum.reduceat(P, starts, axis=1)
     z = P[2] - np.repeat(lo[2], sizes) if lo[2].any() else P[2]
     n_slices = np.floor(np.maximum.reduceat(z, starts) / thickness).astype(np.int64) + 1
     if n_slices.max() > MAX_SLICES:
-        i = int(np.argmax(n_slices))
-        height = float(z[starts[i] : starts[i] + sizes[i]].max())
-        raise ValueError(
-            f"thickness {thickness!r} cuts a cloud of height {height:.4g} into "
-            f"{n_slices[i]} slices (more than {MAX_SLICES}); is the cloud in metres?"
-        )
+        raise _too_many_slices(points[int(np.argmax(n_slices))], thickness)
     first = np.zeros(m, dtype=np.int64)  # the global number of each cloud's first slice
     np.cumsum(n_slices[:-1], out=first[1:])
     key = np.floor(z / thickness).astype(np.int64)
@@ -60,17 +88,7 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
     rows.setflags(write=False)
     xy = rows.T  # (N, 2), a view of the rows
     counts = np.bincount(key, minlength=int(n_slices.sum()))
-    if empty == "drop":
-        owner = np.repeat(np.arange(m), n_slices)
-        kept = counts > 0
-        n_slices = np.bincount(owner[kept], minlength=m)
-        counts = counts[kept]
-    parts = np.split(xy, np.cumsum(counts)[:-1])
-    out, at = [], 0
-    for k in n_slices.tolist():
-        out.append(tuple(parts[at : at + k]))
-        at += k
-    return out
+    return _split_slices(xy, counts, n_slices, empty)
 
 
 def slice_clouds(points: list, thickness: float, empty: str = "keep") -> list[tuple]:

@@ -1,0 +1,336 @@
+"""Compiled (numba) loops of the descriptor's point passes, bit-identical to the numpy steps.
+
+The numpy code of :mod:`skslice._normalize`, :mod:`skslice._slicing` and
+:mod:`skslice._persistence` is the reference: each kernel here performs the
+same floating-point operations in the same order on each value (per-cloud sums
+are exact, so their order does not matter), and the tests compare both paths
+bit for bit. numpy needs one pass over all points per operation (about a
+hundred passes and two hundred calls per group of clouds for the normaliser,
+a sort for the slicer); a kernel makes two to four passes over each cloud with
+its values in registers, which is what brings the descriptor to a fraction of
+a millisecond per cloud.
+
+The projection on the box axes is the one place where numpy hands the
+arithmetic to BLAS (a 3x3 by 3xn product). Its rounding is that of the BLAS
+kernel: :func:`projection_mode` finds, once, which of the two formulas below
+the BLAS of this process computes (a fused multiply-add chain, as OpenBLAS's
+Haswell kernels, or plain products and sums), and the compiled path is used
+only when one of them matches.
+
+Without numba (or with ``SKSLICE_COMPILED=0`` in the environment) every step
+runs its numpy code.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+import os
+
+import numpy as np
+
+__all__ = ["enabled", "projection_mode"]
+
+try:  # pragma: no cover - exercised by the environment, not by a test
+    import numba
+    from llvmlite import ir
+    from numba import types
+    from numba.extending import intrinsic
+except ImportError:  # pragma: no cover
+    numba = None
+
+#: Projection formulas: ``fma(a2, p2, fma(a1, p1, a0 * p0))``, or ``(a0 p0 + a1 p1) + a2 p2``.
+FMA_CHAIN, PLAIN = 0, 1
+
+
+def enabled() -> bool:
+    """Return whether the compiled kernels are in use (numba importable, not switched off)."""
+    return numba is not None and os.environ.get("SKSLICE_COMPILED", "1") != "0"
+
+
+if numba is not None:
+
+    @intrinsic
+    def _fma(typingctx, a, b, c):
+        """``a * b + c`` with one rounding (LLVM's fma intrinsic)."""
+        sig = types.float64(types.float64, types.float64, types.float64)
+
+        def codegen(context, builder, signature, args):
+            d = ir.DoubleType()
+            fn = builder.module.declare_intrinsic("llvm.fma", [d], ir.FunctionType(d, [d, d, d]))
+            return builder.call(fn, args)
+
+        return sig, codegen
+
+    _jit = functools.partial(numba.njit, cache=True, nogil=True, error_model="numpy")
+
+    @_jit
+    def _dot3(a0, a1, a2, p0, p1, p2, mode):
+        if mode == FMA_CHAIN:
+            return _fma(a2, p2, _fma(a1, p1, a0 * p0))
+        return (a0 * p0 + a1 * p1) + a2 * p2
+
+    @_jit
+    def _project_columns(A, P, mode):
+        """``A @ P`` for a 3x3 ``A`` and a 3xn ``P``, by formula ``mode``."""
+        out = np.empty_like(P)
+        for j in range(P.shape[1]):
+            for r in range(3):
+                out[r, j] = _dot3(A[r, 0], A[r, 1], A[r, 2], P[0, j], P[1, j], P[2, j], mode)
+        return out
+
+    @_jit
+    def minmax(P, starts, sizes):
+        """Per-cloud minima and maxima (3, m) of the rows of ``P`` (N, 3)."""
+        m = starts.size
+        lo = np.empty((3, m))
+        hi = np.empty((3, m))
+        for c in range(m):
+            a = starts[c]
+            l0, l1, l2 = P[a, 0], P[a, 1], P[a, 2]
+            h0, h1, h2 = l0, l1, l2
+            for i in range(a + 1, a + sizes[c]):
+                x, y, z = P[i, 0], P[i, 1], P[i, 2]
+                l0, h0 = min(l0, x), max(h0, x)
+                l1, h1 = min(l1, y), max(h1, y)
+                l2, h2 = min(l2, z), max(h2, z)
+            lo[0, c], lo[1, c], lo[2, c] = l0, l1, l2
+            hi[0, c], hi[1, c], hi[2, c] = h0, h1, h2
+        return lo, hi
+
+    @_jit
+    def grid_sums(P, starts, sizes, grid):
+        """Per-cloud sums (m, 3) of ``rint(P * 2**grid)``: exact."""
+        m = starts.size
+        out = np.zeros((m, 3))
+        for c in range(m):
+            s = math.ldexp(1.0, grid[c])
+            t0 = t1 = t2 = 0.0
+            for i in range(starts[c], starts[c] + sizes[c]):
+                t0 += np.rint(P[i, 0] * s)
+                t1 += np.rint(P[i, 1] * s)
+                t2 += np.rint(P[i, 2] * s)
+            out[c, 0], out[c, 1], out[c, 2] = t0, t1, t2
+        return out
+
+    @_jit
+    def centre_products(P, starts, sizes, mean, half):
+        """Centre ``P`` in place; per-cloud sums (m, 6) of ``rint(w_i w_j)``, ``w = P 2**half``.
+
+        Columns in the order (0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2).
+        """
+        m = starts.size
+        out = np.zeros((m, 6))
+        for c in range(m):
+            s = math.ldexp(1.0, half[c])
+            mx, my, mz = mean[c, 0], mean[c, 1], mean[c, 2]
+            t0 = t1 = t2 = t3 = t4 = t5 = 0.0
+            for i in range(starts[c], starts[c] + sizes[c]):
+                x = P[i, 0] - mx
+                y = P[i, 1] - my
+                z = P[i, 2] - mz
+                P[i, 0], P[i, 1], P[i, 2] = x, y, z
+                x *= s
+                y *= s
+                z *= s
+                t0 += np.rint(x * x)
+                t1 += np.rint(x * y)
+                t2 += np.rint(x * z)
+                t3 += np.rint(y * y)
+                t4 += np.rint(y * z)
+                t5 += np.rint(z * z)
+            out[c, 0], out[c, 1], out[c, 2] = t0, t1, t2
+            out[c, 3], out[c, 4], out[c, 5] = t3, t4, t5
+        return out
+
+    @_jit
+    def project_cubes(P, starts, sizes, axes, grid, mode, out):
+        """``out[i] = axes[c] @ P[i]`` per cloud ``c``; sums (m,) of ``rint(x**3 2**grid)``."""
+        m = starts.size
+        sums = np.zeros(m)
+        for c in range(m):
+            A = axes[c]
+            s = math.ldexp(1.0, grid[c])
+            t = 0.0
+            for i in range(starts[c], starts[c] + sizes[c]):
+                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+                for r in range(3):
+                    out[i, r] = _dot3(A[r, 0], A[r, 1], A[r, 2], p0, p1, p2, mode)
+                x = out[i, 0]
+                t += np.rint(x * x * x * s)
+            sums[c] = t
+        return sums
+
+    @_jit
+    def end_counts(proj, starts, sizes, boundary, occ, sign, occlusion_end):
+        """Per occluded cloud, boundary points within ``occlusion_end`` of each x end.
+
+        ``x = sign * proj[:, 0]``; ``boundary`` is the concatenated boundary mask.
+        """
+        m = starts.size
+        at_start = np.zeros(m, dtype=np.int64)
+        at_end = np.zeros(m, dtype=np.int64)
+        for c in range(m):
+            if not occ[c]:
+                continue
+            a, b = starts[c], starts[c] + sizes[c]
+            lo = hi = sign[c] * proj[a, 0]
+            for i in range(a + 1, b):
+                x = sign[c] * proj[i, 0]
+                lo = min(lo, x)
+                hi = max(hi, x)
+            band = occlusion_end * (hi - lo)
+            first, last = lo + band, hi - band
+            for i in range(a, b):
+                if boundary[i]:
+                    x = sign[c] * proj[i, 0]
+                    if x <= first:
+                        at_start[c] += 1
+                    if x >= last:
+                        at_end[c] += 1
+        return at_start, at_end
+
+    @_jit
+    def finish(proj, starts, sizes, sx, sy, mx, my, rot, q):
+        """Signs, box extremes, mirror, the turn about y and the shift into the first octant.
+
+        ``proj`` (N, 3) box coordinates; x and y are multiplied by ``sx``,
+        ``sy`` (the sign rules), their per-cloud extremes (3, m) are returned,
+        then by ``mx``, ``my`` (the mirror); ``q`` receives ``R proj - shift``
+        clamped at 0, and the per-cloud shift (3, m) is returned too.
+        """
+        m = starts.size
+        lo = np.empty((3, m))
+        hi = np.empty((3, m))
+        shift = np.empty((3, m))
+        r00, r02, r20, r22 = rot[0, 0], rot[0, 2], rot[2, 0], rot[2, 2]
+        for c in range(m):
+            a, b = starts[c], starts[c] + sizes[c]
+            l0 = l1 = l2 = np.inf
+            h0 = h1 = h2 = -np.inf
+            s0 = s1 = s2 = np.inf
+            for i in range(a, b):
+                x = proj[i, 0] * sx[c]
+                y = proj[i, 1] * sy[c]
+                z = proj[i, 2]
+                l0, h0 = min(l0, x), max(h0, x)
+                l1, h1 = min(l1, y), max(h1, y)
+                l2, h2 = min(l2, z), max(h2, z)
+                x *= mx[c]
+                y *= my[c]
+                q0 = x * r00 + z * r02
+                q2 = x * r20 + z * r22
+                q[i, 0], q[i, 1], q[i, 2] = q0, y, q2
+                s0, s1, s2 = min(s0, q0), min(s1, y), min(s2, q2)
+            for i in range(a, b):
+                v0, v1, v2 = q[i, 0] - s0, q[i, 1] - s1, q[i, 2] - s2
+                q[i, 0] = v0 if v0 > 0.0 else 0.0
+                q[i, 1] = v1 if v1 > 0.0 else 0.0
+                q[i, 2] = v2 if v2 > 0.0 else 0.0
+            lo[0, c], lo[1, c], lo[2, c] = l0, l1, l2
+            hi[0, c], hi[1, c], hi[2, c] = h0, h1, h2
+            shift[0, c], shift[1, c], shift[2, c] = s0, s1, s2
+        return lo, hi, shift
+
+    @_jit
+    def slice_sort(P, starts, sizes, thickness, max_slices):
+        """Slices of each cloud by a stable counting sort; see ``_slicing._slice_group``.
+
+        Returns the (x, y) points (N, 2) in (cloud, slice) order measured from
+        each cloud's minimum corner, the points of every slice and the slices
+        of every cloud; a cloud with more than ``max_slices`` slices stops the
+        work and is returned as ``-1 - index`` in place of the slice counts.
+        """
+        m = starts.size
+        lo, hi = minmax(P, starts, sizes)
+        n_slices = np.empty(m, dtype=np.int64)
+        for c in range(m):
+            n_slices[c] = np.int64(np.floor((hi[2, c] - lo[2, c]) / thickness)) + 1
+            if n_slices[c] > max_slices:
+                return np.empty((0, 2)), np.empty(0, dtype=np.int64), np.array([-1 - c])
+        xy = np.empty((P.shape[0], 2))
+        counts = np.zeros(n_slices.sum(), dtype=np.int64)
+        first = 0
+        for c in range(m):
+            a, b = starts[c], starts[c] + sizes[c]
+            key = np.empty(b - a, dtype=np.int64)
+            for i in range(a, b):
+                k = np.int64(np.floor((P[i, 2] - lo[2, c]) / thickness))
+                key[i - a] = k
+                counts[first + k] += 1
+            # exclusive prefix sums: where each slice's points start
+            pos = np.empty(n_slices[c], dtype=np.int64)
+            at = a
+            for k in range(n_slices[c]):
+                pos[k] = at
+                at += counts[first + k]
+            x0, y0 = lo[0, c], lo[1, c]
+            for i in range(a, b):
+                k = key[i - a]
+                xy[pos[k], 0] = P[i, 0] - x0
+                xy[pos[k], 1] = P[i, 1] - y0
+                pos[k] += 1
+            first += n_slices[c]
+        return xy, counts, n_slices
+
+    @_jit
+    def column_extents(xy, slice_sizes, column_width):
+        """Per slice, each column's ``(birth, death)`` with positive persistence, by column.
+
+        Returns the points (d, 2) of all slices and the points of each slice.
+        """
+        n_slices = slice_sizes.size
+        per_slice = np.zeros(n_slices, dtype=np.int64)
+        out = np.empty((xy.shape[0], 2))
+        n_out = 0
+        a = 0
+        lo_buf = np.empty(0)
+        hi_buf = np.empty(0)
+        for s in range(n_slices):
+            b = a + slice_sizes[s]
+            if b == a:
+                continue
+            top = 0
+            for i in range(a, b):
+                j = np.int64(np.floor(xy[i, 0] / column_width))
+                top = max(top, j)
+            if top + 1 > lo_buf.size:
+                lo_buf = np.empty(2 * (top + 1))
+                hi_buf = np.empty(2 * (top + 1))
+            lo_buf[: top + 1] = np.inf
+            hi_buf[: top + 1] = -np.inf
+            for i in range(a, b):
+                j = np.int64(np.floor(xy[i, 0] / column_width))
+                y = xy[i, 1]
+                if y < lo_buf[j]:
+                    lo_buf[j] = y
+                if y > hi_buf[j]:
+                    hi_buf[j] = y
+            for j in range(top + 1):
+                pers = hi_buf[j] - lo_buf[j]
+                if pers > 0:
+                    birth = (j + 1) * column_width
+                    out[n_out, 0] = birth
+                    out[n_out, 1] = birth + pers
+                    n_out += 1
+                    per_slice[s] += 1
+            a = b
+        return out[:n_out], per_slice
+
+
+@functools.cache
+def projection_mode() -> int | None:
+    """Return the formula of numpy's 3x3 by 3xn product here (``FMA_CHAIN`` or ``PLAIN``).
+
+    None without numba or when neither formula reproduces numpy's
+    product bit for bit on random data (the numpy path is then used).
+    """
+    if numba is None:
+        return None
+    rng = np.random.default_rng(0)
+    A, P = rng.normal(size=(3, 3)), rng.normal(size=(3, 4099))
+    want = A @ P
+    for mode in (FMA_CHAIN, PLAIN):
+        if np.array_equal(_project_columns(A, P, mode), want):
+            return mode
+    return None
