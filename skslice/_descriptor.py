@@ -7,6 +7,8 @@ from typing import Any
 
 import numpy as np
 
+from ._cloud import ObjectCloud
+
 __all__ = ["DeferredDescriptorBatch", "DescriptorBatch", "DiagramBatch"]
 
 #: Samples whose images a deferred batch makes at a time.
@@ -138,13 +140,22 @@ class DescriptorBatch:
         n = len(records)
         areas = np.full((n, 3), np.nan)
         faces = np.full(n, -1, dtype=np.int64)
+        boxes, at = [], []
         for i, r in enumerate(records):
-            fa = getattr(r, "face_areas", None)
-            if fa is not None:
-                areas[i] = fa
+            if isinstance(r, ObjectCloud):  # its face areas from its box, below, all at once
+                if r.box_extent is not None:
+                    boxes.append(r.box_extent)
+                    at.append(i)
+            else:
+                fa = getattr(r, "face_areas", None)
+                if fa is not None:
+                    areas[i] = fa
             vf = getattr(r, "viewed_face", None)
             if vf is not None:
                 faces[i] = vf
+        if boxes:
+            e = np.stack(boxes)
+            areas[at] = np.column_stack([e[:, 1] * e[:, 2], e[:, 0] * e[:, 2], e[:, 0] * e[:, 1]])
         return cls(
             features,
             n_observed,

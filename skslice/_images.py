@@ -72,7 +72,7 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
 def _fill_images(
     diagrams: list, b_edges, p_edges, bandwidth: float, weight, out: np.ndarray, dest: np.ndarray
 ) -> None:
-    """Add the flattened image of ``diagrams[i]`` to row ``dest[i]`` of ``out`` (zeros)."""
+    """Write the flat image of each non-empty ``diagrams[i]`` to row ``dest[i]`` of ``out``."""
     n = len(diagrams)
     sizes = np.fromiter((d.shape[0] for d in diagrams), dtype=np.int64, count=n)
     if sizes.sum() == 0:
@@ -396,7 +396,8 @@ class _Images:
         feats = np.full((len(per_cloud) * k, npix), self.pad_value)
         if flat:
             slots = np.asarray(slots)
-            feats[slots] = 0.0
+            empty = np.fromiter((d.shape[0] == 0 for d in flat), dtype=bool, count=len(flat))
+            feats[slots[empty]] = 0.0  # the others are written whole
             _fill_images(
                 flat, self.b_edges, self.p_edges, self.bandwidth, self.weight, feats, slots
             )

@@ -98,6 +98,9 @@ if numba is not None:
             hi[0, c], hi[1, c], hi[2, c] = h0, h1, h2
         return lo, hi
 
+    # The sums below add integers (values rounded to a grid) whose partial sums
+    # stay below 2**53: exact in int64 as in float64, and faster.
+
     @_jit
     def grid_sums(P, starts, sizes, grid):
         """Per-cloud sums (m, 3) of ``rint(P * 2**grid)``: exact."""
@@ -105,11 +108,11 @@ if numba is not None:
         out = np.zeros((m, 3))
         for c in range(m):
             s = math.ldexp(1.0, grid[c])
-            t0 = t1 = t2 = 0.0
+            t0 = t1 = t2 = 0
             for i in range(starts[c], starts[c] + sizes[c]):
-                t0 += np.rint(P[i, 0] * s)
-                t1 += np.rint(P[i, 1] * s)
-                t2 += np.rint(P[i, 2] * s)
+                t0 += np.int64(np.rint(P[i, 0] * s))
+                t1 += np.int64(np.rint(P[i, 1] * s))
+                t2 += np.int64(np.rint(P[i, 2] * s))
             out[c, 0], out[c, 1], out[c, 2] = t0, t1, t2
         return out
 
@@ -124,7 +127,7 @@ if numba is not None:
         for c in range(m):
             s = math.ldexp(1.0, half[c])
             mx, my, mz = mean[c, 0], mean[c, 1], mean[c, 2]
-            t0 = t1 = t2 = t3 = t4 = t5 = 0.0
+            t0 = t1 = t2 = t3 = t4 = t5 = 0
             for i in range(starts[c], starts[c] + sizes[c]):
                 x = P[i, 0] - mx
                 y = P[i, 1] - my
@@ -133,12 +136,12 @@ if numba is not None:
                 x *= s
                 y *= s
                 z *= s
-                t0 += np.rint(x * x)
-                t1 += np.rint(x * y)
-                t2 += np.rint(x * z)
-                t3 += np.rint(y * y)
-                t4 += np.rint(y * z)
-                t5 += np.rint(z * z)
+                t0 += np.int64(np.rint(x * x))
+                t1 += np.int64(np.rint(x * y))
+                t2 += np.int64(np.rint(x * z))
+                t3 += np.int64(np.rint(y * y))
+                t4 += np.int64(np.rint(y * z))
+                t5 += np.int64(np.rint(z * z))
             out[c, 0], out[c, 1], out[c, 2] = t0, t1, t2
             out[c, 3], out[c, 4], out[c, 5] = t3, t4, t5
         return out
@@ -151,13 +154,13 @@ if numba is not None:
         for c in range(m):
             A = axes[c]
             s = math.ldexp(1.0, grid[c])
-            t = 0.0
+            t = 0
             for i in range(starts[c], starts[c] + sizes[c]):
                 p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
                 for r in range(3):
                     out[i, r] = _dot3(A[r, 0], A[r, 1], A[r, 2], p0, p1, p2, mode)
                 x = out[i, 0]
-                t += np.rint(x * x * x * s)
+                t += np.int64(np.rint(x * x * x * s))
             sums[c] = t
         return sums
 
@@ -274,31 +277,35 @@ if numba is not None:
         return xy, counts, n_slices
 
     @_jit
-    def column_extents(xy, slice_sizes, column_width):
+    def column_extents(xy, slice_sizes, column_width, max_columns):
         """Per slice, each column's ``(birth, death)`` with positive persistence, by column.
 
-        Returns the points (d, 2) of all slices and the points of each slice.
+        Returns the points (d, 2) of all slices, the points of each slice and
+        a status: 0, or 1 for a negative x, 2 for a slice of more than
+        ``max_columns`` columns (the work stops; the caller takes another path).
         """
         n_slices = slice_sizes.size
         per_slice = np.zeros(n_slices, dtype=np.int64)
         out = np.empty((xy.shape[0], 2))
         n_out = 0
         a = 0
-        lo_buf = np.empty(0)
-        hi_buf = np.empty(0)
+        lo_buf = np.empty(64)
+        hi_buf = np.empty(64)
         for s in range(n_slices):
             b = a + slice_sizes[s]
-            if b == a:
-                continue
-            top = 0
+            top = 0.0
             for i in range(a, b):
-                j = np.int64(np.floor(xy[i, 0] / column_width))
-                top = max(top, j)
-            if top + 1 > lo_buf.size:
-                lo_buf = np.empty(2 * (top + 1))
-                hi_buf = np.empty(2 * (top + 1))
-            lo_buf[: top + 1] = np.inf
-            hi_buf[: top + 1] = -np.inf
+                if not xy[i, 0] >= 0.0:
+                    return out[:0], per_slice, 1
+                top = max(top, xy[i, 0])
+            n_cols = np.int64(np.floor(top / column_width)) + 1
+            if n_cols > max_columns:
+                return out[:0], per_slice, 2
+            if n_cols > lo_buf.size:
+                lo_buf = np.empty(2 * n_cols)
+                hi_buf = np.empty(2 * n_cols)
+            lo_buf[:n_cols] = np.inf
+            hi_buf[:n_cols] = -np.inf
             for i in range(a, b):
                 j = np.int64(np.floor(xy[i, 0] / column_width))
                 y = xy[i, 1]
@@ -306,7 +313,7 @@ if numba is not None:
                     lo_buf[j] = y
                 if y > hi_buf[j]:
                     hi_buf[j] = y
-            for j in range(top + 1):
+            for j in range(n_cols if b > a else 0):
                 pers = hi_buf[j] - lo_buf[j]
                 if pers > 0:
                     birth = (j + 1) * column_width
@@ -315,7 +322,7 @@ if numba is not None:
                     n_out += 1
                     per_slice[s] += 1
             a = b
-        return out[:n_out], per_slice
+        return out[:n_out], per_slice, 0
 
 
 @functools.cache

@@ -19,6 +19,10 @@ __all__ = ["ViewNormalizer", "normalize_cloud", "normalize_clouds"]
 #: temporaries of a group stay in the processor's cache.
 GROUP_POINTS = 1 << 15
 
+#: With the compiled kernels (which pass over one cloud at a time) groups are
+#: this many times larger, to spread the per-group work over more clouds.
+COMPILED_GROUPS = 16
+
 
 def _mat3(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     """Multiply (``A @ B``) stacks of 3x3 matrices element by element (same bits anywhere)."""
@@ -485,8 +489,9 @@ def normalize_clouds(
     out: list = []
     group: list = []
     n = 0
+    limit = GROUP_POINTS * (COMPILED_GROUPS if _compiled() else 1)
     for c in clouds:
-        if group and n + c.n_points > GROUP_POINTS:
+        if group and n + c.n_points > limit:
             out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end))
             group, n = [], 0
         group.append(c)

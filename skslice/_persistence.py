@@ -92,10 +92,14 @@ def _compiled_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -
 
     The kernel keeps one buffer of the columns of a slice: for x beyond a few
     million columns (not a normalised cloud) the numpy path groups by sorting.
+    A negative x also gives None (the caller names the slice).
     """
-    if not _kernels.enabled() or xy[:, 0].max() / column_width > 4 * xy.shape[0] + 65536:
+    if not _kernels.enabled():
         return None
-    dgm, per_slice = _kernels.column_extents(xy, sizes, column_width)
+    limit = 4 * xy.shape[0] + 65536
+    dgm, per_slice, status = _kernels.column_extents(xy, sizes, column_width, limit)
+    if status:
+        return None
     ends = np.cumsum(per_slice).tolist()
     return [dgm[a:b] for a, b in zip([0, *ends[:-1]], ends)]
 
@@ -166,11 +170,11 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
         diagrams = [np.empty((0, 2)) for _ in range(n_slices)]
     else:
         xy = np.concatenate(flat, axis=0)
-        if xy[:, 0].min() < 0:
-            for i, slices in enumerate(per_cloud_slices):
-                _check_x(slices, f"per_cloud_slices[{i}]")
         diagrams = _compiled_diagrams(xy, sizes, column_width)
         if diagrams is None:
+            if xy[:, 0].min() < 0:
+                for i, slices in enumerate(per_cloud_slices):
+                    _check_x(slices, f"per_cloud_slices[{i}]")
             diagrams = _numpy_diagrams(xy, sizes, column_width)
     out, at = [], 0
     for k in per_cloud:

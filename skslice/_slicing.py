@@ -21,6 +21,10 @@ MAX_SLICES = 10_000
 #: Clouds are sliced in groups of about this many points (cache-sized temporaries).
 GROUP_POINTS = 1 << 15
 
+#: With the compiled kernels (which pass over one cloud at a time) groups are
+#: this many times larger, to spread the per-group work over more clouds.
+COMPILED_GROUPS = 16
+
 
 def _stable_order(key: np.ndarray) -> np.ndarray:
     """``argsort(key, kind="stable")`` of non-negative integer keys (radix sort when small)."""
@@ -110,8 +114,9 @@ def slice_clouds(points: list, thickness: float, empty: str = "keep") -> list[tu
     out: list = []
     group: list = []
     n = 0
+    limit = GROUP_POINTS * (COMPILED_GROUPS if _kernels.enabled() else 1)
     for p in points:
-        if group and n + p.shape[0] > GROUP_POINTS:
+        if group and n + p.shape[0] > limit:
             out.extend(_slice_group(group, thickness, empty))
             group, n = [], 0
         group.append(p)
