@@ -3,7 +3,9 @@
 Run: ``PYTHONPATH=$PWD python benchmarks/bench_descriptor.py [--clouds 100]
 [--baseline DIR] [--train]`` (under ``flock /tmp/skslice-heavy.lock`` on a shared machine).
 
-On one core (one process, one BLAS/OpenMP thread), in one run:
+On one core (one process, one BLAS/OpenMP thread), in one run, in CPU time of
+the process (``time.process_time``: a shared machine's other jobs disturb it far
+less than the wall clock; training also reports its wall time):
 
 * per cloud of 5,000 points, batched: the four stages (ViewNormalizer, Slicer,
   SlicePersistence, PersistenceImager) and the whole descriptor, best of
@@ -37,7 +39,6 @@ import subprocess
 import sys
 import tempfile
 import time
-from importlib import import_module
 from pathlib import Path
 
 for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
@@ -77,12 +78,18 @@ def make_clouds(n_clouds: int, n_points: int, seed: int) -> list[np.ndarray]:
     return clouds
 
 
+#: The clock of every timing: CPU time of this (one-thread) process, which a
+#: shared machine's other jobs disturb far less than the wall clock.
+clock = time.process_time
+
+
 def best_of(func, repeat: int) -> float:
+    """Return the least CPU time of ``repeat`` calls of ``func``."""
     best = np.inf
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = clock()
         func()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best
 
 
@@ -133,19 +140,16 @@ def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: in
     import skslice
     from skslice import ObjectCloud, PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
 
-    # the closed form and its reference, where the measured tree has them
-    public = hasattr(skslice, "exact_diagrams")
-    where = skslice if public else import_module("skslice._persistence")
-    exact_diagrams, gudhi_diagram = where.exact_diagrams, where.gudhi_diagram
+    exact_diagrams, gudhi_diagram = skslice.exact_diagrams, skslice.gudhi_diagram
 
     clouds = [ObjectCloud(p, camera=c) for p, c in make_clouds(n_clouds, n_points, seed)]
     sliced = Slicer().transform(ViewNormalizer().transform(clouds))
     per_cloud_slices = [c.slices for c in sliced]
     w = float(SlicePersistence().column_width)
     t_exact = best_of(lambda: exact_diagrams(per_cloud_slices, w), repeat)
-    t0 = time.perf_counter()
+    t0 = clock()
     ref = [tuple(gudhi_diagram(s, w) for s in slices) for slices in per_cloud_slices]
-    t_gudhi = time.perf_counter() - t0
+    t_gudhi = clock() - t0
     ex = exact_diagrams(per_cloud_slices, w)
     same = all(np.array_equal(a, b) for da, db in zip(ex, ref) for a, b in zip(da, db))
 
@@ -162,9 +166,9 @@ def diagram_and_image_ratios(n_clouds: int, n_points: int, seed: int, repeat: in
         kernel_params={"sigma": [[bw**2, 0.0], [0.0, bw**2]]},
     )
     flat = [d for dgms in ex for d in dgms]
-    t0 = time.perf_counter()
+    t0 = clock()
     ref_img = [pim.transform([d])[0] if d.shape[0] else np.zeros(pim.resolution) for d in flat]
-    t_persim = time.perf_counter() - t0
+    t_persim = clock() - t0
     X = np.asarray(ours.transform(ex))
     npix = int(np.prod(ours.image_shape_))
     err, at = 0.0, 0
@@ -189,28 +193,32 @@ import json, resource, sys, time
 sys.path.insert(0, sys.argv[1])
 import skslice
 from skslice import PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
-from skslice import _images
 from skslice.cli import main
 spent, depth = [0.0], [0]
 def timed(f):
-    # time in the descriptor stages; images made while a library reads them included
+    # CPU time in the descriptor stages; images made while a library reads them included
     def g(*args, **kwargs):
         depth[0] += 1
-        t = time.perf_counter()
+        t = time.process_time()
         try:
             return f(*args, **kwargs)
         finally:
             depth[0] -= 1
             if depth[0] == 0:
-                spent[0] += time.perf_counter() - t
+                spent[0] += time.process_time() - t
     return g
 for cls in (ViewNormalizer, Slicer, SlicePersistence, PersistenceImager):
     cls.transform = timed(cls.transform)
-if hasattr(_images._Images, "matrix"):
-    _images._Images.matrix = timed(_images._Images.matrix)
-t0 = time.perf_counter()
+deferred = PersistenceImager.transform_deferred
+def transform_deferred(self, X):
+    batch = deferred(self, X)
+    batch.images = timed(batch.images)  # the images a deferred batch makes when read
+    return batch
+PersistenceImager.transform_deferred = transform_deferred
+t0, c0 = time.perf_counter(), time.process_time()
 rc = main(["train", "--n-jobs", "1", "--quiet", "--out", sys.argv[2], *sys.argv[3:]])
-print(json.dumps({"rc": rc, "seconds": time.perf_counter() - t0, "descriptor_seconds": spent[0],
+print(json.dumps({"rc": rc, "seconds": time.perf_counter() - t0,
+                  "cpu_seconds": time.process_time() - c0, "descriptor_seconds": spent[0],
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "package": skslice.__file__}))
 """
@@ -274,7 +282,8 @@ def report_stages(trees: dict, args) -> None:
     now = stages["now"]
     print(
         f"{args.clouds} partial YCB clouds of {now['points']:.0f} points on average, "
-        f"{now['slices']:.1f} slices per cloud; one core; ms per cloud (best of {args.repeat})"
+        f"{now['slices']:.1f} slices per cloud; one core; CPU ms per cloud "
+        f"(best of {args.repeat})"
     )
     print(f"{'':10}" + "".join(f"{k:>12}" for k in (*STAGES, "whole")))
     for k, s in stages.items():
@@ -305,13 +314,15 @@ def report_training(trees: dict, args) -> None:
     for k, r in runs.items():
         print(
             f"{k}: training the {what} library (skslice train, --n-jobs 1): "
-            f"{r['seconds']:.0f} s, of which descriptors {r['descriptor_seconds']:.0f} s; "
-            f"peak resident memory {r['peak_rss_mb']:.0f} MB (target <= 2048 MB)"
+            f"{r['seconds']:.0f} s wall, {r['cpu_seconds']:.0f} s CPU, of which descriptors "
+            f"{r['descriptor_seconds']:.0f} s CPU; peak resident memory "
+            f"{r['peak_rss_mb']:.0f} MB (target <= 2048 MB)"
         )
     if "before" in runs:
         b, n = runs["before"], runs["now"]
         print(
-            f"training {b['seconds'] / n['seconds']:.2f}x faster end to end (target 1.3x), "
+            f"training {b['cpu_seconds'] / n['cpu_seconds']:.2f}x faster in CPU time "
+            f"({b['seconds'] / n['seconds']:.2f}x wall; target 1.3x), "
             f"descriptors {b['descriptor_seconds'] / n['descriptor_seconds']:.1f}x, "
             f"peak memory {b['peak_rss_mb'] / n['peak_rss_mb']:.1f}x smaller"
         )

@@ -597,9 +597,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 f"no training sample belongs to any of the view sets {sets!r}; "
                 "set view_set on the training clouds or use view_sets=None"
             )
-        fitted = Parallel(n_jobs=self.n_jobs)(
-            delayed(_fit_one)(estimator, Xk, yk) for _, Xk, yk, _ in jobs
+        # largest models first: on several workers the small ones fill the gaps
+        order = sorted(range(len(jobs)), key=lambda j: -jobs[j][1].size)
+        done = Parallel(n_jobs=self.n_jobs)(
+            delayed(_fit_one)(estimator, jobs[j][1], jobs[j][2]) for j in order
         )
+        fitted = [None] * len(jobs)
+        for j, est in zip(order, done):
+            fitted[j] = est
         self.estimators_ = {}
         self.calibrated_ = False
         for (key, _, _, cal), est in zip(jobs, fitted):
