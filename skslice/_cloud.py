@@ -362,3 +362,37 @@ def check_batch(X: Any, what: str = "clouds") -> list:
     if not items:
         raise ValueError(f"X is empty: expected at least one of the {what}")
     return items
+
+
+def _joined_rows(arrays: list) -> np.ndarray | None:
+    """One read-only view of 2-D float arrays that lie back to back in one buffer, else None.
+
+    Records made together (the normalised points of a group, the slices of a
+    cloud) are views of one array, in order: their concatenation is then that
+    array's rows, without a copy. Empty arrays are skipped.
+    """
+    full = [a for a in arrays if a.shape[0]]
+    if not full:
+        return None
+    first = full[0]
+    base = first.base
+    if base is None or first.ndim != 2 or first.dtype != np.float64:
+        return None
+    width = first.shape[1]
+    row = 8 * width
+    at = first.__array_interface__["data"][0]
+    for a in full:
+        if (
+            a.base is not base
+            or a.ndim != 2
+            or a.shape[1] != width
+            or a.dtype != np.float64
+            or a.strides != (row, 8)
+            or a.__array_interface__["data"][0] != at
+        ):
+            return None
+        at += a.shape[0] * row
+    n = sum(a.shape[0] for a in full)
+    if any(a.ndim != 2 or a.shape[1] != width for a in arrays):
+        return None
+    return np.lib.stride_tricks.as_strided(first, (n, width), (row, 8), writeable=False)

@@ -37,7 +37,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 
 from . import _kernels
 from ._base import RecordTransformer
-from ._cloud import ObjectCloud, _as_2col_tuple, check_batch
+from ._cloud import ObjectCloud, _as_2col_tuple, _joined_rows, check_batch
 from ._parallel import chunked_map
 
 __all__ = ["SliceDiagrams", "SlicePersistence", "exact_diagrams", "gudhi_diagram"]
@@ -169,7 +169,9 @@ def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
     if sizes.sum() == 0:
         diagrams = [np.empty((0, 2)) for _ in range(n_slices)]
     else:
-        xy = np.concatenate(flat, axis=0)
+        xy = _joined_rows(flat)  # the slicer's slices: one array already
+        if xy is None:
+            xy = np.concatenate(flat, axis=0)
         diagrams = _compiled_diagrams(xy, sizes, column_width)
         if diagrams is None:
             if xy[:, 0].min() < 0:

@@ -9,7 +9,7 @@ from sklearn.utils._param_validation import Interval, StrOptions
 
 from . import _kernels
 from ._base import RecordTransformer
-from ._cloud import ObjectCloud, as_object_cloud, check_batch
+from ._cloud import ObjectCloud, _joined_rows, as_object_cloud, check_batch
 from ._parallel import chunked_map
 
 __all__ = ["Slicer", "slice_cloud", "slice_clouds"]
@@ -67,7 +67,9 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
     starts = np.zeros(m, dtype=np.int64)
     np.cumsum(sizes[:-1], out=starts[1:])
     if _kernels.enabled():
-        P = np.concatenate(points)  # (N, 3)
+        P = _joined_rows(points)  # the normaliser's records: one array already
+        if P is None:
+            P = np.concatenate(points)  # (N, 3)
         xy, counts, n_slices = _kernels.slice_sort(P, starts, sizes, thickness, MAX_SLICES)
         if n_slices.size and n_slices[0] < 0:
             raise _too_many_slices(points[-1 - int(n_slices[0])], thickness)
