@@ -147,18 +147,35 @@ if numba is not None:
         return out
 
     @_jit
+    def _project_cloud(P, a, b, A, mode, out):
+        """``out[i] = A @ P[i]`` for rows ``a`` to ``b``, by formula ``mode``."""
+        a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
+        a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
+        a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+        if mode == FMA_CHAIN:
+            for i in range(a, b):
+                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+                out[i, 0] = _fma(a02, p2, _fma(a01, p1, a00 * p0))
+                out[i, 1] = _fma(a12, p2, _fma(a11, p1, a10 * p0))
+                out[i, 2] = _fma(a22, p2, _fma(a21, p1, a20 * p0))
+        else:
+            for i in range(a, b):
+                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+                out[i, 0] = (a00 * p0 + a01 * p1) + a02 * p2
+                out[i, 1] = (a10 * p0 + a11 * p1) + a12 * p2
+                out[i, 2] = (a20 * p0 + a21 * p1) + a22 * p2
+
+    @_jit
     def project_cubes(P, starts, sizes, axes, grid, mode, out):
         """``out[i] = axes[c] @ P[i]`` per cloud ``c``; sums (m,) of ``rint(x**3 2**grid)``."""
         m = starts.size
         sums = np.zeros(m)
         for c in range(m):
-            A = axes[c]
+            a, b = starts[c], starts[c] + sizes[c]
+            _project_cloud(P, a, b, axes[c], mode, out)
             s = math.ldexp(1.0, grid[c])
             t = 0
-            for i in range(starts[c], starts[c] + sizes[c]):
-                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
-                for r in range(3):
-                    out[i, r] = _dot3(A[r, 0], A[r, 1], A[r, 2], p0, p1, p2, mode)
+            for i in range(a, b):
                 x = out[i, 0]
                 t += np.int64(np.rint(x * x * x * s))
             sums[c] = t
@@ -212,15 +229,16 @@ if numba is not None:
             l0 = l1 = l2 = np.inf
             h0 = h1 = h2 = -np.inf
             s0 = s1 = s2 = np.inf
+            fx, fy, gx, gy = sx[c], sy[c], mx[c], my[c]
             for i in range(a, b):
-                x = proj[i, 0] * sx[c]
-                y = proj[i, 1] * sy[c]
+                x = proj[i, 0] * fx
+                y = proj[i, 1] * fy
                 z = proj[i, 2]
                 l0, h0 = min(l0, x), max(h0, x)
                 l1, h1 = min(l1, y), max(h1, y)
                 l2, h2 = min(l2, z), max(h2, z)
-                x *= mx[c]
-                y *= my[c]
+                x *= gx
+                y *= gy
                 q0 = x * r00 + z * r02
                 q2 = x * r20 + z * r22
                 q[i, 0], q[i, 1], q[i, 2] = q0, y, q2
@@ -257,8 +275,9 @@ if numba is not None:
         for c in range(m):
             a, b = starts[c], starts[c] + sizes[c]
             key = np.empty(b - a, dtype=np.int64)
+            z0 = lo[2, c]
             for i in range(a, b):
-                k = np.int64(np.floor((P[i, 2] - lo[2, c]) / thickness))
+                k = np.int64(np.floor((P[i, 2] - z0) / thickness))
                 key[i - a] = k
                 counts[first + k] += 1
             # exclusive prefix sums: where each slice's points start

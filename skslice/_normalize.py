@@ -573,6 +573,11 @@ class ViewNormalizer(RecordTransformer):
     cloud whose spread is equal along two axes (a sphere, a square) are not
     unique, and neither is the normalised frame.
 
+    The passes over the points run as compiled loops (numba) that perform the
+    numpy steps' arithmetic value by value, so both give the same bits; the
+    numpy code is the reference (``SKSLICE_COMPILED=0`` in the environment,
+    or numba missing, runs it).
+
     Examples
     --------
     >>> import numpy as np
