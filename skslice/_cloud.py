@@ -365,7 +365,7 @@ def check_batch(X: Any, what: str = "clouds") -> list:
 
 
 def _joined_rows(arrays: list) -> np.ndarray | None:
-    """One read-only view of 2-D float arrays that lie back to back in one buffer, else None.
+    """Return one read-only view of 2-D float arrays lying back to back in one buffer, or None.
 
     Records made together (the normalised points of a group, the slices of a
     cloud) are views of one array, in order: their concatenation is then that

@@ -52,7 +52,7 @@ if numba is not None:
 
     @intrinsic
     def _fma(typingctx, a, b, c):
-        """``a * b + c`` with one rounding (LLVM's fma intrinsic)."""
+        """Return ``a * b + c`` with one rounding (LLVM's fma intrinsic)."""
         sig = types.float64(types.float64, types.float64, types.float64)
 
         def codegen(context, builder, signature, args):
@@ -72,7 +72,7 @@ if numba is not None:
 
     @_jit
     def _project_columns(A, P, mode):
-        """``A @ P`` for a 3x3 ``A`` and a 3xn ``P``, by formula ``mode``."""
+        """Return ``A @ P`` for a 3x3 ``A`` and a 3xn ``P``, by formula ``mode``."""
         out = np.empty_like(P)
         for j in range(P.shape[1]):
             for r in range(3):
@@ -81,7 +81,7 @@ if numba is not None:
 
     @_jit
     def minmax(P, starts, sizes):
-        """Per-cloud minima and maxima (3, m) of the rows of ``P`` (N, 3)."""
+        """Return the per-cloud minima and maxima (3, m) of the rows of ``P`` (N, 3)."""
         m = starts.size
         lo = np.empty((3, m))
         hi = np.empty((3, m))
@@ -103,7 +103,7 @@ if numba is not None:
 
     @_jit
     def grid_sums(P, starts, sizes, grid):
-        """Per-cloud sums (m, 3) of ``rint(P * 2**grid)``: exact."""
+        """Return the per-cloud sums (m, 3) of ``rint(P * 2**grid)``: exact."""
         m = starts.size
         out = np.zeros((m, 3))
         for c in range(m):
@@ -118,7 +118,7 @@ if numba is not None:
 
     @_jit
     def centre_products(P, starts, sizes, mean, half):
-        """Centre ``P`` in place; per-cloud sums (m, 6) of ``rint(w_i w_j)``, ``w = P 2**half``.
+        """Centre ``P`` in place; return the sums (m, 6) of ``rint(w_i w_j)``, ``w = P 2**half``.
 
         Columns in the order (0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2).
         """
@@ -148,7 +148,7 @@ if numba is not None:
 
     @_jit
     def _project_cloud(P, a, b, A, mode, out):
-        """``out[i] = A @ P[i]`` for rows ``a`` to ``b``, by formula ``mode``."""
+        """Write ``A @ P[i]`` to ``out[i]`` for rows ``a`` to ``b``, by formula ``mode``."""
         a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
         a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
         a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
@@ -167,7 +167,7 @@ if numba is not None:
 
     @_jit
     def project_cubes(P, starts, sizes, axes, grid, mode, out):
-        """``out[i] = axes[c] @ P[i]`` per cloud ``c``; sums (m,) of ``rint(x**3 2**grid)``."""
+        """Project cloud ``c`` on ``axes[c]`` into ``out``; return sums of ``rint(x**3 2**grid)``."""
         m = starts.size
         sums = np.zeros(m)
         for c in range(m):
@@ -183,7 +183,7 @@ if numba is not None:
 
     @_jit
     def end_counts(proj, starts, sizes, boundary, occ, sign, occlusion_end):
-        """Per occluded cloud, boundary points within ``occlusion_end`` of each x end.
+        """Count, per occluded cloud, the boundary points within ``occlusion_end`` of each x end.
 
         ``x = sign * proj[:, 0]``; ``boundary`` is the concatenated boundary mask.
         """
@@ -212,7 +212,7 @@ if numba is not None:
 
     @_jit
     def finish(proj, starts, sizes, sx, sy, mx, my, rot, q):
-        """Signs, box extremes, mirror, the turn about y and the shift into the first octant.
+        """Apply the signs, mirror, turn about y and shift to the first octant; return extremes.
 
         ``proj`` (N, 3) box coordinates; x and y are multiplied by ``sx``,
         ``sy`` (the sign rules), their per-cloud extremes (3, m) are returned,
@@ -255,7 +255,7 @@ if numba is not None:
 
     @_jit
     def slice_sort(P, starts, sizes, thickness, max_slices):
-        """Slices of each cloud by a stable counting sort; see ``_slicing._slice_group``.
+        """Cut each cloud into slices by a stable counting sort, as ``_slicing._slice_group``.
 
         Returns the (x, y) points (N, 2) in (cloud, slice) order measured from
         each cloud's minimum corner, the points of every slice and the slices
@@ -297,7 +297,7 @@ if numba is not None:
 
     @_jit
     def column_extents(xy, slice_sizes, column_width, max_columns):
-        """Per slice, each column's ``(birth, death)`` with positive persistence, by column.
+        """Find, per slice, each column's ``(birth, death)`` with positive persistence, by column.
 
         Returns the points (d, 2) of all slices, the points of each slice and
         a status: 0, or 1 for a negative x, 2 for a slice of more than

@@ -186,7 +186,7 @@ def _cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def _box_axes(clouds, centred, seg, mean, cov, bounding_box: str, scale: float):
-    """Box axes (m, 3, 3) as rows, z signed away from the camera, y = z x x; and the camera.
+    """Return the box axes (m, 3, 3) as rows (z away from the camera, y = z x x) and the camera.
 
     ``centred(i)`` gives the centred points of cloud ``i`` as a (3, n) array.
     """
@@ -252,7 +252,7 @@ PAIRS = ((0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2))
 
 
 def _boundaries(clouds: list, seg: _Segments) -> tuple[np.ndarray, np.ndarray]:
-    """Which clouds are occluded with boundary points, and the concatenated boundary masks."""
+    """Return which clouds are occluded with boundary points, and their boundary masks joined."""
     occ = np.array(
         [c.boundary is not None and bool(c.occluded) and bool(c.boundary.any()) for c in clouds]
     )
@@ -267,7 +267,7 @@ def _boundaries(clouds: list, seg: _Segments) -> tuple[np.ndarray, np.ndarray]:
 def _frames_compiled(
     clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scale: float, end: float
 ):
-    """:func:`_frames` with the point passes compiled, on points ``P`` (N, 3).
+    """Compute :func:`_frames` with the point passes compiled, on points ``P`` (N, 3).
 
     ``P`` is centred in place. Returns the axes, means, camera offsets, the box
     coordinates (N, 3) before the sign rules, and the per-cloud signs of x and
@@ -363,7 +363,7 @@ def _compiled() -> bool:
 
 
 def _mirror_signs(clouds: list) -> np.ndarray:
-    """Per cloud, the signs (m, 3) of its mirror augmentation (x and/or y negated)."""
+    """Return the signs (m, 3) of each cloud's mirror augmentation (x and/or y negated)."""
     mirror = np.fromiter((c.mirror for c in clouds), dtype=np.int64, count=len(clouds))
     flip = np.ones((len(clouds), 3))
     flip[mirror & 1 == 1, 0] = -1.0
@@ -416,7 +416,7 @@ def _normalize_group(
 def _normalize_group_compiled(
     clouds: list, seg: _Segments, alpha: float, bounding_box: str, scale: float, end: float
 ) -> list[ObjectCloud]:
-    """:func:`_normalize_group` with the point passes compiled: the same records, bit for bit."""
+    """Run :func:`_normalize_group` with the point passes compiled: the same records, bitwise."""
     P = np.concatenate([c.points for c in clouds])  # (N, 3)
     if scale != 1.0:
         P *= scale
@@ -431,7 +431,7 @@ def _normalize_group_compiled(
 
 
 def _records(clouds: list, seg: _Segments, points: np.ndarray, frame: tuple) -> list:
-    """The normalised records: points (N, 3) of the group, the map, the camera and the box."""
+    """Make the normalised records: the group's points (N, 3), the map, the camera, the box."""
     axes, mean, cam_c, lo, hi, shift, flip, rot, scale = frame
     extent = (hi - lo).T
     viewed_face = _viewed_faces(extent, _matvec3(axes, cam_c) - ((lo + hi) / 2).T)

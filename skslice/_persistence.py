@@ -88,7 +88,7 @@ def _column_index(x: np.ndarray, column_width: float) -> np.ndarray:
 
 
 def _compiled_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -> list | None:
-    """The diagrams of the slices of ``xy`` by the compiled kernel; None where it does not apply.
+    """Return the diagrams of the slices of ``xy`` by the kernel; None where it does not apply.
 
     The kernel keeps one buffer of the columns of a slice: for x beyond a few
     million columns (not a normalised cloud) the numpy path groups by sorting.
@@ -105,7 +105,7 @@ def _compiled_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -
 
 
 def _numpy_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -> list:
-    """The diagrams of the slices of ``xy`` (``sizes`` points each), vectorised in numpy."""
+    """Return the diagrams of the slices of ``xy`` (``sizes`` points each), in numpy."""
     n_slices = sizes.size
     col = _column_index(xy[:, 0], column_width)
     n_cols = int(col.max()) + 1
@@ -287,7 +287,7 @@ def _check_slices(slices, where: str, validated: bool = False) -> tuple:
 
 
 def _check_x(slices: tuple, where: str) -> None:
-    """ValueError naming the first slice with a negative x."""
+    """Raise a ValueError naming the first slice with a negative x."""
     for i, s in enumerate(slices):
         if s.shape[0] and s[:, 0].min() < 0:
             raise ValueError(

@@ -45,7 +45,7 @@ def _too_many_slices(points: np.ndarray, thickness: float) -> ValueError:
 
 
 def _split_slices(xy: np.ndarray, counts: np.ndarray, n_slices: np.ndarray, empty: str):
-    """Per cloud, the tuple of its slices: views of ``xy`` cut at the slice counts."""
+    """Return, per cloud, the tuple of its slices: views of ``xy`` cut at the slice counts."""
     if empty == "drop":
         owner = np.repeat(np.arange(n_slices.size), n_slices)
         kept = counts > 0
