@@ -167,7 +167,7 @@ if numba is not None:
 
     @_jit
     def project_cubes(P, starts, sizes, axes, grid, mode, out):
-        """Project cloud ``c`` on ``axes[c]`` into ``out``; return sums of ``rint(x**3 2**grid)``."""
+        """Project cloud ``c`` on ``axes[c]`` into ``out``; return sums of rint(x**3 2**grid)."""
         m = starts.size
         sums = np.zeros(m)
         for c in range(m):
