@@ -13,11 +13,13 @@ without the size check. Measured on
   with a mesh (the ``evaluate-ocid`` protocol); instances of objects without a mesh are unknowns.
 
 Reports expected calibration error (10 bins), Brier score, accuracy at coverage, wrong answers
-with probability >= 0.9, and for unknown-object thresholds the share of unknowns answered
+with probability >= 0.9, and for unknown-object thresholds (fixed ones, and ``"auto"``: the
+threshold that rejects 5 % of the library's own held-out views) the share of unknowns answered
 unknown and of known objects rejected.
 
 Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``
-(about 12 minutes with two methods, 21 with four, on two cores). Output of the runs behind the
+(about 15 minutes on two cores: three methods on synthetic data, the default on the real frames;
+``--real-methods`` adds others there). Output of the runs behind the
 docs: ``benchmarks/results/calibration.log``.
 """
 
@@ -58,7 +60,7 @@ OBJECTS = [
     "077_rubiks_cube",
 ]
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
-METHODS = [None, "temperature", "sigmoid", "isotonic"]
+METHODS = [None, "model-temperature", "temperature"]
 THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 SIZE_TOLERANCES = [0.1, 0.2, 0.3]
 SIZE_LEVELS = [0.001, 0.01, 0.05]
@@ -87,7 +89,18 @@ def fit_libraries(meshes, step, n_jobs, methods=METHODS):
     for m in methods:
         t0 = time.perf_counter()
         libs[m] = ObjectUnityLibrary(calibration=m, n_jobs=n_jobs).fit(F, y, groups=groups)
-        print(f"  fit {m}: {time.perf_counter() - t0:.0f} s ({len(X)} views)", flush=True)
+        lib = libs[m]
+        per_model = [
+            round(e.temperature_, 2)
+            for _, e in sorted(lib.estimators_.items())
+            if hasattr(e, "temperature_")
+        ]
+        print(
+            f"  fit {m}: {time.perf_counter() - t0:.0f} s ({len(X)} views); temperature "
+            f"{lib.temperature_:.3f}, per model {per_model}, auto threshold "
+            f"{lib.auto_threshold_:.3f}",
+            flush=True,
+        )
     return features, libs
 
 
@@ -198,6 +211,25 @@ def size_sweep(lib, F, y, label):
     return out
 
 
+def auto_unknowns(lib, F, y, label, calibration):
+    """Unknown objects at ``unknown_threshold="auto"``: rejected, false rejects, wrong answers."""
+    k = np.isin(y, lib.classes_)
+    lib.set_params(unknown_threshold="auto")
+    pred = lib.predict(F)
+    lib.set_params(unknown_threshold=None)
+    unknown = pred == lib.unknown_label_
+    return {
+        "set": label,
+        "calibration": str(calibration),
+        "threshold": lib.auto_threshold_,
+        "n_known": int(k.sum()),
+        "false_rejects": int(np.sum(unknown[k])),
+        "wrong": int(np.sum(~unknown[k] & (pred[k] != y[k]))),
+        "n_unknown": int((~k).sum()),
+        "rejected": int(np.sum(unknown[~k])),
+    }
+
+
 def fmt(v):
     if v is None:
         return "-"
@@ -216,6 +248,12 @@ def main() -> None:
     ap.add_argument("--no-synthetic", action="store_true")
     ap.add_argument("--out", default=None)
     ap.add_argument(
+        "--real-methods",
+        nargs="+",
+        default=["temperature"],
+        help="calibrations compared on the real frames",
+    )
+    ap.add_argument(
         "--methods",
         nargs="+",
         default=[str(m) for m in METHODS],
@@ -223,6 +261,7 @@ def main() -> None:
     )
     args = ap.parse_args()
     methods = [None if m == "None" else m for m in args.methods]
+    real_methods = [None if m == "None" else m for m in args.real_methods]
     warnings.filterwarnings("ignore")
     t_start = time.perf_counter()
     names = OBJECTS[: args.objects]
@@ -238,12 +277,14 @@ def main() -> None:
             "held-out views": (features.transform(Xv), yv),
             "scenes": (features.transform(Xs), ys),
         }
-    sweeps = []
+    sweeps, autos = [], []
     for m, lib in libs.items():
         for size in (False, True):
             for tname, (F, y) in tests.items():
                 row = summarise(tname, y, answers(lib, F, size), lib.classes_)
                 rows.append({"calibration": str(m), "size_check": size, **row})
+        if m is not None:
+            autos += [auto_unknowns(lib, F, y, tname, m) for tname, (F, y) in tests.items()]
     if "temperature" in libs:
         for tname, (F, y) in tests.items():
             sweeps += size_sweep(libs["temperature"], F, y, tname)
@@ -251,9 +292,10 @@ def main() -> None:
         for seq, seq_names, X, y in real_sets():
             smeshes = load_meshes(seq_names, path=DATA / "ycb")
             print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
-            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs, methods)
+            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs, real_methods)
             F = f_seq.transform(X)
-            sweeps += size_sweep(l_seq["temperature"], F, y, f"real {seq}")
+            if "temperature" in l_seq:
+                sweeps += size_sweep(l_seq["temperature"], F, y, f"real {seq}")
             for m, lib in l_seq.items():
                 for size in (False, True):
                     a = answers(lib, F, size)
@@ -263,6 +305,8 @@ def main() -> None:
                         for t, p, c in zip(y, a["pred"], a["conf"])
                     ]
                     rows.append({"calibration": str(m), "size_check": size, **row})
+                if m is not None:
+                    autos.append(auto_unknowns(lib, F, y, f"real {seq}", m))
     cols = [
         "calibration",
         "size_check",
@@ -302,9 +346,21 @@ def main() -> None:
             f"{fmt(r['unknown_rejected@0.5'])}  @0.7 {fmt(r['false_rejects@0.7'])}/"
             f"{fmt(r['unknown_rejected@0.7'])}"
         )
+    print(
+        '\nunknown_threshold="auto" (default size check): threshold, known answered unknown '
+        "(false rejects), known answered wrong, unknown answered unknown:"
+    )
+    for r in autos:
+        print(
+            f"{r['calibration']:>17s} {r['set']:<15s} threshold {r['threshold']:.3f}  "
+            f"false rejects {r['false_rejects']}/{r['n_known']}  wrong {r['wrong']}/{r['n_known']}"
+            f"  rejected {r['rejected']}/{r['n_unknown']}"
+        )
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:
-        Path(args.out).write_text(json.dumps({"rows": rows, "size": sweeps}, indent=1) + "\n")
+        Path(args.out).write_text(
+            json.dumps({"rows": rows, "size": sweeps, "auto": autos}, indent=1) + "\n"
+        )
 
 
 if __name__ == "__main__":

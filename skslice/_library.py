@@ -93,6 +93,12 @@ def published_estimator():
 #: :doc:`/calibration`).
 UNKNOWN_THRESHOLD = 0.6
 
+#: ``unknown_threshold="auto"`` rejects this share of the held-out views.
+AUTO_FALSE_REJECTS = 0.05
+
+#: Per-model calibrations: the value of ``calibration`` -> the method of each model.
+PER_MODEL = {"model-temperature": "temperature", "sigmoid": "sigmoid", "isotonic": "isotonic"}
+
 #: Batches up to this many samples are predicted with one OpenMP thread.
 SMALL_BATCH = 1000
 
@@ -131,6 +137,18 @@ def _project(pca: PCA, X: np.ndarray) -> np.ndarray:
     return np.einsum("ij,kj->ik", X - pca.mean_, pca.components_, optimize=False)
 
 
+def _temper(P: np.ndarray, T: float) -> np.ndarray:
+    """Rows of probabilities scaled by temperature ``T``: ``p ** (1 / T)``, renormalised.
+
+    Classes of probability 0 (not in a model) stay at 0.
+    """
+    with np.errstate(divide="ignore"):
+        z = np.log(P) / T
+    z = z - z.max(axis=1, keepdims=True)
+    e = np.exp(z)
+    return e / e.sum(axis=1, keepdims=True)
+
+
 def _fit_one(estimator, X, y):
     classes = np.unique(y)
     if classes.size == 1:
@@ -146,6 +164,17 @@ class _Constant:
 
     def predict_proba(self, X):
         return np.ones((np.asarray(X).shape[0], 1))
+
+
+class _Rows:
+    """The per-sample metadata of some rows of a batch (what planning and the size check read)."""
+
+    def __init__(self, batch, rows: np.ndarray):
+        for name in ("n_observed_slices", "occluded", "face_areas", "viewed_face"):
+            setattr(self, name, getattr(batch, name)[rows])
+
+    def __len__(self) -> int:
+        return len(self.occluded)
 
 
 class _Tempered:
@@ -430,11 +459,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "pad_value": [Real],
         "slice_components": [None, Interval(Integral, 1, None, closed="left")],
         "max_pca_samples": [Interval(Integral, 1, None, closed="left")],
-        "calibration": [StrOptions({"temperature", "sigmoid", "isotonic"}), None],
+        "calibration": [
+            StrOptions({"temperature", "model-temperature", "sigmoid", "isotonic"}),
+            None,
+        ],
         "calibration_fraction": [Interval(Real, 0, 1, closed="neither")],
         "size_check": [Interval(Real, 0, 1, closed="left"), None],
         "size_tolerance": [Interval(Real, 0, None, closed="neither")],
-        "unknown_threshold": [Interval(Real, 0, 1, closed="both"), None],
+        "unknown_threshold": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"}), None],
         "unknown_label": [None, str, Integral],
         "n_jobs": [None, Integral],
     }
@@ -607,11 +639,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             fitted[j] = est
         self.estimators_ = {}
         self.calibrated_ = False
+        per_model = PER_MODEL.get(self.calibration)
         for (key, _, _, cal), est in zip(jobs, fitted):
-            if cal.any() and np.unique(y[cal]).size >= 2:
-                est = _calibrate_one(
-                    est, self.calibration, features[cal, : key[1] * width], y[cal]
-                )
+            if per_model and cal.any() and np.unique(y[cal]).size >= 2:
+                est = _calibrate_one(est, per_model, features[cal, : key[1] * width], y[cal])
                 self.calibrated_ = True
             self.estimators_[key] = est
         self.view_sets_ = tuple(members)
@@ -623,7 +654,34 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 batch.face_areas, batch.occluded, y, self.classes_
             )
         )
+        self._calibrate_answers(batch, features, width, y, held)
         return self
+
+    def _calibrate_answers(self, batch, features, width, y, held) -> None:
+        """Fit the answer's temperature and the automatic unknown threshold on held-out views.
+
+        The library answers the held-out views as at prediction (the most
+        confident model, uncalibrated); with ``calibration="temperature"`` one
+        temperature is fitted on the probability vectors of those answers.
+        ``auto_threshold_`` is then the ``AUTO_FALSE_REJECTS`` quantile of
+        their combined probabilities (:data:`UNKNOWN_THRESHOLD` when no view
+        is held out).
+        """
+        self.temperature_ = 1.0
+        self.auto_threshold_ = UNKNOWN_THRESHOLD
+        rows = np.flatnonzero(held)
+        if rows.size == 0 or np.unique(y[rows]).size < 2:
+            return
+        sub = _Rows(batch, rows)
+        if self.calibration == "temperature":
+            plans = self._plan(sub)
+            probs, best = self._consult_features(features[rows], width, plans)
+            chosen = np.array([ps[b] for ps, b in zip(probs, best)])
+            index = np.searchsorted(self.classes_, y[rows])
+            self.temperature_ = TemperatureScaling().fit(chosen, index).temperature_
+            self.calibrated_ = True
+        conf = self._decide_reduced(sub, features[rows], width)["confidence"]
+        self.auto_threshold_ = float(np.quantile(conf, AUTO_FALSE_REJECTS))
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
         if self.slice_components is None:
@@ -682,8 +740,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     def _consult(self, X):
         check_is_fitted(self)
         batch, _ = self._as_batch(X, reset=False)
-        plans = self._plan(batch)
         features, width = self._reduce(batch)
+        return batch, features, width
+
+    def _consult_features(self, features, width, plans):
+        """Each sample's probabilities from every model in its plan, and which model wins.
+
+        The most confident model wins (first in plan order on a tie), judged
+        on the models' own probabilities; the answer's temperature
+        (``temperature_``) then scales every vector, which changes no
+        model's answer.
+        """
         c = self.classes_.size
         index = {label: j for j, label in enumerate(self.classes_)}
         results = {}
@@ -698,13 +765,26 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             for r, i in enumerate(rows):
                 results[(i, key)] = full[r]
         probs = [[results[(i, key)] for key in plan] for i, plan in enumerate(plans)]
-        # the most confident model wins (first in plan order on a tie)
         best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
-        return plans, probs, best, batch
+        T = getattr(self, "temperature_", 1.0)
+        if T != 1.0:
+            probs = [list(_temper(np.array(ps), T)) for ps in probs]
+        return probs, best
 
     def _decide(self, X) -> dict:
         """Consult the models, apply the size check, decide known or unknown."""
-        plans, probs, best, batch = self._consult(X)
+        batch, features, width = self._consult(X)
+        return self._decide_reduced(batch, features, width)
+
+    def _threshold_value(self) -> float | None:
+        """The unknown threshold in use (``"auto"`` resolved), or None."""
+        if isinstance(self.unknown_threshold, str):
+            return float(getattr(self, "auto_threshold_", UNKNOWN_THRESHOLD))
+        return self.unknown_threshold
+
+    def _decide_reduced(self, batch, features, width) -> dict:
+        plans = self._plan(batch)
+        probs, best = self._consult_features(features, width, plans)
         p = np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
         if self.size_model_ is not None and self.size_check is not None:
             size_p = self.size_model_.pvalues(
@@ -720,8 +800,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         top = np.argmax(proba, axis=1)
         confidence = np.where(rejected_all, 0.0, combined.max(axis=1))
         unknown = np.zeros(len(p), dtype=bool)
-        if self.unknown_threshold is not None:
-            unknown = rejected_all | (confidence < self.unknown_threshold)
+        threshold = self._threshold_value()
+        if threshold is not None:
+            unknown = rejected_all | (confidence < threshold)
         return {
             "plans": plans,
             "probs": probs,
@@ -732,6 +813,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "size_pvalues": size_p,
             "rejected_all": rejected_all,
             "unknown": unknown,
+            "threshold": threshold,
         }
 
     @property
@@ -870,7 +952,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         elif d["unknown"][i]:
             reason = (
                 f"probability {conf:.3f} of {top} is below the unknown threshold "
-                f"{self.unknown_threshold:g}"
+                f"{d['threshold']:.3g}"
             )
         elif names[int(np.argmax(p))] != top:
             reason = f"the size check rejects {names[int(np.argmax(p))]}"

@@ -19,7 +19,7 @@ from skslice import (
     reliability_bins,
 )
 from skslice._calibration import TemperatureScaling
-from skslice._library import calibration_split
+from skslice._library import AUTO_FALSE_REJECTS, calibration_split, default_groups
 from skslice._size import SizeModel, sorted_extents
 
 
@@ -156,7 +156,7 @@ def test_library_calibrates_and_abstains():
     X, y = _boxes(200)
     lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
     assert lib.calibrated_
-    assert all(lib.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
+    assert lib.temperature_ > 0
     Xt, _yt = _boxes(50, seed=1)
     proba = lib.predict_proba(Xt)
     assert proba.shape == (100, 2)
@@ -184,6 +184,62 @@ def test_library_calibrates_and_abstains():
     lib.set_params(unknown_label="small")
     with pytest.raises(ValueError, match="is one of the classes"):
         lib.predict(Xt)
+
+
+def _held_out(X, y, lib):
+    held = calibration_split(y, default_groups(X, y), lib.calibration_fraction)
+    return X[np.flatnonzero(held)], y[held]
+
+
+def test_answer_temperature_is_fitted_on_the_held_out_answers():
+    X, y = _boxes(200, seed=2)
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_check=None)
+    lib.fit(X, y)
+    # the models stay uncalibrated; one temperature for the library's answers
+    assert isinstance(lib.estimators_[("all", 2)], LogisticRegression)
+    Xh, yh = _held_out(X, y, lib)
+    assert 0 < len(yh) < len(y)
+    # unoccluded views consult the 2-slice model: the reference temperature
+    raw = lib.estimators_[("all", 2)].predict_proba(Xh.features)
+    ref = TemperatureScaling().fit(raw, np.searchsorted(lib.classes_, yh)).temperature_
+    assert lib.temperature_ == pytest.approx(ref, rel=1e-6)
+    assert lib.temperature_ != pytest.approx(1.0, abs=0.05)
+    # the answers are the uncalibrated model's, ranked in the same order
+    Xt, _ = _boxes(50, seed=8)
+    p = lib.estimators_[("all", 2)].predict_proba(Xt.features)
+    np.testing.assert_array_equal(lib.predict(Xt), lib.classes_[p.argmax(axis=1)])
+    conf = lib.predict_confidence(Xt)
+    q = p.max(axis=1) ** (1 / lib.temperature_)
+    np.testing.assert_allclose(conf, q / (p ** (1 / lib.temperature_)).sum(axis=1))
+    order = np.argsort(p.max(axis=1), kind="stable")
+    assert (np.diff(conf[order]) >= -1e-12).all()
+    # per model: each model has its own temperature, the library's is 1
+    per = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, calibration="model-temperature"
+    ).fit(X, y)
+    assert per.temperature_ == 1.0
+    assert all(per.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
+    assert per.estimators_[("all", 2)].temperature_ == pytest.approx(ref, rel=1e-3)
+
+
+def test_auto_threshold_rejects_five_percent_of_the_held_out_views():
+    X, y = _boxes(200, seed=2)
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, unknown_threshold="auto"
+    ).fit(X, y)
+    Xh, _ = _held_out(X, y, lib)
+    conf = lib.predict_confidence(Xh)
+    assert lib.auto_threshold_ == pytest.approx(np.quantile(conf, AUTO_FALSE_REJECTS))
+    assert 0.5 < lib.auto_threshold_ < 1
+    pred = lib.predict(Xh)
+    assert np.mean(pred == "unknown") == pytest.approx(AUTO_FALSE_REJECTS, abs=0.02)
+    Xt, _ = _boxes(100, seed=9)
+    np.testing.assert_array_equal(
+        lib.predict(Xt) == "unknown", lib.predict_confidence(Xt) < lib.auto_threshold_
+    )
+    assert f"{lib.auto_threshold_:.3g}" in next(
+        e[0]["reason"] for e, u in zip(lib.explain(Xt), lib.predict(Xt)) if u == "unknown"
+    )
 
 
 def test_size_check_rejects_objects_of_no_known_size():
