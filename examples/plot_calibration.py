@@ -5,7 +5,8 @@ Knowing when it does not know: calibration, the size check, unknown objects
 A probability is useful only if it means what it says: of the answers given
 with probability 0.9, about nine in ten should be right. This example trains
 two libraries on the same views — one without calibration, one with the
-default temperature scaling on held-out viewpoints — and compares them on
+default temperature scaling of its answers on held-out viewpoints — and
+compares them on
 held-out views, whole and with part hidden, with a *reliability diagram*
 (accuracy per confidence bin against the diagonal) and the accuracy of the
 most confident answers against the share of answers kept (*coverage*).
@@ -47,10 +48,10 @@ libraries = {}
 for label, method in (("uncalibrated", None), ("temperature scaling", "temperature")):
     pipe = slicing_pipeline(library__calibration=method)
     libraries[label] = pipe.fit(X, y, library__groups=groups)
-models = libraries["temperature scaling"]["library"].estimators_
+calibrated = libraries["temperature scaling"]["library"]
 print(
-    f"{len(X)} training views; temperatures of the models (k: T): "
-    + ", ".join(f"{k[1]}: {m.temperature_:.2f}" for k, m in sorted(models.items()))
+    f"{len(X)} training views; temperature of the answers {calibrated.temperature_:.2f}; "
+    f'threshold of unknown_threshold="auto" {calibrated.auto_threshold_:.2f}'
 )
 
 # %%
@@ -106,9 +107,10 @@ fig.tight_layout()
 # -----------------------------------
 # A soup can is neither of the four objects. With ``unknown_threshold`` the
 # library abstains where it is unsure or where the size check rejects every
-# class; ``explain`` gives the reason.
+# class; ``explain`` gives the reason. ``"auto"`` takes the threshold that
+# rejects 5 % of the library's own held-out views.
 pipe = libraries["temperature scaling"]
-pipe.set_params(library__unknown_threshold=0.6)
+pipe.set_params(library__unknown_threshold="auto")
 can = load_meshes(["005_tomato_soup_can"])["005_tomato_soup_can"]
 strangers = [render_view(can, az, el) for az, el in viewpoint_grid(60, 60, offset=(30, 30))]
 answers = pipe.predict(strangers)

@@ -4,7 +4,7 @@ One classifier per view set and slice count
 ``k = 1..K``, trained on the first ``k`` slices of every training view of that
 view set; at test time the view set(s) come from the area of the face the
 camera views, the slice count from occlusion, and among the models consulted
-the answer of highest calibrated probability wins.
+the most confident answer wins; its probability is then calibrated.
 """
 
 from __future__ import annotations
@@ -285,8 +285,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     highest calibrated probability wins. :meth:`explain` shows every model
     consulted with its probabilities.
 
-    Knowing when it does not know. Each model's probabilities are calibrated
-    on viewpoints held out of its training (``calibration``). The library
+    Knowing when it does not know. The models are fitted on most of the
+    viewpoints of every object; on the others, held out, the library answers
+    as at prediction (the most confident model wins, on its own
+    probabilities) and one temperature is fitted to the probability vectors
+    of those answers (``calibration``), so calibration changes neither an
+    answer nor, in effect, how answers rank by probability. The library
     also learns, per class, the distribution of the box its unoccluded
     training views measure (:class:`~skslice.ViewNormalizer`'s extents), and
     at prediction combines the two: a class whose training views make the
@@ -296,7 +300,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     answer is that of its best class kept (:meth:`predict_confidence`);
     :meth:`predict_proba` renormalises the kept classes. With
     ``unknown_threshold``, :meth:`predict` answers ``unknown_label`` when the
-    combined probability is below it or the size check keeps no class.
+    combined probability is below it or the size check keeps no class;
+    ``"auto"`` takes the threshold that rejects 5 % of the held-out views
+    (``auto_threshold_``).
 
     Parameters
     ----------
@@ -329,13 +335,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         images as they are (the published method).
     max_pca_samples : int, default=20000
         At most this many slice images (evenly spaced) fit the slice PCA.
-    calibration : {"temperature", "sigmoid", "isotonic"} or None, default="temperature"
-        How each model's probabilities are calibrated: on held-out training
-        views (``calibration_fraction`` of the viewpoints of every object,
-        whole groups, see :meth:`fit`), by temperature scaling or by
-        :class:`~sklearn.calibration.CalibratedClassifierCV` (sigmoid or
-        isotonic) on the frozen model. The models are fitted on the rest.
-        None: no calibration, the models fitted on all views.
+    calibration : {"temperature", "model-temperature", "sigmoid", "isotonic"} or None
+        How probabilities are calibrated, on held-out training views
+        (``calibration_fraction`` of the viewpoints of every object, whole
+        groups, see :meth:`fit`; the models are fitted on the rest).
+        "temperature": one temperature for the library's answers (the
+        winning model's probability vector; ``temperature_``). Per model, each
+        on its own: "model-temperature" (temperature scaling), "sigmoid" or
+        "isotonic" (:class:`~sklearn.calibration.CalibratedClassifierCV` on
+        the frozen model); the most confident calibrated model then wins.
+        None: no calibration, the models fitted on all views. Default
+        "temperature".
     calibration_fraction : float, default=0.2
         Share of each object's view groups held out for calibration.
     size_check : float or None, default=0.01
@@ -346,10 +356,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Relative error allowed in the size check (kernel width in log units):
         real masks stop short of the table and shrink a thin object by more
         than 10 % (see Notes).
-    unknown_threshold : float or None, default=None
+    unknown_threshold : float, "auto" or None, default=None
         When set, :meth:`predict` answers ``unknown_label`` for a sample whose
         best candidate's combined probability is below it, or whose every
-        candidate the size check rejects. None: always one of the classes.
+        candidate the size check rejects. "auto": ``auto_threshold_``, chosen
+        at fit on the held-out views. None: always one of the classes.
     unknown_label : str, int or None, default=None
         The answer for unknown objects; None: ``"unknown"`` for string
         classes, ``-1`` for numeric ones.
@@ -371,9 +382,22 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     n_features_in_ : int
         Features per sample.
     calibrated_ : bool
-        Whether the models were calibrated (False without ``calibration`` or
-        when too few views could be held out); with temperature scaling each
-        model of ``estimators_`` then has a ``temperature_``.
+        Whether the probabilities were calibrated (False without
+        ``calibration`` or when too few views could be held out); with
+        "model-temperature" each model of ``estimators_`` then has a
+        ``temperature_``.
+    temperature_ : float
+        The temperature of the answers (``calibration="temperature"``): the
+        winning model's probabilities ``p`` become ``p ** (1 / T)``,
+        renormalised; 1 otherwise. At least 1 (calibration only softens: a
+        small held-out split answered all right would otherwise make every
+        answer certain).
+    auto_threshold_ : float
+        The threshold of ``unknown_threshold="auto"``: the 5 %
+        (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
+        held-out views' answers (with the size check as fitted), so that 5 %
+        of them would be answered unknown; :data:`UNKNOWN_THRESHOLD` when no
+        view was held out.
     size_model_ : SizeModel or None
         The size distributions of the classes' unoccluded training views.
 
@@ -678,7 +702,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             probs, best = self._consult_features(features[rows], width, plans)
             chosen = np.array([ps[b] for ps, b in zip(probs, best)])
             index = np.searchsorted(self.classes_, y[rows])
-            self.temperature_ = TemperatureScaling().fit(chosen, index).temperature_
+            # at least 1: a held-out split answered all right would otherwise
+            # drive the temperature to 0 and make every answer certain
+            scaling = TemperatureScaling(bounds=(1.0, 50.0)).fit(chosen, index)
+            self.temperature_ = scaling.temperature_
             self.calibrated_ = True
         conf = self._decide_reduced(sub, features[rows], width)["confidence"]
         self.auto_threshold_ = float(np.quantile(conf, AUTO_FALSE_REJECTS))

@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 from sklearn.linear_model import LogisticRegression
 from sklearn.metrics import brier_score_loss
+from sklearn.neighbors import KNeighborsClassifier
 
 from skslice import (
     DescriptorBatch,
@@ -193,33 +194,39 @@ def _held_out(X, y, lib):
 
 def test_answer_temperature_is_fitted_on_the_held_out_answers():
     X, y = _boxes(200, seed=2)
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_check=None)
+    # nearest neighbours are overconfident (probability 1 from 3 neighbours)
+    lib = ObjectUnityLibrary(KNeighborsClassifier(3), slice_components=None, size_check=None)
     lib.fit(X, y)
     # the models stay uncalibrated; one temperature for the library's answers
-    assert isinstance(lib.estimators_[("all", 2)], LogisticRegression)
+    assert isinstance(lib.estimators_[("all", 2)], KNeighborsClassifier)
     Xh, yh = _held_out(X, y, lib)
     assert 0 < len(yh) < len(y)
     # unoccluded views consult the 2-slice model: the reference temperature
     raw = lib.estimators_[("all", 2)].predict_proba(Xh.features)
     ref = TemperatureScaling().fit(raw, np.searchsorted(lib.classes_, yh)).temperature_
-    assert lib.temperature_ == pytest.approx(ref, rel=1e-6)
-    assert lib.temperature_ != pytest.approx(1.0, abs=0.05)
+    assert ref > 1.2
+    assert lib.temperature_ == pytest.approx(ref, rel=1e-3)
     # the answers are the uncalibrated model's, ranked in the same order
     Xt, _ = _boxes(50, seed=8)
     p = lib.estimators_[("all", 2)].predict_proba(Xt.features)
     np.testing.assert_array_equal(lib.predict(Xt), lib.classes_[p.argmax(axis=1)])
     conf = lib.predict_confidence(Xt)
-    q = p.max(axis=1) ** (1 / lib.temperature_)
-    np.testing.assert_allclose(conf, q / (p ** (1 / lib.temperature_)).sum(axis=1))
+    q = p ** (1 / lib.temperature_)
+    np.testing.assert_allclose(conf, q.max(axis=1) / q.sum(axis=1))
     order = np.argsort(p.max(axis=1), kind="stable")
-    assert (np.diff(conf[order]) >= -1e-12).all()
+    assert (np.diff(conf[order]) >= -1e-12).all() and conf.min() < p.max(axis=1).min()
     # per model: each model has its own temperature, the library's is 1
     per = ObjectUnityLibrary(
-        LogisticRegression(), slice_components=None, calibration="model-temperature"
+        KNeighborsClassifier(3), slice_components=None, calibration="model-temperature"
     ).fit(X, y)
     assert per.temperature_ == 1.0
     assert all(per.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
     assert per.estimators_[("all", 2)].temperature_ == pytest.approx(ref, rel=1e-3)
+    # logistic regression is underconfident here: the temperature stays at its bound 1
+    lr = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    raw = lr.estimators_[("all", 2)].predict_proba(Xh.features)
+    assert TemperatureScaling().fit(raw, np.searchsorted(lr.classes_, yh)).temperature_ < 1
+    assert lr.temperature_ == pytest.approx(1.0, abs=1e-3)
 
 
 def test_auto_threshold_rejects_five_percent_of_the_held_out_views():
