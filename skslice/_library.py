@@ -428,29 +428,29 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     occlusion (0.921 against 0.912). Training on occluded copies of the
     training views is what lifts occluded accuracy most.
 
-    Calibration and the size check, measured by
-    ``benchmarks/bench_calibration.py`` (10 objects, default training views;
-    1,440 held-out views whole and 20-60 % hidden; 257 clouds of known objects
-    cut out of 60 synthetic cluttered scenes; expected calibration error over
-    10 bins; details and the other methods in the docs, "Knowing when it does
-    not know"):
+    Calibration, measured on 10 objects (default training views; 1,440
+    held-out views whole and 20-60 % hidden; 257 clouds of known objects cut
+    out of 60 synthetic cluttered scenes; the size check on; expected
+    calibration error over 10 bins; :doc:`/calibration` has the runs of
+    ``benchmarks/bench_calibration.py``, the other methods and the real
+    frames):
 
-    ==================================  ========  ==========  ========  ==========
-    configuration                       ECE held  ECE scenes  accuracy  scenes at
-                                        out       (Brier)     scenes    90 % cov.
-    ==================================  ========  ==========  ========  ==========
-    uncalibrated, no size check         0.033     0.038 .081  0.938     0.991
-    uncalibrated + size check           0.032     0.042 .066  0.949     0.991
-    temperature scaling, no size check  0.014     0.037 .102  0.930     0.970
-    temperature + size check (default)  0.013     0.038 .090  0.942     0.970
-    ==================================  ========  ==========  ========  ==========
+    ===============================  ========  ==========  ==========
+    calibration                      ECE held  ECE scenes  scenes at
+                                     out       (Brier)     90 % cov.
+    ===============================  ========  ==========  ==========
+    none (models on 80 % of views)   0.023     0.042 .080  0.983
+    one temperature per model        0.017     0.039 .081  0.983
+    one for the answer (default)     0.014     0.032 .080  0.983
+    ===============================  ========  ==========  ==========
 
-    Temperature scaling lowers the calibration error on held-out views, but
-    costs the accuracy of the 20 % of views held out and ranks the scenes'
-    answers less well (accuracy of the 90 % most confident); sigmoid and
-    isotonic calibration measured worse (ECE 0.061 and 0.048 on held-out
-    views). The size check raises the accuracy in every configuration. With a
-    tolerance of 0.1 instead of 0.2 it rejected the true class of 4 of the 22
+    One temperature per model changes how answers of different slice-count
+    models rank against each other; one temperature for the answer, fitted
+    on the library's own answers to the held-out views, keeps the
+    uncalibrated answers and (all but exactly) their ranking, and measured
+    the lowest calibration error. Sigmoid and isotonic calibration per model
+    measured worse. The size check raises the accuracy in every
+    configuration. With a tolerance of 0.1 instead of 0.2 it rejected the true class of 4 of the 22
     real instances of the cuboid dev sequence (thin boxes, whose real masks
     stop short of the table); with 0.2, none.
 
