@@ -195,7 +195,8 @@ def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
         "false_rejects": sum(r["abstained"] for r in rows if r["known"]),
     }
     assert report.overall["abstained"] == sum(r["abstained"] for r in rows) > 0
-    assert all(r["probability"] < 1.0 or not r["abstained"] for r in rows if r["known"])
+    # answered: certain (abstained ones may show 1.0: the report rounds to 4 digits)
+    assert all(r["abstained"] or r["probability"] == 1.0 for r in rows if r["known"])
     assert report.per_object["076_timer"]["correct"] == int(timer_row["abstained"])
     # the probabilities, and so their calibration error, do not depend on the threshold
     assert report.overall["ece"] == plain.overall["ece"]
