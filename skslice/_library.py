@@ -138,7 +138,7 @@ def _project(pca: PCA, X: np.ndarray) -> np.ndarray:
 
 
 def _temper(P: np.ndarray, T: float) -> np.ndarray:
-    """Rows of probabilities scaled by temperature ``T``: ``p ** (1 / T)``, renormalised.
+    """Scale rows of probabilities by temperature ``T``: ``p ** (1 / T)``, renormalised.
 
     Classes of probability 0 (not in a model) stay at 0.
     """
@@ -771,7 +771,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return batch, features, width
 
     def _consult_features(self, features, width, plans):
-        """Each sample's probabilities from every model in its plan, and which model wins.
+        """Return each sample's probabilities from every model in its plan, and the winner.
 
         The most confident model wins (first in plan order on a tie), judged
         on the models' own probabilities; the answer's temperature
@@ -804,7 +804,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return self._decide_reduced(batch, features, width)
 
     def _threshold_value(self) -> float | None:
-        """The unknown threshold in use (``"auto"`` resolved), or None."""
+        """Return the unknown threshold in use (``"auto"`` resolved), or None."""
         if isinstance(self.unknown_threshold, str):
             return float(getattr(self, "auto_threshold_", UNKNOWN_THRESHOLD))
         return self.unknown_threshold

@@ -214,7 +214,8 @@ def test_answer_temperature_is_fitted_on_the_held_out_answers():
     q = p ** (1 / lib.temperature_)
     np.testing.assert_allclose(conf, q.max(axis=1) / q.sum(axis=1))
     order = np.argsort(p.max(axis=1), kind="stable")
-    assert (np.diff(conf[order]) >= -1e-12).all() and conf.min() < p.max(axis=1).min()
+    assert (np.diff(conf[order]) >= -1e-12).all()
+    assert conf.min() < p.max(axis=1).min()
     # per model: each model has its own temperature, the library's is 1
     per = ObjectUnityLibrary(
         KNeighborsClassifier(3), slice_components=None, calibration="model-temperature"
