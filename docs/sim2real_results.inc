@@ -1,10 +1,10 @@
 Real, rendered and modelled pixels of a few instances (depth in colour; in the last column, grey: rendered and real, red: rendered but not in the real annotation with depth, blue: real only):
 
 .. image:: ../benchmarks/results/sim2real.png
-   :alt: real against rendered pixels of four instances
+   :alt: real against rendered pixels of six instances of both sequences
 
 
-Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 131 s).
+Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 182 s).
 
 Registration: ``skslice.scene.match_mesh`` — the mesh in one of its 6 likeliest stable resting poses (convex hull faces) on the table plane of ``fit_table_plane`` or on a support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), rendered into the real frame (closer real objects hide the render) and scored by the mean distance of the real points to the rendered visible surface plus 1 cm × the share of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds go through the same ``extract_objects``.
 
@@ -25,6 +25,7 @@ Overall
      - extent_up
      - depth_range
      - lowest real / render (mm, median)
+     - lowest (ratio of the medians)
    * - render
      - seqC
      - 22
@@ -34,24 +35,27 @@ Overall
      - 1.052
      - 0.882
      - 11.1 / 7.4
+     - 1.504
    * - render
      - seqA
      - 10
      - 0.910
-     - 0.945
-     - 0.972
-     - 0.914
-     - 0.920
-     - 22.6 / 10.9
+     - 0.943
+     - 0.971
+     - 0.911
+     - 0.917
+     - 22.8 / 10.9
+     - 2.088
    * - render
      - all
      - 32
      - 0.870
      - 0.959
-     - 0.965
-     - 1.007
-     - 0.894
+     - 0.964
+     - 1.006
+     - 0.893
      - 11.8 / 7.5
+     - 1.568
    * - DepthNoise(70°, 0.5)
      - seqC
      - 22
@@ -61,54 +65,60 @@ Overall
      - 1.629
      - 0.970
      - 11.1 / 19.7
+     - 0.564
    * - DepthNoise(70°, 0.5)
      - seqA
      - 10
-     - 1.074
-     - 0.980
-     - 1.022
-     - 1.072
-     - 1.040
-     - 22.6 / 27.5
+     - 1.071
+     - 0.978
+     - 1.021
+     - 1.066
+     - 1.051
+     - 22.8 / 26.4
+     - 0.863
    * - DepthNoise(70°, 0.5)
      - all
      - 32
-     - 0.992
+     - 0.991
      - 0.980
      - 1.004
-     - 1.429
-     - 0.992
-     - 11.8 / 22.8
+     - 1.427
+     - 0.995
+     - 11.8 / 22.1
+     - 0.533
    * - SensorModel()
      - seqC
      - 22
-     - 0.949
+     - 0.934
      - 0.980
      - 0.989
-     - 1.230
-     - 0.986
-     - 11.1 / 15.6
+     - 1.074
+     - 0.931
+     - 11.1 / 11.2
+     - 0.989
    * - SensorModel()
      - seqA
      - 10
-     - 1.025
+     - 1.023
      - 0.974
-     - 1.003
-     - 0.948
-     - 0.983
-     - 22.6 / 18.9
+     - 1.005
+     - 0.935
+     - 0.974
+     - 22.8 / 15.4
+     - 1.476
    * - SensorModel()
      - all
      - 32
-     - 0.972
-     - 0.979
-     - 0.993
-     - 1.134
+     - 0.961
+     - 0.978
+     - 0.994
+     - 1.028
+     - 0.944
+     - 11.8 / 12.0
      - 0.985
-     - 11.8 / 15.9
 
 
-Within 5 % of 1 after the model: n_points yes, extent_long yes, extent_short yes, extent_up no, depth_range yes.
+Within 5 % of 1 after the model: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range no, lowest yes.
 
 Per instance (plain render → SensorModel())
 ~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
@@ -139,9 +149,9 @@ Per instance (plain render → SensorModel())
      - 0.92 → 0.99
      - 0.96 → 0.98
      - 0.97 → 0.98
-     - 1.03 → 1.06
+     - 1.03 → 1.03
      - 0.99 → 1.06
-     - 8.1 / 7.5 / 13.5
+     - 8.1 / 7.5 / 10.8
    * - seqC
      - 13-39-23
      - 3
@@ -149,12 +159,12 @@ Per instance (plain render → SensorModel())
      - 3.03
      - 0.0
      -  
-     - 0.92 → 0.99
-     - 0.96 → 0.98
+     - 0.92 → 0.98
+     - 0.96 → 0.97
      - 0.97 → 0.99
-     - 1.02 → 1.06
-     - 0.99 → 1.06
-     - 8.2 / 7.4 / 13.5
+     - 1.02 → 1.01
+     - 0.99 → 1.00
+     - 8.2 / 7.4 / 9.9
    * - seqC
      - 13-39-23
      - 4
@@ -165,9 +175,9 @@ Per instance (plain render → SensorModel())
      - 0.91 → 0.98
      - 0.95 → 0.97
      - 0.94 → 0.97
-     - 0.94 → 1.12
+     - 0.94 → 1.00
      - 0.86 → 0.97
-     - 15.2 / 7.7 / 17.0
+     - 15.2 / 7.7 / 13.7
    * - seqC
      - 13-39-48
      - 3
@@ -178,9 +188,9 @@ Per instance (plain render → SensorModel())
      - 0.92 → 1.00
      - 0.97 → 0.98
      - 0.97 → 0.99
-     - 1.02 → 1.05
+     - 1.02 → 1.03
      - 1.00 → 1.08
-     - 7.7 / 6.8 / 12.1
+     - 7.7 / 6.8 / 10.6
    * - seqC
      - 13-39-48
      - 4
@@ -191,9 +201,9 @@ Per instance (plain render → SensorModel())
      - 0.91 → 0.98
      - 0.95 → 0.97
      - 0.94 → 0.97
-     - 0.86 → 1.01
+     - 0.86 → 0.92
      - 0.86 → 0.97
-     - 17.3 / 7.2 / 16.3
+     - 17.3 / 7.2 / 13.4
    * - seqC
      - 13-39-48
      - 5
@@ -201,12 +211,12 @@ Per instance (plain render → SensorModel())
      - 2.48
      - 83.8
      -  
-     - 0.87 → 1.01
+     - 0.87 → 0.96
      - 0.97 → 1.00
      - 0.98 → 1.02
-     - 0.92 → 1.10
-     - 0.89 → 1.11
-     - 11.0 / 3.9 / 15.6
+     - 0.92 → 0.92
+     - 0.89 → 0.93
+     - 11.0 / 3.9 / 6.5
    * - seqC
      - 13-40-48
      - 3
@@ -214,12 +224,12 @@ Per instance (plain render → SensorModel())
      - 2.99
      - 0.0
      -  
-     - 0.92 → 1.04
+     - 0.92 → 1.00
      - 0.97 → 0.98
      - 0.97 → 0.98
-     - 1.02 → 1.20
-     - 1.00 → 1.25
-     - 8.6 / 7.4 / 23.2
+     - 1.02 → 1.03
+     - 1.00 → 1.06
+     - 8.6 / 7.4 / 11.4
    * - seqC
      - 13-40-48
      - 4
@@ -227,12 +237,12 @@ Per instance (plain render → SensorModel())
      - 2.97
      - 3.0
      -  
-     - 0.91 → 1.00
-     - 0.95 → 0.98
+     - 0.91 → 0.98
      - 0.95 → 0.97
-     - 1.15 → 1.73
+     - 0.95 → 0.97
+     - 1.15 → 1.22
      - 0.85 → 0.97
-     - 15.9 / 7.2 / 22.5
+     - 15.9 / 7.2 / 13.1
    * - seqC
      - 13-40-48
      - 5
@@ -240,12 +250,12 @@ Per instance (plain render → SensorModel())
      - 2.36
      - 83.5
      -  
-     - 0.86 → 0.97
+     - 0.86 → 0.95
      - 0.98 → 0.99
      - 1.02 → 1.05
-     - 0.92 → 0.94
-     - 0.90 → 0.93
-     - 11.2 / 4.3 / 8.3
+     - 0.92 → 0.88
+     - 0.90 → 0.88
+     - 11.2 / 4.3 / 4.9
    * - seqC
      - 13-40-48
      - 6
@@ -256,9 +266,9 @@ Per instance (plain render → SensorModel())
      - 0.96 → 1.09
      - 0.97 → 0.97
      - 1.13 → 1.19
-     - 0.95 → 0.99
+     - 0.95 → 0.97
      - 0.80 → 0.86
-     - 13.7 / 9.4 / 15.6
+     - 13.7 / 9.4 / 14.1
    * - seqC
      - 13-40-48
      - 7
@@ -266,12 +276,12 @@ Per instance (plain render → SensorModel())
      - 8.11
      - 86.1
      -  
-     - 0.42 → 0.47
+     - 0.42 → 0.46
      - 0.95 → 0.96
      - 0.58 → 0.60
-     - 1.95 → 2.73
+     - 1.95 → 1.88
      - 0.95 → 0.93
-     - -5.2 / 9.1 / 17.7
+     - -5.2 / 9.1 / 11.1
    * - seqC
      - 13-41-08
      - 3
@@ -279,12 +289,12 @@ Per instance (plain render → SensorModel())
      - 2.95
      - 0.0
      -  
-     - 0.92 → 1.07
+     - 0.92 → 1.00
      - 0.97 → 0.98
      - 0.98 → 0.99
-     - 1.01 → 1.42
-     - 1.00 → 1.53
-     - 9.2 / 7.4 / 33.9
+     - 1.01 → 1.01
+     - 1.00 → 1.06
+     - 9.2 / 7.4 / 10.6
    * - seqC
      - 13-41-08
      - 4
@@ -292,12 +302,12 @@ Per instance (plain render → SensorModel())
      - 2.70
      - 3.4
      -  
-     - 0.91 → 0.99
+     - 0.91 → 0.98
      - 0.97 → 0.98
-     - 0.97 → 0.99
-     - 0.99 → 1.06
+     - 0.97 → 1.00
+     - 0.99 → 1.05
      - 0.98 → 0.97
-     - 19.3 / 6.5 / 12.9
+     - 19.3 / 6.5 / 12.6
    * - seqC
      - 13-41-08
      - 5
@@ -305,12 +315,12 @@ Per instance (plain render → SensorModel())
      - 2.33
      - 83.7
      -  
-     - 0.87 → 0.95
+     - 0.87 → 0.94
      - 1.00 → 1.00
      - 1.03 → 1.05
-     - 0.93 → 0.95
-     - 0.87 → 0.91
-     - 10.2 / 4.2 / 8.3
+     - 0.93 → 0.91
+     - 0.87 → 0.86
+     - 10.2 / 4.2 / 5.7
    * - seqC
      - 13-41-08
      - 6
@@ -321,9 +331,9 @@ Per instance (plain render → SensorModel())
      - 0.96 → 1.08
      - 0.97 → 0.97
      - 1.12 → 1.17
-     - 0.94 → 0.96
+     - 0.94 → 0.95
      - 0.78 → 0.86
-     - 14.4 / 9.5 / 13.4
+     - 14.4 / 9.5 / 13.2
    * - seqC
      - 13-41-08
      - 7
@@ -334,9 +344,9 @@ Per instance (plain render → SensorModel())
      - 0.42 → 0.47
      - 0.96 → 0.98
      - 0.56 → 0.58
-     - 1.96 → 2.20
+     - 1.96 → 2.00
      - 0.96 → 0.95
-     - -6.0 / 9.2 / 14.0
+     - -6.0 / 9.2 / 12.2
    * - seqC
      - 13-41-35
      - 3
@@ -344,12 +354,12 @@ Per instance (plain render → SensorModel())
      - 2.96
      - 0.0
      -  
-     - 0.92 → 1.01
+     - 0.92 → 1.00
      - 0.97 → 0.98
      - 0.98 → 0.99
-     - 1.01 → 1.02
+     - 1.01 → 1.01
      - 1.00 → 1.06
-     - 8.8 / 7.3 / 11.4
+     - 8.8 / 7.3 / 10.6
    * - seqC
      - 13-41-35
      - 4
@@ -360,9 +370,9 @@ Per instance (plain render → SensorModel())
      - 0.94 → 1.03
      - 0.98 → 1.00
      - 0.99 → 1.02
-     - 1.58 → 3.75
+     - 1.58 → 1.99
      - 1.02 → 0.98
-     - 17.0 / 16.7 / 34.8
+     - 17.0 / 16.7 / 26.1
    * - seqC
      - 13-41-35
      - 5
@@ -370,12 +380,12 @@ Per instance (plain render → SensorModel())
      - 2.41
      - 83.8
      -  
-     - 0.86 → 1.00
+     - 0.86 → 0.96
      - 0.98 → 0.99
      - 1.02 → 1.06
-     - 0.93 → 1.11
-     - 0.90 → 1.08
-     - 9.8 / 3.7 / 15.3
+     - 0.93 → 0.91
+     - 0.90 → 0.87
+     - 9.8 / 3.7 / 5.5
    * - seqC
      - 13-41-35
      - 6
@@ -383,12 +393,12 @@ Per instance (plain render → SensorModel())
      - 3.97
      - 0.0
      -  
-     - 0.96 → 1.11
+     - 0.96 → 1.10
      - 0.97 → 0.97
      - 1.13 → 1.19
-     - 0.96 → 1.04
+     - 0.96 → 0.99
      - 0.79 → 0.86
-     - 12.4 / 9.3 / 18.1
+     - 12.4 / 9.3 / 14.3
    * - seqC
      - 13-41-35
      - 7
@@ -396,12 +406,12 @@ Per instance (plain render → SensorModel())
      - 2.70
      - 43.0
      -  
-     - 0.92 → 1.09
+     - 0.92 → 1.06
      - 0.99 → 1.00
-     - 1.25 → 1.33
-     - 0.63 → 0.76
-     - 0.65 → 0.84
-     - 34.7 / 5.1 / 19.7
+     - 1.25 → 1.34
+     - 0.63 → 0.65
+     - 0.65 → 0.72
+     - 34.7 / 5.1 / 10.5
    * - seqC
      - 13-41-35
      - 9
@@ -438,9 +448,9 @@ Per instance (plain render → SensorModel())
      - 0.82 → 0.94
      - 0.91 → 0.93
      - 0.92 → 0.94
-     - 0.93 → 0.86
+     - 0.93 → 0.85
      - 1.00 → 1.00
-     - 9.7 / 7.5 / 7.1
+     - 9.7 / 7.5 / 6.9
    * - seqA
      - 13-16-51
      - 3
@@ -466,20 +476,20 @@ Per instance (plain render → SensorModel())
      - 0.95 → 0.97
      - 0.85 → 0.79
      - 0.99 → 1.01
-     - 10.6 / 7.2 / 6.9
+     - 10.6 / 7.2 / 6.8
    * - seqA
      - 13-16-51
      - 5
      - 002_master_chef_can
-     - 2.64
+     - 2.66
      - 1.7
      -  
-     - 0.90 → 1.00
-     - 0.98 → 0.99
-     - 1.01 → 1.02
-     - 0.95 → 1.04
-     - 0.86 → 0.98
-     - 18.9 / 7.4 / 20.8
+     - 0.90 → 0.99
+     - 1.02 → 1.04
+     - 0.95 → 0.96
+     - 0.95 → 0.97
+     - 0.87 → 0.90
+     - 18.9 / 7.5 / 11.0
    * - seqA
      - 13-16-51
      - 6
@@ -490,9 +500,9 @@ Per instance (plain render → SensorModel())
      - 0.89 → 1.00
      - 0.94 → 0.97
      - 0.94 → 0.97
-     - 0.64 → 0.75
+     - 0.64 → 0.73
      - 1.04 → 1.09
-     - 27.3 / 7.8 / 16.9
+     - 27.3 / 7.8 / 16.2
    * - seqA
      - 13-16-51
      - 7
@@ -524,27 +534,27 @@ Per instance (plain render → SensorModel())
      - 9
      - 057_racquetball
      - 2.05
-     - 44.9
+     - 44.6
      -  
      - 0.93 → 1.06
-     - 0.91 → 0.98
-     - 0.96 → 1.00
-     - 0.99 → 1.03
-     - 0.80 → 0.94
-     - 26.4 / 24.7 / 28.1
+     - 0.92 → 0.99
+     - 0.96 → 1.02
+     - 0.97 → 1.03
+     - 0.79 → 0.94
+     - 26.7 / 24.4 / 28.3
    * - seqA
      - 13-16-51
      - 10
      - 056_tennis_ball
-     - 2.68
+     - 2.69
      - 0.0
      -  
-     - 0.94 → 1.06
-     - 1.01 → 1.06
-     - 0.94 → 0.97
-     - 0.80 → 0.88
-     - 0.81 → 0.82
-     - 38.8 / 32.3 / 37.2
+     - 0.94 → 1.05
+     - 0.95 → 1.00
+     - 0.97 → 1.03
+     - 0.79 → 0.85
+     - 0.78 → 0.82
+     - 38.8 / 31.9 / 36.4
 
 
 Missing rendered surface
@@ -565,66 +575,66 @@ Share of the rendered pixels (not hidden by a closer real object) that are not l
    * - 0–10
      - 1198
      - 0.088
-     - 383
-     - 0.042
-     - 1581
-     - 0.077
+     - 405
+     - 0.057
+     - 1603
+     - 0.080
    * - 10–20
-     - 22936
+     - 22938
      - 0.063
-     - 6307
-     - 0.051
-     - 29243
+     - 6270
+     - 0.050
+     - 29208
      - 0.060
    * - 20–30
-     - 36574
+     - 36573
      - 0.103
-     - 7342
-     - 0.101
-     - 43916
+     - 7312
+     - 0.103
+     - 43885
      - 0.103
    * - 30–40
      - 2086
      - 0.364
-     - 2698
-     - 0.090
-     - 4784
-     - 0.210
+     - 2738
+     - 0.086
+     - 4824
+     - 0.206
    * - 40–50
      - 1540
      - 0.338
-     - 2645
-     - 0.102
-     - 4185
-     - 0.189
+     - 2674
+     - 0.099
+     - 4214
+     - 0.187
    * - 50–60
      - 1162
-     - 0.391
-     - 2236
-     - 0.099
-     - 3398
-     - 0.199
+     - 0.390
+     - 2267
+     - 0.102
+     - 3429
+     - 0.200
    * - 60–70
-     - 11497
+     - 11493
      - 0.111
-     - 2556
-     - 0.159
-     - 14053
-     - 0.120
+     - 2559
+     - 0.168
+     - 14052
+     - 0.121
    * - 70–80
-     - 3974
-     - 0.365
-     - 2373
-     - 0.327
-     - 6347
-     - 0.351
+     - 3979
+     - 0.366
+     - 2330
+     - 0.330
+     - 6309
+     - 0.353
    * - 80–90
      - 1539
-     - 0.532
-     - 766
-     - 0.448
-     - 2305
-     - 0.504
+     - 0.531
+     - 754
+     - 0.436
+     - 2293
+     - 0.500
 
 
 .. list-table::
@@ -638,54 +648,54 @@ Share of the rendered pixels (not hidden by a closer real object) that are not l
      - all pixels
      - all missing
    * - 0–5
-     - 395
-     - 0.785
-     - 58
-     - 0.759
-     - 453
-     - 0.781
+     - 396
+     - 0.783
+     - 56
+     - 0.750
+     - 452
+     - 0.779
    * - 5–10
-     - 1114
-     - 0.604
-     - 395
-     - 0.516
-     - 1509
-     - 0.581
+     - 1113
+     - 0.605
+     - 398
+     - 0.520
+     - 1511
+     - 0.582
    * - 10–15
-     - 1090
+     - 1091
      - 0.344
      - 197
      - 0.629
-     - 1287
-     - 0.388
+     - 1288
+     - 0.387
    * - 15–20
      - 1151
      - 0.273
      - 226
-     - 0.633
+     - 0.628
      - 1377
-     - 0.332
+     - 0.331
    * - 20–30
-     - 6430
+     - 6428
      - 0.431
-     - 3559
-     - 0.220
-     - 9989
+     - 3557
+     - 0.221
+     - 9985
      - 0.356
    * - 30–50
-     - 28124
+     - 28127
      - 0.082
-     - 8377
-     - 0.144
-     - 36501
+     - 8373
+     - 0.145
+     - 36500
      - 0.097
    * - 50–80
      - 12079
      - 0.082
-     - 4287
+     - 4295
      - 0.092
-     - 16366
-     - 0.085
+     - 16374
+     - 0.084
    * - 80–300
      - 32123
      - 0.089
@@ -715,27 +725,27 @@ Registration cost (mean over the 32 instances) against the focal length (fx = fy
      - 610
    * - mean cost (mm)
      - 3.037
-     - 2.985
-     - 3.044
+     - 2.984
+     - 3.046
      - 3.161
-     - 3.303
-     - 3.574
+     - 3.304
+     - 3.573
      - 3.931
-     - 4.332
+     - 4.331
      - 4.754
    * - mean distance term (mm)
-     - 2.493
-     - 2.367
-     - 2.276
-     - 2.221
+     - 2.494
+     - 2.368
+     - 2.277
+     - 2.222
      - 2.184
-     - 2.255
+     - 2.254
      - 2.380
-     - 2.554
-     - 2.723
+     - 2.555
+     - 2.724
 
 
-**Estimate: f = 539.7 px ± 4.3 px** (minimum of the summed cost, parabola through the grid; ± the standard deviation of a bootstrap over the 12 objects, instances of one object resampled together; 95 % interval 534.3–553.2 px). Per-instance minima: median 538.1 px, interquartile range 534.5–543.2 px. From the distance term alone (no free-space term): 568.5 ± 4.4 px.
+**Estimate: f = 539.6 px ± 4.2 px** (minimum of the summed cost, parabola through the grid; ± the standard deviation of a bootstrap over the 12 objects, instances of one object resampled together; 95 % interval 534.4–554.0 px). Per-instance minima: median 538.1 px, interquartile range 534.5–543.0 px. From the distance term alone (no free-space term): 568.5 ± 4.3 px.
 
 The sensor model fitted on these frames
 ~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
@@ -749,25 +759,25 @@ The sensor model fitted on these frames
      - fitted
      - bundled default
    * - table_band
-     - 0.0105
-     - 0.0105
+     - 0.004102
+     - 0.0041
    * - table_band_spread
-     - 0.005745
-     - 0.0057
+     - 0
+     - 0
    * - incidence_angle
      - 90
      - 90
    * - incidence_width
-     - 6.33
+     - 6.301
      - 6.3
    * - dropout
-     - 0.01984
+     - 0.01983
      - 0.02
    * - erosion
-     - 0.8002
+     - 0.8021
      - 0.8
    * - sigma_coef
-     - 0.001602
+     - 0.001603
      - 0.0016
 
 
@@ -782,32 +792,34 @@ How each parameter was measured
      - how measured
      - instances
    * - table_band
-     - 0.0105
-     - per instance, the height above the support that best separates missing from present interior pixels (fewest misclassified) below 4 cm; the median
+     - 0.004102
+     - per instance whose render reaches its support, the band that gives the render, through the model with the other fitted values and through extract_objects, the real cloud's lowest point (1st percentile of the heights; bisection in 0-4 cm); the median
      - 27
    * - table_band_spread
-     - 0.005745
-     - the interquartile range of those per-instance heights / 1.349
+     - 0
+     - set to 0 (the scatter of the per-instance bands is given below)
      - 27
    * - incidence_angle
      - 90
-     - maximum-likelihood logistic (with a floor) of missing against incidence angle, interior pixels above the band
+     - maximum-likelihood logistic (with a floor) of missing against incidence angle, interior pixels above a provisional band (the height that best separates missing from present interior pixels below 4 cm, plus its spread and 5 mm)
      - 30
    * - incidence_width
-     - 6.33
+     - 6.301
      - the same fit
      - 30
    * - dropout
-     - 0.01984
+     - 0.01983
      - the same fit (its floor)
      - 30
    * - erosion
-     - 0.8002
-     - missing share beyond the drop-out curve in the 4 outer rings of the rendered silhouette, summed, less the real share of the 4 rings outside it
+     - 0.8021
+     - missing share beyond the drop-out curve in the 4 outer rings of the rendered silhouette (counted from its sides and top), summed, less the real share of the 4 rings outside it
      - 30
    * - sigma_coef
-     - 0.001602
+     - 0.001603
      - 1.4826 MAD of real − rendered depth on interior pixels (a plane per instance removed), less the quantisation, / mean z²
      - 30
 
+
+Per-instance bands (mm, 27 instances): median 4.1, interquartile range 0.0–8.6 (scatter 6.3 mm), 12 at 0 (the render through the model without a band is already no lower than the real cloud). The provisional band of the pixel classification (the rule of the earlier fit, which took it as the band): 10.5 mm.
 
