@@ -194,6 +194,7 @@ sys.path.insert(0, sys.argv[1])
 import skslice
 from skslice import PersistenceImager, SlicePersistence, Slicer, ViewNormalizer
 from skslice.cli import main
+from skslice import ObjectUnityLibrary
 spent, depth = [0.0], [0]
 def timed(f):
     # CPU time in the descriptor stages; images made while a library reads them included
@@ -215,10 +216,21 @@ def transform_deferred(self, X):
     batch.images = timed(batch.images)  # the images a deferred batch makes when read
     return batch
 PersistenceImager.transform_deferred = transform_deferred
+library = [0.0]
+library_fit = ObjectUnityLibrary.fit
+def fit(self, *args, **kwargs):
+    # CPU time of the library's fit (its models, the slice PCA, the images it reads)
+    t = time.process_time()
+    try:
+        return library_fit(self, *args, **kwargs)
+    finally:
+        library[0] += time.process_time() - t
+ObjectUnityLibrary.fit = fit
 t0, c0 = time.perf_counter(), time.process_time()
 rc = main(["train", "--n-jobs", "1", "--quiet", "--out", sys.argv[2], *sys.argv[3:]])
 print(json.dumps({"rc": rc, "seconds": time.perf_counter() - t0,
                   "cpu_seconds": time.process_time() - c0, "descriptor_seconds": spent[0],
+                  "library_seconds": library[0],
                   "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
                   "package": skslice.__file__}))
 """
@@ -315,7 +327,8 @@ def report_training(trees: dict, args) -> None:
         print(
             f"{k}: training the {what} library (skslice train, --n-jobs 1): "
             f"{r['seconds']:.0f} s wall, {r['cpu_seconds']:.0f} s CPU, of which descriptors "
-            f"{r['descriptor_seconds']:.0f} s CPU; peak resident memory "
+            f"{r['descriptor_seconds']:.0f} s CPU, library fit {r['library_seconds']:.0f} s CPU "
+            "(images it reads included); peak resident memory "
             f"{r['peak_rss_mb']:.0f} MB (target <= 2048 MB)"
         )
     if "before" in runs:
