@@ -302,11 +302,25 @@ def _rebuild(values: dict) -> ObjectCloud:
     return ObjectCloud(**values)
 
 
-def _as_2col_tuple(value: Any, name: str) -> tuple:
+def _as_2col_tuple(value: Any, name: str, copy: bool = True) -> tuple:
+    """Return a sequence of (m, 2) arrays as a tuple of float arrays (read-only copies).
+
+    With ``copy=False`` float64 (m, 2) arrays are taken as they are (for a
+    caller that only reads them).
+    """
     if isinstance(value, np.ndarray) or not hasattr(value, "__iter__"):
         raise TypeError(f"{name} must be a sequence of (m, 2) arrays, one per slice")
     out = []
     for i, item in enumerate(value):
+        if (
+            not copy
+            and isinstance(item, np.ndarray)
+            and item.dtype == np.float64
+            and item.ndim == 2
+            and item.shape[1] == 2
+        ):
+            out.append(item)
+            continue
         arr = _numeric_array(item, f"{name}[{i}]")
         if arr.size == 0:
             arr = arr.reshape(0, 2)

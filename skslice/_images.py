@@ -244,7 +244,7 @@ class PersistenceImager(RecordTransformer):
                     raise ValueError(
                         f"X[{i}] has no diagrams; run SlicePersistence before PersistenceImager"
                     )
-                d = _as_2col_tuple(item, f"X[{i}]")
+                d = _as_2col_tuple(item, f"X[{i}]", copy=False)  # only read
                 if not d:
                     raise ValueError(f"X[{i}] has no diagrams; a cloud needs at least one slice")
                 plain.append(i)
