@@ -118,7 +118,7 @@ if numba is not None:
 
     @_jit
     def centre_products(P, starts, sizes, mean, half):
-        """Centre ``P`` in place; return the sums (m, 6) of ``rint(w_i w_j)``, ``w = P 2**half``.
+        """Return the sums (m, 6) of ``rint(w_i w_j)``, ``w = (P - mean) 2**half``.
 
         Columns in the order (0, 0), (0, 1), (0, 2), (1, 1), (1, 2), (2, 2).
         """
@@ -132,7 +132,6 @@ if numba is not None:
                 x = P[i, 0] - mx
                 y = P[i, 1] - my
                 z = P[i, 2] - mz
-                P[i, 0], P[i, 1], P[i, 2] = x, y, z
                 x *= s
                 y *= s
                 z *= s
@@ -147,32 +146,36 @@ if numba is not None:
         return out
 
     @_jit
-    def _project_cloud(P, a, b, A, mode, out):
-        """Write ``A @ P[i]`` to ``out[i]`` for rows ``a`` to ``b``, by formula ``mode``."""
+    def _project_cloud(P, a, b, m, A, mode, out):
+        """Write ``A @ (P[i] - m)`` to ``out[i]`` for rows ``a`` to ``b``, by formula ``mode``."""
         a00, a01, a02 = A[0, 0], A[0, 1], A[0, 2]
         a10, a11, a12 = A[1, 0], A[1, 1], A[1, 2]
         a20, a21, a22 = A[2, 0], A[2, 1], A[2, 2]
+        m0, m1, m2 = m[0], m[1], m[2]
         if mode == FMA_CHAIN:
             for i in range(a, b):
-                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+                p0, p1, p2 = P[i, 0] - m0, P[i, 1] - m1, P[i, 2] - m2
                 out[i, 0] = _fma(a02, p2, _fma(a01, p1, a00 * p0))
                 out[i, 1] = _fma(a12, p2, _fma(a11, p1, a10 * p0))
                 out[i, 2] = _fma(a22, p2, _fma(a21, p1, a20 * p0))
         else:
             for i in range(a, b):
-                p0, p1, p2 = P[i, 0], P[i, 1], P[i, 2]
+                p0, p1, p2 = P[i, 0] - m0, P[i, 1] - m1, P[i, 2] - m2
                 out[i, 0] = (a00 * p0 + a01 * p1) + a02 * p2
                 out[i, 1] = (a10 * p0 + a11 * p1) + a12 * p2
                 out[i, 2] = (a20 * p0 + a21 * p1) + a22 * p2
 
     @_jit
-    def project_cubes(P, starts, sizes, axes, grid, mode, out):
-        """Project cloud ``c`` on ``axes[c]`` into ``out``; return sums of rint(x**3 2**grid)."""
+    def project_cubes(P, starts, sizes, mean, axes, grid, mode, out):
+        """Project cloud ``c`` (centred) on ``axes[c]`` into ``out``; return sums of x**3 rounded.
+
+        The sums are of ``rint(x**3 2**grid)``.
+        """
         m = starts.size
         sums = np.zeros(m)
         for c in range(m):
             a, b = starts[c], starts[c] + sizes[c]
-            _project_cloud(P, a, b, axes[c], mode, out)
+            _project_cloud(P, a, b, mean[c], axes[c], mode, out)
             s = math.ldexp(1.0, grid[c])
             t = 0
             for i in range(a, b):

@@ -269,7 +269,7 @@ def _frames_compiled(
 ):
     """Compute :func:`_frames` with the point passes compiled, on points ``P`` (N, 3).
 
-    ``P`` is centred in place. Returns the axes, means, camera offsets, the box
+    Returns the axes, means, camera offsets, the box
     coordinates (N, 3) before the sign rules, and the per-cloud signs of x and
     y; the same values as :func:`_frames`, bit for bit.
     """
@@ -286,13 +286,13 @@ def _frames_compiled(
         cov[:, i, j] = cov[:, j, i] = np.ldexp(sums[:, col], -2 * half) / sizes
 
     def centred(i):
-        return np.ascontiguousarray(P[starts[i] : starts[i] + sizes[i]].T)
+        return np.ascontiguousarray((P[starts[i] : starts[i] + sizes[i]] - mean[i]).T)
 
     axes, cam_c = _box_axes(clouds, centred, seg, mean, cov, bounding_box, scale)
     proj = np.empty_like(P)
     grid3 = seg.grid(3 * (radius_exp + 1))
     mode = _kernels.projection_mode() if _pointwise_products() else _kernels.PLAIN
-    cubes = _kernels.project_cubes(P, starts, sizes, axes, grid3, mode, proj)
+    cubes = _kernels.project_cubes(P, starts, sizes, mean, axes, grid3, mode, proj)
     flip_x = np.ldexp(cubes, -grid3) < 0
     sign_x = np.where(flip_x, -1.0, 1.0)
     occ, boundary = _boundaries(clouds, seg)
@@ -422,7 +422,7 @@ def _normalize_group_compiled(
         P *= scale
     axes, mean, cam_c, proj, sx, sy = _frames_compiled(clouds, P, seg, bounding_box, scale, end)
     flip, rot = _mirror_signs(clouds), _rot_y(alpha)
-    q = P  # the centred points are no longer needed
+    q = P  # the points are no longer needed
     lo, hi, shift = _kernels.finish(
         proj, seg.starts, seg.sizes, sx, sy, flip[:, 0], flip[:, 1], rot, q
     )
