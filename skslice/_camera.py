@@ -52,7 +52,7 @@ class Intrinsics:
 
     @classmethod
     def ocid(cls) -> Intrinsics:
-        """OCID's ASUS Xtion: fx = fy = 570.3, cx = 319.5, cy = 239.5, 640×480."""
+        """Return OCID's ASUS Xtion: fx = fy = 570.3, cx = 319.5, cy = 239.5, 640×480."""
         return cls()
 
     @property

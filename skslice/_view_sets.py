@@ -107,7 +107,7 @@ def geometric_view_set(face_areas, viewed_face: int) -> str:
 
 
 def candidate_view_sets(face_areas, viewed_face: int, tolerance: float = 0.2) -> tuple:
-    """View sets to consult for a view, from the area of the face the camera sees.
+    """Return the view sets to consult for a view, from the area of the face the camera sees.
 
     Two faces count as equal when their areas differ by at most ``tolerance``
     of the larger. The viewed face can then take a range of ranks among the

@@ -260,7 +260,7 @@ def format_scene_scores(scores: dict, occluded_above: float = 0.1) -> str:
 def extraction_scores(
     scenes: list, min_visible: float = 0.3, occluded_above: float = 0.1, **extract_params: Any
 ) -> dict:
-    """How well :func:`~skslice.scene.extract_objects` recovers synthetic ground truth.
+    """Measure how well :func:`~skslice.scene.extract_objects` recovers synthetic ground truth.
 
     Parameters
     ----------

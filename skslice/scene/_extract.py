@@ -211,7 +211,7 @@ def extract_objects(
     min_occluder_pixels: int = 3,
     min_boundary_fraction: float = 0.2,
 ) -> list[ObjectCloud]:
-    """One :class:`~skslice.ObjectCloud` per instance of a labelled depth frame.
+    """Return one :class:`~skslice.ObjectCloud` per instance of a labelled depth frame.
 
     Every label id not in ``ignore`` is an object instance. Its pixels with a
     depth reading are cleaned without eating into the object (no mask erosion,

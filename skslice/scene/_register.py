@@ -37,7 +37,7 @@ WINDOW_PAD = 8
 
 
 def table_frame(plane: TablePlane) -> np.ndarray:
-    """Table frame to camera frame, as a 4x4 matrix.
+    """Return the transform from the table frame to the camera frame, as a 4x4 matrix.
 
     The table frame has its origin at the foot of the perpendicular from the
     camera onto the plane, z along the plane normal (towards the camera) and
