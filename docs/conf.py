@@ -51,12 +51,6 @@ numpydoc_class_members_toctree = False
 # described (RT01, RT03-RT05, YD01), sections are in order and well formed (GL01-GL10) and
 # summaries are single imperative lines ending with a period (SS01-SS06).
 numpydoc_validation_checks = {"all", "SA01", "ES01", "EX01", "RT02"}
-# Not validated yet: the docstrings of modules that are being changed elsewhere at the moment.
-numpydoc_validation_exclude = {
-    r"^skslice\.(ObjectUnityLibrary|PersistenceImager|SensorModel)\b",
-    r"^skslice\.(accuracy_at_coverage|brier_score|default_estimator)$",
-    r"^skslice\.(expected_calibration_error|reliability_bins)$",
-}
 
 # Gallery: every examples/plot_*.py runs at build time; a failing example fails the build.
 sphinx_gallery_conf = {

@@ -32,7 +32,7 @@ def _check_pair(correct, confidence) -> tuple[np.ndarray, np.ndarray]:
 
 
 def reliability_bins(correct, confidence, n_bins: int = 10) -> dict:
-    """Answers binned by confidence: per bin, how many, how confident, how often right.
+    """Return the answers binned by confidence: per bin, how many, how confident, how often right.
 
     Bins are equal-width on [0, 1]; bin ``b`` holds the confidences in
     ``(b / n_bins, (b + 1) / n_bins]`` (the first bin also holds 0).
@@ -44,6 +44,7 @@ def reliability_bins(correct, confidence, n_bins: int = 10) -> dict:
     confidence : array-like of shape (n,)
         The probability each answer came with.
     n_bins : int, default=10
+        Number of equal-width bins on [0, 1].
 
     Returns
     -------
@@ -72,7 +73,7 @@ def reliability_bins(correct, confidence, n_bins: int = 10) -> dict:
 
 
 def expected_calibration_error(correct, confidence, n_bins: int = 10) -> float:
-    """Return expected calibration error: the answers' mean gap between confidence and accuracy.
+    """Return the expected calibration error: the mean gap between confidence and accuracy.
 
     ``sum_b (n_b / n) |accuracy_b - confidence_b|`` over ``n_bins`` equal-width
     confidence bins (:func:`reliability_bins`).
@@ -80,8 +81,11 @@ def expected_calibration_error(correct, confidence, n_bins: int = 10) -> float:
     Parameters
     ----------
     correct : array-like of bool of shape (n,)
+        Whether each answer was right.
     confidence : array-like of shape (n,)
+        The probability each answer came with, in [0, 1].
     n_bins : int, default=10
+        Number of equal-width confidence bins on [0, 1].
 
     Returns
     -------
@@ -104,7 +108,7 @@ def expected_calibration_error(correct, confidence, n_bins: int = 10) -> float:
 
 
 def brier_score(y_true, proba, classes) -> float:
-    """Multi-class Brier score: mean squared distance of the probabilities to the truth.
+    """Return the multi-class Brier score: the probabilities' mean squared distance to the truth.
 
     ``mean_i sum_k (p_ik - [y_i = k])^2``, between 0 (certain and right) and 2.
     A true label not among ``classes`` (an object the classifier does not know)
@@ -113,13 +117,17 @@ def brier_score(y_true, proba, classes) -> float:
     Parameters
     ----------
     y_true : array-like of shape (n,)
+        The true label of each answer.
     proba : array-like of shape (n, n_classes)
+        The probability vector of each answer (rows summing to 1), columns in the order
+        of ``classes``.
     classes : array-like of shape (n_classes,)
         The labels of the columns of ``proba``.
 
     Returns
     -------
     brier : float
+        The mean over answers, in [0, 2]; NaN for no answers.
 
     Examples
     --------
@@ -139,7 +147,7 @@ def brier_score(y_true, proba, classes) -> float:
 
 
 def accuracy_at_coverage(correct, confidence, coverage: float) -> float:
-    """Accuracy of the most confident answers that make up ``coverage`` of all answers.
+    """Return the accuracy of the most confident answers that make up ``coverage`` of all.
 
     The answers are sorted by confidence (ties keep their order) and the first
     ``ceil(coverage * n)`` are kept.
@@ -147,8 +155,11 @@ def accuracy_at_coverage(correct, confidence, coverage: float) -> float:
     Parameters
     ----------
     correct : array-like of bool of shape (n,)
+        Whether each answer was right.
     confidence : array-like of shape (n,)
+        The probability each answer came with, in [0, 1].
     coverage : float in (0, 1]
+        The share of the answers kept, the most confident first (1: all of them).
 
     Returns
     -------

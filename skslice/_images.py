@@ -271,6 +271,7 @@ class PersistenceImager(RecordTransformer):
         Returns
         -------
         self : PersistenceImager
+            The fitted transformer (``n_slices_``, ``image_shape_`` set).
         """
         b, p = self._grid()
         if isinstance(X, DiagramBatch):
@@ -343,6 +344,9 @@ class PersistenceImager(RecordTransformer):
         Returns
         -------
         batch : DeferredDescriptorBatch
+            A :class:`DescriptorBatch` of shape ``(n_views, n_slices_ * n_pixels)`` with
+            the views' slice counts and view information, holding only the diagrams until
+            its features are read.
 
         Examples
         --------

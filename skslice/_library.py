@@ -46,7 +46,7 @@ ALL_VIEWS = "all"
 
 
 def default_estimator():
-    """Skslice's default classifier: gradient-boosted trees on the projected slices.
+    """Return skslice's default classifier: gradient-boosted trees on the projected slices.
 
     ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``, used by
     :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
@@ -57,6 +57,7 @@ def default_estimator():
     Returns
     -------
     estimator : HistGradientBoostingClassifier
+        A new, unfitted ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``.
 
     Examples
     --------
@@ -613,6 +614,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Returns
         -------
         self : ObjectUnityLibrary
+            The fitted library.
         """
         batch, y = self._as_batch(X, y, reset=True)
         check_classification_targets(y)
@@ -862,7 +864,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return label
 
     def predict_proba(self, X) -> np.ndarray:
-        """Class probabilities: the most confident model's, combined with the size check.
+        """Return the class probabilities: the most confident model's, with the size check.
 
         The probabilities of the classes the size check rejects are set to 0
         and the rest renormalised; when it rejects every class, the model's
@@ -877,6 +879,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Returns
         -------
         proba : ndarray of shape (n_samples, n_classes)
+            Per sample, a probability per class of :attr:`classes_` (in that order),
+            summing to 1.
         """
         return self._decide(X)["proba"]
 
@@ -895,6 +899,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Returns
         -------
         confidence : ndarray of shape (n_samples,)
+            Probabilities in [0, 1].
         """
         return self._decide(X)["confidence"]
 
@@ -909,6 +914,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Returns
         -------
         y : ndarray of shape (n_samples,)
+            A class of :attr:`classes_` per sample, or, with ``unknown_threshold`` set,
+            ``unknown_label`` where the best candidate's probability is below it or the
+            size check rejects every class.
         """
         d = self._decide(X)
         answers = self.classes_[d["top"]]
@@ -918,7 +926,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return np.asarray([label if u else a for a, u in zip(answers.tolist(), d["unknown"])])
 
     def explain(self, X) -> list[list[dict]]:
-        """Which models each sample consulted, what they answered, and what was decided.
+        """Return which models each sample consulted, what they answered, and what was decided.
 
         Parameters
         ----------

@@ -138,7 +138,7 @@ def _numpy_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -> l
 
 
 def exact_diagrams(per_cloud_slices: list, column_width: float) -> list[tuple]:
-    """Closed-form diagrams of many clouds at once.
+    """Return the closed-form diagrams of many clouds at once.
 
     Parameters
     ----------

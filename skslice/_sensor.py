@@ -107,8 +107,8 @@ class SensorModel(BaseEstimator):
 
     See Also
     --------
-    skslice.scene.match_mesh : the registration the fit relies on.
-    DepthNoise : the depth noise alone.
+    skslice.scene.match_mesh : The registration the fit relies on.
+    DepthNoise : The depth noise alone.
 
     Examples
     --------
@@ -174,6 +174,12 @@ class SensorModel(BaseEstimator):
     def values(self) -> dict:
         """Return the values the model applies: ``params_`` once fitted, else the parameters.
 
+        Returns
+        -------
+        values : dict
+            Every parameter by name (``table_band``, ..., ``depth_unit``), the fitted ones
+            (``params_``) replacing the constructor's once the model is fitted.
+
         Examples
         --------
         >>> from skslice import SensorModel
@@ -186,7 +192,19 @@ class SensorModel(BaseEstimator):
         return out
 
     def drop_probability(self, angle: Any) -> np.ndarray:
-        """Probability that a pixel loses its reading at an incidence ``angle`` (degrees).
+        """Return the probability that a pixel loses its reading at an incidence angle.
+
+        Parameters
+        ----------
+        angle : float or array-like
+            Angles between the viewing ray and the surface normal, degrees (0: seen head-on).
+
+        Returns
+        -------
+        probability : ndarray of the shape of ``angle``
+            ``dropout + (1 - dropout) / (1 + exp(-(angle - incidence_angle) /
+            incidence_width))``, in [dropout, 1]; ``dropout`` at every angle when
+            ``incidence_angle`` is None.
 
         Examples
         --------
@@ -344,7 +362,8 @@ class SensorModel(BaseEstimator):
             no drop-out by incidence, only ``dropout``).
         height : ndarray of shape (height, width) or None
             Height of each pixel's surface above the table (None: no band).
-        random_state : int, numpy Generator or None
+        random_state : int, numpy Generator or None, default=None
+            The seed: the same seed and input give the same output.
 
         Returns
         -------
@@ -443,6 +462,7 @@ class SensorModel(BaseEstimator):
         Returns
         -------
         self : SensorModel
+            The fitted model (``params_``, ``statistics_``, ``n_instances_`` set).
         """
         from .scene import fit_table_plane, match_mesh
 
@@ -513,12 +533,15 @@ class SensorModel(BaseEstimator):
         Parameters
         ----------
         matches : list of MeshMatch
+            Registered instances (:func:`~skslice.scene.match_mesh`) with their renders
+            and real frames.
         max_cost : float, default=0.005
             Matches of a larger cost are left out.
 
         Returns
         -------
         self : SensorModel
+            The fitted model (``params_``, ``statistics_``, ``n_instances_`` set).
         """
         self._validate_params()
         return self._fit_matches(matches, max_cost)

@@ -425,7 +425,7 @@ def make_table_views(
     progress: bool = True,
     return_info: bool = False,
 ) -> tuple:
-    """Training views as whole synthetic table-top frames, cut out as real frames are.
+    """Make training views as whole synthetic table-top frames, cut out as real frames are.
 
     For every view of every mesh: the mesh rests on a table plane in one of the
     stable poses of its convex hull (as
