@@ -332,17 +332,7 @@ def segment_tabletop(
             f"no table in view: the frame has {n_valid} pixels with depth, fewer than "
             f"min_table_pixels={min_table_pixels}"
         )
-    # the plane from every 2nd pixel of every 2nd row: a quarter of the work, the same plane
-    sub = np.zeros_like(valid)
-    sub[::2, ::2] = valid[::2, ::2]
-    plane = _table_plane(_points(z, sub, K), plane_threshold, n_iter, max_points, random_state)
-    ray = (
-        (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :]
-        + (plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None]
-        + plane.normal[2]
-    )
-    height = np.where(valid, z * ray + plane.offset, np.nan)
-    table = _main_table(valid & (np.abs(height) < plane_threshold))
+    plane, height, table = _table(z, valid, K, plane_threshold, n_iter, max_points, random_state)
     if int(table.sum()) < min_table_pixels:
         raise ValueError(
             f"no table in view: the dominant plane of the frame has {int(table.sum())} "
@@ -352,10 +342,7 @@ def segment_tabletop(
     labels[valid & (height > -plane_threshold) & (height < min_height)] = TABLE
     cand = valid & (height >= min_height) & (height < max_height)
     if cand.any():
-        rc = np.argwhere(cand)
-        trc = np.argwhere(table)
-        inside = _on_table(_points(z, cand, K), rc, _points(z, table, K), trc, plane, table_margin)
-        cand[rc[~inside, 0], rc[~inside, 1]] = False
+        cand = _within_table(z, K, cand, table, plane, table_margin)
     if not cand.any():
         return labels
     core = cand
@@ -377,6 +364,35 @@ def segment_tabletop(
     if rest.any() and sel.any():
         _grow(labels, rest, z, K, max_distance)
     return labels
+
+
+def _table(z, valid, K, plane_threshold, n_iter, max_points, random_state) -> tuple:
+    """Return the RANSAC table plane, each pixel's height above it and the table's pixels.
+
+    The plane comes from every 2nd pixel of every 2nd row: a quarter of the work, the same
+    plane. The table is the plane's inliers in their largest connected piece of the image.
+    """
+    sub = np.zeros_like(valid)
+    sub[::2, ::2] = valid[::2, ::2]
+    plane = _table_plane(_points(z, sub, K), plane_threshold, n_iter, max_points, random_state)
+    ray = (
+        (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :]
+        + (plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None]
+        + plane.normal[2]
+    )
+    height = np.where(valid, z * ray + plane.offset, np.nan)
+    return plane, height, _main_table(valid & (np.abs(height) < plane_threshold))
+
+
+def _within_table(z, K, cand, table, plane, margin: float) -> np.ndarray:
+    """Return the pixels of ``cand`` whose points stand within the table's extent."""
+    rc = np.argwhere(cand)
+    inside = _on_table(
+        _points(z, cand, K), rc, _points(z, table, K), np.argwhere(table), plane, margin
+    )
+    out = cand.copy()
+    out[rc[~inside, 0], rc[~inside, 1]] = False
+    return out
 
 
 def _points(z: np.ndarray, mask: np.ndarray, K: Intrinsics) -> np.ndarray:
