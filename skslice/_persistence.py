@@ -94,7 +94,7 @@ def _compiled_diagrams(xy: np.ndarray, sizes: np.ndarray, column_width: float) -
     million columns (not a normalised cloud) the numpy path groups by sorting.
     A negative x also gives None (the caller names the slice).
     """
-    if not _kernels.enabled():
+    if not _kernels.enabled() or xy.dtype != np.float64:
         return None
     limit = 4 * xy.shape[0] + 65536
     dgm, per_slice, status = _kernels.column_extents(xy, sizes, column_width, limit)

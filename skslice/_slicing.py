@@ -66,7 +66,7 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
     sizes = np.fromiter((p.shape[0] for p in points), dtype=np.int64, count=m)
     starts = np.zeros(m, dtype=np.int64)
     np.cumsum(sizes[:-1], out=starts[1:])
-    if _kernels.enabled():
+    if _kernels.enabled() and all(p.dtype == np.float64 for p in points):
         P = _joined_rows(points)  # the normaliser's records: one array already
         if P is None:
             P = np.concatenate(points)  # (N, 3)

@@ -113,3 +113,11 @@ def test_projection_formula_matches_numpy():
     rng = np.random.default_rng(5)
     A, P = rng.normal(size=(3, 3)), rng.normal(size=(3, 777))
     np.testing.assert_array_equal(_kernels._project_columns(A, P, mode), A @ P)
+
+
+def test_other_float_types_take_the_numpy_path(monkeypatch):
+    rng = np.random.default_rng(2)
+    s = np.column_stack([rng.uniform(0, 0.1, 50), rng.uniform(0, 0.1, 50)]).astype(np.float32)
+    ref, got = _both(monkeypatch, lambda: exact_diagrams([[s]], 0.01))
+    np.testing.assert_array_equal(got[0][0], ref[0][0])
+    assert got[0][0].dtype == ref[0][0].dtype
