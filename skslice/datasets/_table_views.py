@@ -550,25 +550,8 @@ def make_table_views(
     meshes = _as_meshes(meshes, "meshes")
     if occluder_meshes is not None:
         occluder_meshes = _as_meshes(occluder_meshes, "occluder_meshes")
-    if isinstance(n_views, bool) or not isinstance(n_views, numbers.Integral) or n_views < 1:
-        raise ValueError(f"n_views must be a positive integer, got {n_views!r}")
-    for label, value, hi in (
-        ("occluders", occluders, 1.0),
-        ("focal_jitter", focal_jitter, 0.5),
-        ("position", position, 1.0),
-        ("min_gap", min_gap, 1.0),
-    ):
-        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= hi:
-            raise ValueError(f"{label} must be a number in [0, {hi:g}], got {value!r}")
-    if view_sets not in ("viewpoint", None):
-        raise ValueError(f"view_sets must be 'viewpoint' or None, got {view_sets!r}")
-    if noise is not None and not (isinstance(noise, DepthNoise) or hasattr(noise, "apply_frame")):
-        raise TypeError(
-            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}"
-        )
-    K = Intrinsics.ocid() if intrinsics is None else intrinsics
-    if not isinstance(K, Intrinsics):
-        raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
+    amounts = {"occluders": occluders, "focal_jitter": focal_jitter, "position": position}
+    K = _checked(n_views, {**amounts, "min_gap": min_gap}, view_sets, noise, intrinsics)
     opts = {
         "intrinsics": K,
         "occluders": float(occluders),
@@ -612,6 +595,27 @@ def make_table_views(
         clouds = [c._evolve(mirror=k) for c in clouds for k in range(4)]
         names = np.repeat(names, 4)
     return (clouds, names, info) if return_info else (clouds, names)
+
+
+def _checked(n_views, amounts: dict, view_sets, noise, intrinsics) -> Intrinsics:
+    """Check the options of :func:`make_table_views`; return the camera."""
+    if isinstance(n_views, bool) or not isinstance(n_views, numbers.Integral) or n_views < 1:
+        raise ValueError(f"n_views must be a positive integer, got {n_views!r}")
+    highest = {"occluders": 1.0, "focal_jitter": 0.5, "position": 1.0, "min_gap": 1.0}
+    for label, value in amounts.items():
+        hi = highest[label]
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0 <= value <= hi:
+            raise ValueError(f"{label} must be a number in [0, {hi:g}], got {value!r}")
+    if view_sets not in ("viewpoint", None):
+        raise ValueError(f"view_sets must be 'viewpoint' or None, got {view_sets!r}")
+    if noise is not None and not (isinstance(noise, DepthNoise) or hasattr(noise, "apply_frame")):
+        raise TypeError(
+            f"noise must be a DepthNoise, a SensorModel or None, got {type(noise).__name__}"
+        )
+    K = Intrinsics.ocid() if intrinsics is None else intrinsics
+    if not isinstance(K, Intrinsics):
+        raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
+    return K
 
 
 def _view_set(info: dict):
