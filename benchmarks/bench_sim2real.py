@@ -248,8 +248,6 @@ def lowest_ratio(per, variant):
 
 
 def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_frames):
-    from skslice._sensor import FITTED
-
     total, sd, per_inst, ci = focal["estimate"]
     L = [
         "# Sim-to-real: real OCID clouds against renders of their meshes",
@@ -372,8 +370,8 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
         "| parameter | fitted | bundled default |",
         "| --- | --- | --- |",
     ]
-    for k in FITTED:
-        L.append(f"| {k} | {fitted.params_[k]:.4g} | {getattr(model, k):.4g} |")
+    for k, value in fitted.params_.items():
+        L.append(f"| {k} | {value:.4g} | {getattr(model, k):.4g} |")
     L.append("")
     L += parameter_table(fitted)
     path.write_text("\n".join(L) + "\n")

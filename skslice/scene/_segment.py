@@ -345,25 +345,40 @@ def segment_tabletop(
         cand = _within_table(z, K, cand, table, plane, table_margin)
     if not cand.any():
         return labels
-    core = cand
+    crease = None
     if crease_depth is not None:
         crease = (int(crease_length), int(crease_offset), float(crease_depth))
-        core = cand & ~_crease_mask(
-            z, cand, table, crease, crease_quantile, crease_strong, int(min_pixels)
-        )
+        crease = (crease, crease_quantile, crease_strong)
+    split = (method, float(max_distance), int(min_pixels), int(dbscan_min_points))
+    _label_objects(labels, z, K, cand, table, crease, split)
+    return labels
+
+
+def _label_objects(labels, z, K, cand, table, crease, split) -> None:
+    """Label the objects among the candidate pixels ``cand``, in place.
+
+    Crease pixels (``crease``: the line test's length, offset and depth, its quantile and its
+    strong factor; None: no crease test) are left out, the rest split into connected pieces
+    (``split``: the method, ``max_distance``, ``min_pixels`` and DBSCAN's ``min_points``),
+    and the crease pixels and pieces under ``min_pixels`` grow back into the objects.
+    """
+    method, max_distance, min_pixels, dbscan_min_points = split
+    core = cand
+    if crease is not None:
+        line, quantile, strong = crease
+        core = cand & ~_crease_mask(z, cand, table, line, quantile, strong, min_pixels)
     rc = np.argwhere(core)
     pts = _points(z, core, K)
     if method == "components":
         comp = _components(pts, rc, z.shape, max_distance)
     else:
-        comp = _dbscan(pts, max_distance, int(dbscan_min_points))
+        comp = _dbscan(pts, max_distance, dbscan_min_points)
     obj = _number_objects(comp, min_pixels)
     sel = obj >= 0
     labels[rc[sel, 0], rc[sel, 1]] = obj[sel].astype(np.uint16)
     rest = cand & (labels < FIRST_OBJECT)  # crease pixels and pieces under min_pixels
     if rest.any() and sel.any():
         _grow(labels, rest, z, K, max_distance)
-    return labels
 
 
 def _table(z, valid, K, plane_threshold, n_iter, max_points, random_state) -> tuple:
