@@ -9,13 +9,8 @@ from __future__ import annotations
 import argparse
 
 from ._labels import TABLE_IGNORE
-from .evaluation._demo import DEMO_OBJECTS
+from .evaluation._demo import DEMO_OBJECTS, DEMO_SCENES, DEMO_SEED, DEMO_STEP
 from .training import TrainingConfig
-
-#: The demo's defaults: a coarse viewpoint grid (degrees) and a dozen scenes, so it stays short.
-DEMO_STEP = 30.0
-DEMO_SCENES = 12
-DEMO_SEED = 0
 
 #: The training defaults, shown by ``--help``.
 DEFAULTS = TrainingConfig()

@@ -10,6 +10,9 @@ from pathlib import Path
 
 __all__ = ["DEMO_OBJECTS", "DemoResult", "run_demo"]
 
+#: The demo's scenes, their seed and its viewpoint grid step (degrees): coarse, so it stays short.
+DEMO_SCENES, DEMO_SEED, DEMO_STEP = 12, 0, 30.0
+
 #: The demo's objects: six bundled meshes of distinct shapes.
 DEMO_OBJECTS = (
     "003_cracker_box",
@@ -95,9 +98,9 @@ class DemoResult:
 def run_demo(
     objects: Sequence[str] = DEMO_OBJECTS,
     *,
-    n_scenes: int = 12,
-    seed: int = 0,
-    step: float = 30.0,
+    n_scenes: int = DEMO_SCENES,
+    seed: int = DEMO_SEED,
+    step: float = DEMO_STEP,
     out: str | os.PathLike = ".",
     n_jobs: int | None = -1,
     verbose: bool = False,
