@@ -4,8 +4,9 @@ One table, one run. For each training configuration (:class:`skslice.training.Tr
 fields), the library's accuracy on
 
 - held-out synthetic views (``render_view`` at the 30 degree grid offset by 10 degrees, no noise);
-- objects of synthetic cluttered scenes (``make_cluttered_scenes`` of the same objects with
-  ``DepthNoise()``, clouds by ``extract_objects``), by hidden fraction;
+- objects of synthetic cluttered scenes (``make_cluttered_scenes`` of the same objects, clouds
+  by ``extract_objects``), by hidden fraction, twice: with ``DepthNoise()`` and through the
+  fitted ``SensorModel()`` (the scenes that look like the real camera's frames);
 - the real dev OCID frames, per sequence, in both protocols: a library of the sequence's
   annotated objects that have a mesh, and one library of all the objects;
 
@@ -70,7 +71,25 @@ CONFIGS = {
         "noise": MODEL,
         "focal_jitter": 0.03,
     },
+    "grid+mixed-model": {"views": "grid", "noise": MODEL, "noise_fraction": 0.5},
+    "grid+wide-cut": {"views": "grid", "occluded_hidden": (0.2, 0.8)},
+    "grid+mixed-model+wide-cut": {
+        "views": "grid",
+        "noise": MODEL,
+        "noise_fraction": 0.5,
+        "occluded_hidden": (0.2, 0.8),
+    },
+    "grid+mixed-model+2-copies": {
+        "views": "grid",
+        "noise": MODEL,
+        "noise_fraction": 0.5,
+        "occluded_copies": 2,
+        "occluded_hidden": (0.2, 0.8),
+    },
 }
+
+#: The noise models of the two scene test sets.
+SCENE_NOISE = {"scenes": DepthNoise(), "scenes_model": MODEL}
 
 #: Focal-length scales the real frames are also read with (per-sequence protocol).
 FOCAL_SHIFTS = (0.97, 1.03)
@@ -92,14 +111,14 @@ def held_out(meshes) -> tuple[list, np.ndarray]:
     return X, np.asarray(y)
 
 
-def scene_objects(meshes, n_scenes: int, seed: int = 11):
+def scene_objects(meshes, n_scenes: int, seed: int = 11, noise=None):
     """Clouds, names and hidden fractions of the objects extracted from synthetic scenes."""
     scenes = make_cluttered_scenes(
         meshes,
         n_scenes,
         n_objects=(4, min(10, len(meshes))),
         random_state=seed,
-        noise=DepthNoise(),
+        noise=DepthNoise() if noise is None else noise,
     )
     X, y, hidden = [], [], []
     for scene in scenes:
@@ -195,13 +214,14 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
             row["train_s"] = round(t_render + t_head + t_fit, 1)
             Xh, yh = tests["held_out"]
             row["held_out"] = _score(_predict(head, tail, Xh), yh)
-            Xs, ys, hs = tests["scenes"]
-            ps = _predict(head, tail, Xs)
-            row["scenes"] = _score(ps, ys)
-            bins = np.searchsorted([b[1] for b in HIDDEN_BINS[:-1]], hs, side="right")
-            row["scenes_by_hidden"] = [
-                _score(ps[bins == b], ys[bins == b]) for b in range(len(HIDDEN_BINS))
-            ]
+            for key in SCENE_NOISE:
+                Xs, ys, hs = tests[key]
+                ps = _predict(head, tail, Xs)
+                row[key] = _score(ps, ys)
+                bins = np.searchsorted([b[1] for b in HIDDEN_BINS[:-1]], hs, side="right")
+                row[f"{key}_by_hidden"] = [
+                    _score(ps[bins == b], ys[bins == b]) for b in range(len(HIDDEN_BINS))
+                ]
             for seq, (Xr, yr) in tests["real"].items():
                 row[f"real_all:{seq}"] = _score(_predict(head, tail, Xr), yr)
         else:
@@ -243,16 +263,22 @@ def _cell(score) -> str:
 def table(rows, tests) -> str:
     seqs = list(tests["real"])
     short = {s: s.split("/")[-2] + "/" + s.split("/")[-1] for s in seqs}
-    head = ["training views", "held-out views", "scenes, all"]
-    head += [f"scenes {int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
+    head = ["training views", "held-out views"]
+    for label in ("scenes", "model scenes"):
+        head += [f"{label}, all"]
+        head += [f"{label} {int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
     head += [f"real {short[s]}, per sequence" for s in seqs]
     head += [f"real {short[s]}, all objects" for s in seqs]
     head += [f"real per sequence, focal x{s:g}" for s in FOCAL_SHIFTS]
     head += ["train s (all objects)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [r["config"], _cell(r["held_out"]), _cell(r["scenes"])]
-        cells += [_cell(s) for s in r["scenes_by_hidden"]]
+        cells = [r["config"], _cell(r["held_out"])]
+        for key in SCENE_NOISE:
+            if key in r:
+                cells += [_cell(r[key])] + [_cell(s) for s in r[f"{key}_by_hidden"]]
+            else:  # a row of a run without this test set
+                cells += ["-"] * (1 + len(HIDDEN_BINS))
         cells += [_cell(r[f"real_seq:{s}"]) for s in seqs]
         cells += [_cell(r[f"real_all:{s}"]) for s in seqs]
         cells += [_cell(r[f"real_seq@{s}"]) for s in FOCAL_SHIFTS]
@@ -304,16 +330,15 @@ def main(argv=None) -> None:
     ]
     meshes = load_meshes(names)
     _log(f"{len(meshes)} objects; building the tests")
-    tests = {
-        "held_out": held_out(meshes),
-        "scenes": scene_objects(meshes, args.scenes),
-        "real": real_objects(set(meshes)),
-    }
+    tests = {"held_out": held_out(meshes), "real": real_objects(set(meshes))}
+    for key, noise in SCENE_NOISE.items():
+        tests[key] = scene_objects(meshes, args.scenes, noise=noise)
     for s in FOCAL_SHIFTS:
         tests[f"real@{s}"] = real_objects(set(meshes), s)
     _log(
-        f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} scene "
-        f"objects of {args.scenes} scenes, real: "
+        f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} and "
+        f"{len(tests['scenes_model'][1])} scene objects of {args.scenes} scenes "
+        "(DepthNoise, SensorModel), real: "
         + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items())
     )
     size = {}

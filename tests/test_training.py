@@ -77,6 +77,12 @@ def test_config_defaults_and_conversions():
         ({"random_state": -3}, "random_state"),
         ({"noise": "yes"}, "noise"),
         ({"pipeline_params": [1]}, "pipeline_params"),
+        ({"noise_fraction": 1.5}, "noise_fraction"),
+        ({"noise_fraction": -0.1}, "noise_fraction"),
+        ({"noise_fraction": 0.5, "views": "table"}, "noise_fraction"),
+        ({"occluded_hidden": (0.6, 0.2)}, "occluded_hidden"),
+        ({"occluded_hidden": (0.2, 1.0)}, "occluded_hidden"),
+        ({"occluded_hidden": 0.5}, "occluded_hidden"),
     ],
 )
 def test_config_rejects_bad_values(kwargs, words):
@@ -103,7 +109,11 @@ def test_config_to_dict_is_json_and_names_the_noise():
         "occluders",
         "focal_jitter",
         "label_band",
+        "noise_fraction",
+        "occluded_hidden",
     ]
+    assert TrainingConfig().to_dict()["occluded_hidden"] == [0.2, 0.6]
+    assert TrainingConfig(occluded_hidden=[0.1, 0.8]).occluded_hidden == (0.1, 0.8)
 
 
 # ---------------------------------------------------------------------------
@@ -117,6 +127,61 @@ def test_training_set_is_the_views_and_their_occluded_copies(meshes):
     assert list(y) == list(names) * 3
     assert all(np.array_equal(a.points, b.points) for a, b in zip(X, views))
     assert sum(c.occluded is True for c in X[len(views) :]) == 2 * len(views)
+
+
+def _same(a, b) -> bool:
+    return a.n_points == b.n_points and np.array_equal(a.points, b.points)
+
+
+@pytest.mark.parametrize("fraction", [0.25, 0.5])
+def test_noise_fraction_mixes_the_noisy_and_the_exact_views(meshes, fraction):
+    model = skslice.SensorModel()
+    cfg = TrainingConfig(
+        azimuth_step=90, elevation_step=40, mirror=False, noise=model, occluded_copies=0
+    )
+    noisy, _ = training_set(meshes, cfg)
+    exact, _ = training_set(meshes, cfg.replace(noise=None))
+    mixed, y = training_set(meshes, cfg.replace(noise_fraction=fraction))
+    n = len(mixed) // len(OBJECTS)  # 20 viewpoints per mesh
+    assert n == 20
+    assert len(mixed) == len(noisy) == len(exact)
+    from_noisy = np.array([_same(m, a) for m, a in zip(mixed, noisy)])
+    from_exact = np.array([_same(m, b) for m, b in zip(mixed, exact)])
+    # each view is the noisy or the exact one of its viewpoint, not both (the model drops points)
+    assert np.all(from_noisy ^ from_exact)
+    for name in OBJECTS:
+        assert from_noisy[y == name].sum() == round(fraction * n)
+    # the same set with two processes; another seed draws other viewpoints
+    again, _ = training_set(meshes, cfg.replace(noise_fraction=fraction), n_jobs=2)
+    assert all(_same(a, b) for a, b in zip(mixed, again))
+    other, _ = training_set(meshes, cfg.replace(noise_fraction=fraction, random_state=5))
+    other_noisy = [not _same(o, b) for o, b in zip(other, exact)]
+    assert list(other_noisy) != list(from_noisy)
+
+
+def test_noise_fraction_ends_are_the_exact_and_the_noisy_sets(meshes):
+    cfg = TrainingConfig(azimuth_step=180, elevation_step=80, mirror=False, noise=DepthNoise())
+    full, _ = training_set(meshes, cfg)
+    none, _ = training_set(meshes, cfg.replace(noise=None))
+    assert all(
+        _same(a, b) for a, b in zip(training_set(meshes, cfg.replace(noise_fraction=1))[0], full)
+    )
+    assert all(
+        _same(a, b) for a, b in zip(training_set(meshes, cfg.replace(noise_fraction=0))[0], none)
+    )
+
+
+def test_occluded_hidden_sets_the_share_each_copy_hides(meshes):
+    cfg = TrainingConfig(azimuth_step=90, elevation_step=40, mirror=False, occluded_copies=1)
+    for lo, hi in [(0.2, 0.6), (0.5, 0.8)]:
+        X, _ = training_set(meshes, cfg.replace(occluded_hidden=(lo, hi)))
+        views, copies = X[: len(X) // 2], X[len(X) // 2 :]
+        hidden = np.array([1 - c.n_points / v.n_points for v, c in zip(views, copies)])
+        assert hidden.min() >= lo - 0.01
+        assert hidden.max() <= hi + 0.01
+        # 40 uniform draws fill the range: the mean within 0.06 of its middle
+        assert abs(hidden.mean() - (lo + hi) / 2) < 0.06
+        assert hidden.max() - hidden.min() > 0.6 * (hi - lo)
 
 
 def test_train_library_fits_the_pipeline_as_pipeline_fit_does(meshes, pipe):

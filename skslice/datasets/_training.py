@@ -39,16 +39,29 @@ def _render_chunk(
     entropy: int,
     nthreads: int,
     geometric: bool = False,
+    noisy: np.ndarray | None = None,
 ) -> list:
+    """Render views of one mesh; ``noisy`` (a mask, None: all) says which get ``noise``."""
     ms = MeshScene(vertices, triangles, name)
-    rngs = None
-    if noise is not None:
-        rngs = [
-            np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, int(i)]))
-            for i in view_index
-        ]
-    results = render_views(ms, [tuple(v) for v in views], intrinsics, noise, rngs, nthreads)
-    clouds = [view_cloud(points, boundary) for points, boundary, *_ in results]
+    if noise is None:
+        noisy = np.zeros(len(views), dtype=bool)
+    elif noisy is None:
+        noisy = np.ones(len(views), dtype=bool)
+    clouds = [None] * len(views)
+    for mask, model in ((noisy, noise), (~noisy, None)):
+        idx = np.nonzero(mask)[0]
+        if not len(idx):
+            continue
+        rngs = None
+        if model is not None:
+            rngs = [
+                np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, int(i)]))
+                for i in view_index[idx]
+            ]
+        subset = [tuple(views[i]) for i in idx]
+        results = render_views(ms, subset, intrinsics, model, rngs, nthreads)
+        for i, (points, boundary, *_) in zip(idx, results):
+            clouds[i] = view_cloud(points, boundary)
     if geometric:
         from .._normalize import normalize_cloud
         from .._view_sets import geometric_view_set
@@ -96,6 +109,17 @@ def run_render_tasks(
     return clouds
 
 
+def _noisy_views(n_views: int, fraction: float, entropy: int, mesh_index: int) -> np.ndarray:
+    """Return which of a mesh's viewpoints get the noise: ``round(fraction * n_views)`` drawn."""
+    noisy = np.zeros(n_views, dtype=bool)
+    if fraction >= 1:
+        noisy[:] = True
+    elif fraction > 0:
+        rng = np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, 2**31]))
+        noisy[rng.permutation(n_views)[: round(fraction * n_views)]] = True
+    return noisy
+
+
 def _viewpoint_labels(grid: np.ndarray) -> list:
     """Return the view set of each viewpoint: a name, or a tuple of names where sets overlap."""
     labels = []
@@ -118,6 +142,7 @@ def make_training_views(
     n_jobs: int | None = None,
     progress: bool = True,
     intrinsics: Intrinsics | None = None,
+    noise_fraction: float = 1.0,
 ) -> tuple[list, np.ndarray]:
     """Render training views of meshes from a grid of viewpoints around each.
 
@@ -160,6 +185,11 @@ def make_training_views(
         Show a tqdm progress bar.
     intrinsics : Intrinsics, default=None
         The camera; None: OCID's (640x480, fx = fy = 570.3).
+    noise_fraction : float, default=1.0
+        The share of each mesh's viewpoints rendered through ``noise``
+        (``round(noise_fraction * n_viewpoints)`` of them, drawn from
+        ``random_state``); the others are exact. Every view is the one
+        ``noise`` alone, or no noise, gives at its viewpoint.
 
     Returns
     -------
@@ -183,6 +213,17 @@ def make_training_views(
     ...                            progress=False)
     >>> len(X), str(y[0]), X[0].view_set, X[1].mirror
     (48, 'box', 'top', 1)
+
+    Half of the viewpoints through the sensor model, half exact:
+
+    >>> from skslice import SensorModel
+    >>> X, y = make_training_views({"box": box}, azimuth_step=90, elevation_step=80,
+    ...                            noise=SensorModel(), noise_fraction=0.5,
+    ...                            mirror=False, random_state=0, progress=False)
+    >>> clean, _ = make_training_views({"box": box}, azimuth_step=90, elevation_step=80,
+    ...                                mirror=False, progress=False)
+    >>> sum(a.n_points == b.n_points for a, b in zip(X, clean))
+    6
     """
     from joblib import delayed
 
@@ -208,6 +249,12 @@ def make_training_views(
     K = Intrinsics.ocid() if intrinsics is None else intrinsics
     if not isinstance(K, Intrinsics):
         raise TypeError(f"intrinsics must be an skslice.Intrinsics, got {type(K).__name__}")
+    if (
+        isinstance(noise_fraction, bool)
+        or not isinstance(noise_fraction, numbers.Real)
+        or not 0 <= noise_fraction <= 1
+    ):
+        raise ValueError(f"noise_fraction must be a number in [0, 1], got {noise_fraction!r}")
     entropy = seed_entropy(random_state)
     grid = viewpoint_grid(azimuth_step, elevation_step)
     views = np.column_stack([grid, np.full(len(grid), float(distance))])
@@ -219,6 +266,7 @@ def make_training_views(
     nthreads = _NTHREADS if n_workers == 0 else 1
     tasks = []
     for m, (name, (vertices, triangles)) in enumerate(arrays.items()):
+        noisy = _noisy_views(len(views), noise_fraction, entropy, m)
         for start in range(0, len(views), CHUNK_SIZE):
             idx = np.arange(start, min(start + CHUNK_SIZE, len(views)))
             tasks.append(
@@ -236,6 +284,7 @@ def make_training_views(
                         entropy,
                         nthreads,
                         view_sets == "geometric",
+                        noisy[idx],
                     ),
                 )
             )

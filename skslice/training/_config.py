@@ -25,6 +25,19 @@ def _positive(name: str, value: Any) -> float:
     return float(value)
 
 
+def _hidden_range(value: Any) -> tuple[float, float]:
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        lo = hi = float("nan")
+    if not 0 <= lo <= hi < 1:
+        raise ValueError(
+            "TrainingConfig.occluded_hidden must be (low, high) with 0 <= low <= high < 1, "
+            f"got {value!r}"
+        )
+    return lo, hi
+
+
 @dataclass(frozen=True)
 class TrainingConfig:
     """How :func:`train_library` makes the training views, and the pipeline it fits.
@@ -74,6 +87,14 @@ class TrainingConfig:
     label_band : float, default=0.0
         Table views: object pixels less than this many metres above the table
         are labelled table, as real annotations stop short of it.
+    noise_fraction : float, default=1.0
+        Grid views: the share of the viewpoints of each mesh rendered through
+        ``noise``, drawn from ``random_state``; the others are exact (each
+        view is the one ``noise`` or no noise gives alone, so a mixed set
+        keeps the exact views' accuracy and learns the noise's look).
+    occluded_hidden : tuple of float, default=(0.2, 0.6)
+        Range of the fraction of points each occluded copy hides
+        (``hidden`` of :func:`skslice.datasets.occlude_views`).
     pipeline_params : dict, default={}
         Parameters of :func:`skslice.slicing_pipeline` (e.g.
         ``{"slice__thickness": 0.05}``); empty: its defaults.
@@ -88,6 +109,8 @@ class TrainingConfig:
     False
     >>> TrainingConfig().to_dict()["noise"] is None
     True
+    >>> TrainingConfig(noise_fraction=0.5, occluded_hidden=[0.2, 0.8]).occluded_hidden
+    (0.2, 0.8)
     """
 
     occluded_copies: int = 1
@@ -103,6 +126,8 @@ class TrainingConfig:
     occluders: float = 0.5
     focal_jitter: float = 0.0
     label_band: float = 0.0
+    noise_fraction: float = 1.0
+    occluded_hidden: tuple[float, float] = (0.2, 0.6)
     pipeline_params: Mapping[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -160,13 +185,20 @@ class TrainingConfig:
                     f"TrainingConfig.n_views must be a positive integer or None, got {n!r}"
                 )
             put("n_views", int(n))
-        for name, hi in (("occluders", 1.0), ("focal_jitter", 0.5), ("label_band", 0.2)):
+        limits = (("occluders", 1.0), ("focal_jitter", 0.5), ("label_band", 0.2))
+        for name, hi in limits + (("noise_fraction", 1.0),):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, numbers.Real) or not 0 <= v <= hi:
                 raise ValueError(
                     f"TrainingConfig.{name} must be a number in [0, {hi:g}], got {v!r}"
                 )
             put(name, float(v))
+        if self.noise_fraction < 1 and self.views != "grid":
+            raise ValueError(
+                "TrainingConfig.noise_fraction < 1 is only available for grid views, got "
+                f"views={self.views!r}"
+            )
+        put("occluded_hidden", _hidden_range(self.occluded_hidden))
         if not isinstance(self.pipeline_params, Mapping):
             raise TypeError(
                 "TrainingConfig.pipeline_params must be a dict of slicing_pipeline "
@@ -200,7 +232,7 @@ class TrainingConfig:
         options : dict
             Keyword arguments of :func:`~skslice.datasets.make_training_views`:
             ``azimuth_step``, ``elevation_step``, ``distance``, ``view_sets``, ``mirror``,
-            ``noise`` and ``random_state``.
+            ``noise``, ``noise_fraction`` and ``random_state``.
         """
         return {
             "azimuth_step": self.azimuth_step,
@@ -209,6 +241,7 @@ class TrainingConfig:
             "view_sets": self.view_sets,
             "mirror": self.mirror,
             "noise": self.noise,
+            "noise_fraction": self.noise_fraction,
             "random_state": self.random_state,
         }
 
@@ -248,8 +281,9 @@ class TrainingConfig:
         Returns
         -------
         config : dict
-            Every field by name, with ``noise`` as its repr (when set) and the values of
-            ``pipeline_params`` as theirs: what a library file's metadata records.
+            Every field by name, with ``noise`` as its repr (when set), ``occluded_hidden``
+            as a list and the values of ``pipeline_params`` as their reprs: what a library
+            file's metadata records.
         """
         out: dict[str, Any] = {
             f.name: getattr(self, f.name)
@@ -258,6 +292,7 @@ class TrainingConfig:
         }
         if self.noise is not None:
             out["noise"] = repr(self.noise)
+        out["occluded_hidden"] = list(self.occluded_hidden)
         if self.pipeline_params:
             out["pipeline_params"] = {k: repr(v) for k, v in self.pipeline_params.items()}
         return out

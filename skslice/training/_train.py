@@ -35,7 +35,8 @@ def training_set(
     The rendered views (:func:`~skslice.datasets.make_training_views` for
     ``config.views == "grid"``, else :func:`~skslice.datasets.make_table_views`) followed
     by ``config.occluded_copies`` occluded copies of each
-    (:func:`~skslice.datasets.occlude_views`, seeds ``random_state + 1, + 2, ...``).
+    (:func:`~skslice.datasets.occlude_views` with ``hidden=config.occluded_hidden``, seeds
+    ``random_state + 1, + 2, ...``).
 
     Parameters
     ----------
@@ -78,7 +79,7 @@ def training_set(
     labels = np.asarray(y)
     base_seed = 0 if config.random_state is None else config.random_state
     copies = [
-        occlude_views(X, random_state=base_seed + 1 + copy)
+        occlude_views(X, hidden=config.occluded_hidden, random_state=base_seed + 1 + copy)
         for copy in range(config.occluded_copies)
     ]
     return list(X) + [c for part in copies for c in part], np.tile(labels, 1 + len(copies))
