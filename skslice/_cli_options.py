@@ -83,15 +83,46 @@ def _add_training(p) -> None:
     _opt(g, "--param", param_help, action="append", metavar="STEP__NAME=VALUE")
 
 
-def _add_unknown(p) -> None:
-    from . import UNKNOWN_THRESHOLD as P
+#: ``--unknown-threshold`` given alone, and the default of ``skslice recognize`` (and of
+#: ``skslice evaluate-ocid --include-unknown``): the threshold each library chose at fit, the
+#: one that rejects 5 % of its held-out views (measured on synthetic cluttered scenes: 96.5 %
+#: of the known objects' clouds answered, see the calibration page of the docs).
+UNKNOWN_DEFAULT = "auto"
 
+
+def unknown_threshold(text: str) -> float | str | None:
+    """Parse ``--unknown-threshold``: ``auto``, ``none`` or a probability in [0, 1]."""
+    word = text.strip().lower()
+    if word in ("auto", "none"):
+        return None if word == "none" else "auto"
+    try:
+        value = float(word)
+    except ValueError:
+        value = -1.0
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(
+            f"expected auto, none or a probability in [0, 1], got {text!r}"
+        )
+    return value
+
+
+def _add_unknown(p, default) -> None:
     help = (
         "answer 'unknown' where the best candidate's probability is below P or the object's "
-        f"size fits none of the library's (the option alone: P = {P:g}; default: always name "
-        "an object)"
+        "size fits none of the library's; auto: the threshold the library chose at fit "
+        "(rejects 5 %% of its held-out views; measured: 96.5 %% of the known objects answered "
+        "on synthetic cluttered scenes); none: always name an object (the option alone: auto)"
     )
-    _opt(p, "--unknown-threshold", help, type=float, nargs="?", const=P, metavar="P")
+    _opt(
+        p,
+        "--unknown-threshold",
+        help,
+        type=unknown_threshold,
+        nargs="?",
+        const=UNKNOWN_DEFAULT,
+        default=default,
+        metavar="auto|none|P",
+    )
 
 
 def _add_camera(p) -> None:
@@ -188,7 +219,7 @@ def _add_recognize(sub, command) -> None:
         "OCID's table scenes; with --frames, each sequence's own)"
     )
     _opt(p, "--ignore", ignore_help, type=int, nargs="+", metavar="ID")
-    _add_unknown(p)
+    _add_unknown(p, UNKNOWN_DEFAULT)
     _opt(p, "--json", "one JSON object per instance", action="store_true")
     _add_common(p)
 
@@ -216,10 +247,10 @@ def _add_evaluate(sub, command) -> None:
         f"objects known to lack a mesh, counted as skipped (besides {', '.join(UNMESHED_OBJECTS)})"
     )
     _opt(p, "--skip-objects", skip_help, nargs="+", metavar="NAME")
-    _add_unknown(p)
+    _add_unknown(p, None)
     unknown_help = (
         "also recognise the instances of objects without a mesh, right when answered unknown "
-        "(with the default --unknown-threshold unless one is given)"
+        "(with --unknown-threshold auto unless one is given)"
     )
     _opt(p, "--include-unknown", unknown_help, action="store_true")
     _add_camera(p)

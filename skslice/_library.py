@@ -89,9 +89,9 @@ def published_estimator():
     )
 
 
-#: The ``unknown_threshold`` the command line uses when ``--unknown-threshold``
-#: is given without a value (chosen on synthetic cluttered scenes, see
-#: :doc:`/calibration`).
+#: The threshold of ``unknown_threshold="auto"`` for a library that held no
+#: views out at fit (``calibration=None``), and for libraries saved before
+#: ``auto_threshold_`` existed (see :doc:`/calibration`).
 UNKNOWN_THRESHOLD = 0.6
 
 #: ``unknown_threshold="auto"`` rejects this share of the held-out views.

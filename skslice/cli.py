@@ -105,7 +105,9 @@ def cmd_recognize(args) -> int:
     """Extract one cloud per instance of labelled depth frames and recognise each with a library.
 
     Frames are 16-bit PNGs: depth in millimetres, instance labels; without --labels, what
-    stands on the table is segmented from the depth first. Prints one line per instance:
+    stands on the table is segmented from the depth first. An instance is answered 'unknown'
+    below the library's own threshold (--unknown-threshold auto, the default) or the one
+    given. Prints one line per instance:
     frame, id, object (or 'unknown'), probability, occluded, slice count, view sets consulted,
     the three best candidates with their probabilities (tab-separated); --json: one JSON
     object per line (keys frame, id, object, probability, candidates, unknown, reason,
@@ -134,18 +136,18 @@ def cmd_evaluate_ocid(args) -> int:
     """Run the paper's evaluation on every sequence under ROOT (folders of depth/ and label/).
 
     For each sequence, train a library on its annotated objects that have a mesh, recognise
-    every annotated instance, and report per sequence and overall
+    every annotated instance, and report per sequence and overall; every instance gets an
+    object unless --unknown-threshold or --include-unknown is given (the paper's protocol)
     (skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict(): overall also holds ece,
     wrong_confident, abstained; with --include-unknown, unknown: {n, rejected,
     false_rejects}; with --segment, segmentation: {overall: {n, found, found_share, mean_iou,
     merged, split}, sequences}).
     """
-    from . import UNKNOWN_THRESHOLD
     from .evaluation import evaluate_ocid
 
     threshold = args.unknown_threshold
     if args.include_unknown and threshold is None:
-        threshold = UNKNOWN_THRESHOLD
+        threshold = _cli_options.UNKNOWN_DEFAULT
     report = evaluate_ocid(
         args.root,
         args.annotations,

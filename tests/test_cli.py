@@ -195,6 +195,8 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
         labels,
         "--json",
         "-q",
+        "--unknown-threshold",
+        "none",
     )
     assert code == 0
     results = [json.loads(line) for line in out.splitlines()]
@@ -216,7 +218,16 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     assert recognise_clouds(pipe, clouds) == results
 
     code, text, _ = run(
-        capsys, "recognize", "--library", library, "--depth", depth, "--labels", labels, "-q"
+        capsys,
+        "recognize",
+        "--library",
+        library,
+        "--depth",
+        depth,
+        "--labels",
+        labels,
+        "-q",
+        "--unknown-threshold=none",
     )
     assert code == 0
     rows = [line.split("\t") for line in text.splitlines()]
@@ -256,6 +267,37 @@ def test_recognize_round_trip(library, scenes, tmp_path, capsys):
     )
 
 
+def test_recognize_unknown_threshold_defaults_to_the_librarys_own(
+    library, scenes, tmp_path, capsys
+):
+    frame, depth, labels = frame_files(scenes, tmp_path)
+    base = ["recognize", "--library", library, "--depth", depth, "--labels", labels, "-q"]
+    pipe = load_library(library).pipeline
+    lib = pipe[-1]
+    clouds = extract_objects(frame.depth, frame.labels)
+    outs = {}
+    for extra in ([], ["--unknown-threshold"], ["--unknown-threshold", "AUTO"]):
+        code, out, _ = run(capsys, *base, "--json", *extra)
+        assert code == 0
+        outs[len(extra)] = [json.loads(line) for line in out.splitlines()]
+    # no option, the option alone and "auto": the threshold the library chose at fit
+    assert outs[0] == outs[1] == outs[2]
+    got = [(r.pop("frame"), r)[1] for r in outs[0]]
+    assert got == recognise_clouds(pipe, clouds, unknown_threshold="auto")
+    auto = lib.auto_threshold_
+    assert 0 < auto < 1
+    for r in got:
+        assert r["unknown"] == (r["probability"] < auto or "every class" in (r["reason"] or ""))
+    # the same answers as the threshold given as a number
+    code, out, _ = run(capsys, *base, "--json", "--unknown-threshold", repr(auto))
+    assert [json.loads(line)["object"] for line in out.splitlines()] == [r["object"] for r in got]
+    for bad in ("1.5", "-0.1", "sometimes"):
+        with pytest.raises(SystemExit) as exc:
+            main([str(a) for a in base] + ["--unknown-threshold", bad])
+        assert exc.value.code == 2
+        assert "auto, none or a probability" in capsys.readouterr().err
+
+
 def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
     write_ocid(scenes, tmp_path / "ocid")
     frames = list(read_ocid(tmp_path / "ocid"))
@@ -263,7 +305,9 @@ def test_recognize_many_frames_in_one_call(library, scenes, tmp_path, capsys):
     expected = [
         (f"{f.sequence.relative_to(tmp_path / 'ocid').as_posix()}/{f.stem}", r)
         for f in frames
-        for r in recognise_clouds(pipe, extract_objects(f.depth, f.labels))
+        for r in recognise_clouds(
+            pipe, extract_objects(f.depth, f.labels), unknown_threshold="auto"
+        )
     ]
     code, out, _ = run(
         capsys, "recognize", "--library", library, "--frames", tmp_path / "ocid", "--json", "-q"
@@ -314,8 +358,10 @@ def test_recognize_without_labels_segments_the_depth(library, scenes, tmp_path, 
     assert [r["id"] for r in results] == [c.instance_id for c in clouds]
     assert len(results) >= 1
     assert all(r["id"] >= 3 for r in results)
-    assert [r["object"] for r in results] == [
-        str(p) for p in load_library(library).pipeline.predict(clouds)
+    pipe = load_library(library).pipeline
+    assert results == [
+        {"frame": str(depth), **r}
+        for r in recognise_clouds(pipe, clouds, unknown_threshold="auto")
     ]
     # with the labels given, nothing is segmented and --save-labels writes them unchanged
     code, _, err = run(
@@ -440,6 +486,48 @@ def test_evaluate_ocid_on_a_synthetic_tree(scenes, tmp_path, capsys):
     assert json.loads((out / "ocid_sequence.json").read_text())["overall"] == report["overall"]
     lines = (out / "ocid_sequence_instances.tsv").read_text().splitlines()
     assert len(lines) == 1 + report["overall"]["n"]
+
+    # without --unknown-threshold, every instance gets an object (the paper's protocol)
+    assert report["overall"]["abstained"] == 0
+    assert report["config"]["unknown_threshold"] is None
+    assert "unknown" not in report
+    # --include-unknown: the timer is recognised too, at each library's own threshold
+    code, text, _ = run(
+        capsys,
+        "evaluate-ocid",
+        root,
+        "--annotations",
+        tsv,
+        "--json",
+        "-q",
+        "--include-unknown",
+        *GRID,
+    )
+    assert code == 0
+    opened = json.loads(text)
+    check_schema(opened)
+    assert opened["config"]["unknown_threshold"] == "auto"
+    assert opened["overall"]["n"] == report["overall"]["n"] + 1
+    u = opened["unknown"]
+    assert u["n"] == 1
+    assert opened["per_object"]["076_timer"]["correct"] == u["rejected"]
+    assert opened["overall"]["abstained"] == u["rejected"] + u["false_rejects"]
+    code, text, _ = run(
+        capsys,
+        "evaluate-ocid",
+        root,
+        "--annotations",
+        tsv,
+        "--json",
+        "-q",
+        "--include-unknown",
+        "--unknown-threshold",
+        "1",
+        *GRID,
+    )
+    certain = json.loads(text)
+    assert certain["config"]["unknown_threshold"] == 1.0
+    assert certain["overall"]["abstained"] >= opened["overall"]["abstained"]
 
     # the text table: one row per sequence and an overall row
     code, text, _ = run(capsys, "evaluate-ocid", root, "-q", *GRID)

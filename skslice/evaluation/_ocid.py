@@ -539,7 +539,7 @@ def evaluate_ocid(
     config: TrainingConfig | None = None,
     skip_objects: Iterable[str] = (),
     intrinsics: Sequence[float] | None = None,
-    unknown_threshold: float | None = None,
+    unknown_threshold: float | str | None = None,
     include_unknown: bool = False,
     segment: bool = False,
     n_jobs: int | None = None,
@@ -571,11 +571,12 @@ def evaluate_ocid(
         :data:`UNMESHED_OBJECTS`); any other object without a mesh is an error.
     intrinsics : (fx, fy, cx, cy), default=None
         The camera; None: OCID's (:func:`frame_intrinsics`).
-    unknown_threshold : float, default=None
+    unknown_threshold : float, "auto" or None, default=None
         The libraries' ``unknown_threshold``
         (:class:`~skslice.ObjectUnityLibrary`): an instance whose best
         candidate is less probable, or whose size fits no object, is answered
-        unknown (wrong for an object with a mesh). None: always an object.
+        unknown (wrong for an object with a mesh); "auto": the threshold each
+        library chose at fit. None: always an object.
     include_unknown : bool, default=False
         Also recognise the instances of annotated objects without a mesh,
         right when answered unknown (they are no longer skipped), and report

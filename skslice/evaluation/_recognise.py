@@ -163,7 +163,11 @@ class _OneObject:
 
 
 def recognise_clouds(
-    pipeline, clouds: list, *, unknown_threshold: float | None = None, n_candidates: int = 3
+    pipeline,
+    clouds: list,
+    *,
+    unknown_threshold: float | str | None = None,
+    n_candidates: int = 3,
 ) -> list[dict]:
     """Recognise object clouds with a fitted pipeline: one record per cloud, same order.
 
@@ -173,10 +177,11 @@ def recognise_clouds(
         A fitted :func:`~skslice.slicing_pipeline`.
     clouds : list of ObjectCloud
         Camera-frame object clouds (:func:`skslice.scene.extract_objects`).
-    unknown_threshold : float, default=None
+    unknown_threshold : float, "auto" or None, default=None
         When given, the library's ``unknown_threshold`` for this call: a cloud
         whose best candidate is less probable, or whose size fits no object,
-        is answered with the library's unknown label. None: the library's own.
+        is answered with the library's unknown label; "auto": the threshold
+        the library chose at fit (``auto_threshold_``). None: the library's own.
     n_candidates : int, default=3
         Candidates listed per cloud.
 
@@ -270,7 +275,7 @@ def recognise_frame(
     intrinsics: Intrinsics | Sequence[float] | None = None,
     *,
     ignore: Iterable[int] = TABLE_IGNORE,
-    unknown_threshold: float | None = None,
+    unknown_threshold: float | str | None = None,
 ) -> list[dict]:
     """Extract the objects of a labelled depth frame and recognise each.
 
@@ -286,7 +291,7 @@ def recognise_frame(
         The camera (:func:`frame_intrinsics`).
     ignore : iterable of int, default=(0, 1, 2)
         Label ids that are not objects (OCID's table-top scenes).
-    unknown_threshold : float, default=None
+    unknown_threshold : float, "auto" or None, default=None
         As for :func:`recognise_clouds`.
 
     Returns
