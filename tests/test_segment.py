@@ -325,3 +325,40 @@ def test_ball_with_noise_is_not_cut():
     labels = segment_tabletop(depth, K)
     assert len(np.unique(labels[labels >= 3])) == 1
     assert (labels[ball] >= 3).mean() > 0.95
+
+
+def test_far_side_of_a_depth_jump_joins_the_surface_it_continues():
+    from skslice.scene._segment import _grow
+
+    # one image row: a steep object (3) ending 8 mm in front of a flat one (4); between
+    # them three set-aside pixels on the flat one's surface, the first one next to object 3
+    z = np.full((1, 16), 1.0)
+    z[0, :5] = [0.96, 0.965, 0.97, 0.976, 0.992]
+    labels = np.zeros((1, 16), dtype=np.uint16)
+    labels[0, :5], labels[0, 8:] = 3, 4
+    rest = np.zeros((1, 16), dtype=bool)
+    rest[0, 5:8] = True
+    row = Intrinsics(fx=570.3, fy=570.3, cx=7.5, cy=0.0, width=16, height=1)
+    _grow(labels, rest, z, row, 0.01)
+    # breadth-first growth would give pixel 5 to object 3 (8 mm away, its only labelled
+    # neighbour); along the flat surface object 4 lies 3 x 1.75 mm = 5.3 mm away
+    assert labels[0, 5:8].tolist() == [4, 4, 4]
+    # a pixel out of reach of every object (a jump over max_distance) keeps its label
+    labels[0, 5:8] = 0
+    z[0, 5:8] = 1.05
+    _grow(labels, rest, z, row, 0.01)
+    assert labels[0, 5:8].tolist() == [0, 0, 0]
+
+
+def test_real_frame_ball_in_front_of_a_board_keeps_none_of_the_board(ocid_root):
+    from skslice.datasets import read_ocid
+
+    frame = next(f for f in read_ocid(ocid_root) if f.stem.endswith("13-16-51"))
+    ball = next(i for i, n in frame.objects.items() if n == "057_racquetball")
+    seg = segment_tabletop(frame.depth)
+    (row,) = [m for m in match_segments(seg, frame.labels.astype(np.int64)) if m["id"] == ball]
+    mine = seg == row["segment"]
+    # the ball stands in front of the nine-hole peg board: the board's pixels just behind
+    # its silhouette went to the ball when crease pixels grew breadth-first (5 pixels)
+    assert row["iou"] >= 0.995
+    assert int((mine & (frame.labels != ball) & (frame.depth > 0)).sum()) == 0

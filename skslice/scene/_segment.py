@@ -39,7 +39,6 @@ _PAIRS = [(0, 1), (1, 0), (1, 1), (1, -1)]
 _SQUARE = np.ones((3, 3), dtype=bool)
 # table pixels this far around the objects (pixels) measure the frame's noise for the crease test
 _TABLE_RING = 24
-_NEIGHBOURS = [(dr, dc) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
 
 
 def _hull_inside(points: np.ndarray, hull_pts: np.ndarray, margin: float) -> np.ndarray:
@@ -87,10 +86,8 @@ def _on_table(
     return inside
 
 
-def _components(
-    pts: np.ndarray, rc: np.ndarray, shape: tuple[int, int], max_distance: float
-) -> np.ndarray:
-    """Return connected components of pixels with 8-neighbours within ``max_distance`` in 3-D."""
+def _links(rc: np.ndarray, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray]:
+    """Return the pairs of 8-neighbouring pixels among ``rc`` (rows, columns), each once."""
     h, w = shape
     index = np.full(shape, -1, dtype=np.int64)
     index[rc[:, 0], rc[:, 1]] = np.arange(rc.shape[0])
@@ -101,11 +98,18 @@ def _components(
         j = np.full(rc.shape[0], -1, dtype=np.int64)
         j[ok] = index[r2[ok], c2[ok]]
         i = np.nonzero(j >= 0)[0]
-        j = j[i]
-        near = np.sum((pts[i] - pts[j]) ** 2, axis=1) <= max_distance**2
-        src.append(i[near])
-        dst.append(j[near])
-    src, dst = np.concatenate(src), np.concatenate(dst)
+        src.append(i)
+        dst.append(j[i])
+    return np.concatenate(src), np.concatenate(dst)
+
+
+def _components(
+    pts: np.ndarray, rc: np.ndarray, shape: tuple[int, int], max_distance: float
+) -> np.ndarray:
+    """Return connected components of pixels with 8-neighbours within ``max_distance`` in 3-D."""
+    src, dst = _links(rc, shape)
+    near = np.sum((pts[src] - pts[dst]) ** 2, axis=1) <= max_distance**2
+    src, dst = src[near], dst[near]
     n = rc.shape[0]
     graph = sparse.coo_matrix((np.ones(src.size, dtype=np.int8), (src, dst)), shape=(n, n))
     _, comp = csgraph.connected_components(graph, directed=False)
@@ -210,9 +214,12 @@ def segment_tabletop(
        ``method="dbscan"``: open3d's DBSCAN of the points (``eps=max_distance``,
        ``dbscan_min_points``), connectivity in 3-D only. Pieces of fewer than
        ``min_pixels`` pixels are dropped. The crease pixels and the dropped
-       pieces then join the objects again, growing them pixel by pixel across
-       neighbours within ``max_distance`` in 3-D (the nearest object first);
-       what no object reaches stays background.
+       pieces then join the objects again: each joins the object nearest to it
+       along the surface, the shortest path through 8-neighbours whose points
+       lie within ``max_distance`` of each other (so the far side of a depth
+       jump, where one object stands in front of another, joins the surface it
+       continues, not the object in front); what no object reaches stays
+       background.
 
     Objects get ids 3, 4, ... in raster order of their first pixel. The result
     is deterministic: the RANSAC sampling is seeded by ``random_state``.
@@ -591,48 +598,31 @@ def _grow(
     K: Intrinsics,
     max_distance: float,
 ) -> None:
-    """Give the pixels of ``mask`` the label of a neighbouring object pixel.
+    """Give each pixel of ``mask`` the label of the object nearest to it along the surface.
 
-    Step by step, each pixel with an object pixel among its 8 neighbours whose
-    point lies within ``max_distance`` takes the label of the nearest such, until
-    no pixel grows. Each step only tries the pixels next to those grown in the
-    step before.
+    The pixels of ``mask`` and the object pixels next to them are the nodes of a graph
+    whose edges link 8-neighbours with points within ``max_distance`` of each other, by
+    their 3-D distance (two object pixels are never linked). Each pixel of ``mask`` takes
+    the label of the object pixel with the shortest path to it (Dijkstra), so the far side
+    of a depth jump joins the surface it continues, not the object in front; pixels no
+    object reaches keep their label.
     """
-    h, w = labels.shape
-    rc = np.argwhere(mask)
-    p = _points(z, mask, K)
-    index = np.full((h, w), -1, dtype=np.int64)
-    index[rc[:, 0], rc[:, 1]] = np.arange(rc.shape[0])
-    done = np.zeros(rc.shape[0], dtype=bool)
-    active = np.arange(rc.shape[0])
-    while active.size:
-        best = np.full(active.size, np.inf)
-        new = np.zeros(active.size, dtype=labels.dtype)
-        for i, r, c in _neighbours(rc[active], (h, w)):
-            lab = labels[r, c]
-            has = lab >= FIRST_OBJECT
-            i, r, c, lab = i[has], r[has], c[has], lab[has]
-            zn = z[r, c]
-            q = np.stack([(c - K.cx) * zn / K.fx, (r - K.cy) * zn / K.fy, zn], axis=1)
-            d = np.sum((q - p[active[i]]) ** 2, axis=1)
-            closer = d < best[i]
-            best[i[closer]] = d[closer]
-            new[i[closer]] = lab[closer]
-        grown = best <= max_distance**2
-        g = active[grown]
-        labels[rc[g, 0], rc[g, 1]] = new[grown]
-        done[g] = True
-        nxt = np.concatenate([index[r, c] for _, r, c in _neighbours(rc[g], (h, w))])
-        nxt = np.unique(nxt[nxt >= 0])
-        active = nxt[~done[nxt]]
-
-
-def _neighbours(rc: np.ndarray, shape: tuple[int, int]):
-    """Yield the neighbours of the pixels ``rc`` in the image, one neighbour offset at a time.
-
-    Each item: the positions in ``rc`` whose neighbour lies in the image, its rows, columns.
-    """
-    for dr, dc in _NEIGHBOURS:
-        r, c = rc[:, 0] + dr, rc[:, 1] + dc
-        inside = np.nonzero((r >= 0) & (r < shape[0]) & (c >= 0) & (c < shape[1]))[0]
-        yield inside, r[inside], c[inside]
+    seeds = ndimage.binary_dilation(mask, structure=_SQUARE) & ~mask & (labels >= FIRST_OBJECT)
+    nodes = mask | seeds
+    rc = np.argwhere(nodes)
+    start = np.nonzero(seeds[rc[:, 0], rc[:, 1]])[0]
+    if start.size == 0:
+        return
+    pts = _points(z, nodes, K)
+    src, dst = _links(rc, labels.shape)
+    is_rest = mask[rc[:, 0], rc[:, 1]]
+    dist = np.sqrt(np.sum((pts[src] - pts[dst]) ** 2, axis=1))
+    keep = (is_rest[src] | is_rest[dst]) & (dist <= max_distance)
+    n = rc.shape[0]
+    # a tiny floor on the weights: coincident points stay linked
+    graph = sparse.csr_matrix((dist[keep] + 1e-12, (src[keep], dst[keep])), shape=(n, n))
+    length, _, source = csgraph.dijkstra(
+        graph, directed=False, indices=start, min_only=True, return_predecessors=True
+    )
+    grown = is_rest & np.isfinite(length) & (source >= 0)
+    labels[rc[grown, 0], rc[grown, 1]] = labels[rc[source[grown], 0], rc[source[grown], 1]]
