@@ -14,7 +14,8 @@ disparity steps, whole millimetres) with objects allowed to touch (``min_gap=0``
 - with ``--recognition``: end-to-end accuracy with the frame's own labels against the
   segmentation (a library per real sequence of its annotated objects; one library of the 10
   meshes for the synthetic scenes; each annotated object takes the prediction of the segment
-  matched to it, an object with no segment counts as wrong).
+  matched to it, an object with no segment counts as wrong), and per real instance its cloud
+  from the given label against the one from its own segment.
 
     OMP_NUM_THREADS=1 PYTHONPATH=. python benchmarks/bench_segmentation.py \
         [--scenes 200] [--touching 100] [--seed 3] [--sweep] [--recognition] [--step DEG]
@@ -32,8 +33,13 @@ import numpy as np
 
 from skslice import DepthNoise
 from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
-from skslice.evaluation import recognise_frame, recognise_segmented
-from skslice.scene import match_segments, segment_tabletop
+from skslice.evaluation import (
+    frame_clouds,
+    recognise_clouds,
+    recognise_frame,
+    recognise_segmented,
+)
+from skslice.scene import fit_table_plane, match_segments, segment_tabletop
 
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(
@@ -183,6 +189,52 @@ def end_to_end(pipe, depth, truth, names: dict, intrinsics=None) -> list[tuple]:
     return [(i, given.get(i) == n, own.get(i) == n) for i, n in names.items()]
 
 
+def compare_clouds(pipe, frame, names: dict) -> list[str]:
+    """Return one line per named instance of a real frame: given label against own segment.
+
+    Its cloud from the given label and from the matched own segment: points, lowest and
+    highest point above the table plane fitted to the table label, pixels with depth only
+    one of the two masks has (and the given labels of the own segment's extra pixels), and
+    the answer with each.
+    """
+    depth, truth = frame.depth, frame.labels
+    plane = fit_table_plane(depth, truth)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        given, _ = frame_clouds(depth, truth)
+        seg, _, matches = recognise_segmented(pipe, depth, truth)
+        answers = {r["id"]: r for r in recognise_clouds(pipe, list(given.values()))}
+        own, _ = frame_clouds(depth, seg)
+    lines = []
+    for i, name in names.items():
+        m = matches.get(i)
+        g, o = given.get(i), own.get(m["segment"]) if m and m["segment"] else None
+        if g is None:
+            continue
+        gm, om = truth == i, (seg == m["segment"]) if o is not None else np.zeros_like(truth)
+        extra = om & ~gm & (depth > 0)
+        other = np.unique(truth[extra])
+        where = ",".join("table" if k == 2 else "background" if k == 1 else f"#{k}" for k in other)
+        hg, ho = plane.distance(g.points), plane.distance(o.points) if o else np.zeros(1)
+        ra, ro = answers.get(i), m["record"] if m else None
+        lines.append(
+            f"  {frame.stem[-8:]} {name[:22]:22s} IoU {m['iou'] if m else 0:4.2f}  points "
+            f"{g.points.shape[0]:5d}/{o.points.shape[0] if o else 0:5d}  lowest "
+            f"{1000 * hg.min():5.1f}/{1000 * ho.min():5.1f} mm  highest {1000 * hg.max():5.1f}/"
+            f"{1000 * ho.max():5.1f} mm  own only {int(extra.sum()):4d} ({where or '-'})  "
+            f"given only {int((gm & ~om & (depth > 0)).sum()):4d}  answer "
+            f"{_answer(ra, name)} / {_answer(ro, name)}"
+        )
+    return lines
+
+
+def _answer(record, name: str) -> str:
+    if record is None:
+        return "none"
+    mark = "right" if record["object"] == name else "WRONG"
+    return f"{mark} {record['object'][:16]} {record['probability']:.2f}"
+
+
 def recognition(frames: list, scenes: list, step: float | None = None) -> None:
     from skslice.training import TrainingConfig, train_library
 
@@ -211,6 +263,10 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
                 f" s), {len(res)} instances: given labels {g}/{len(res)} = "
                 f"{g / len(res):.1%}, own segmentation {o}/{len(res)} = {o / len(res):.1%}"
             )
+            print("  per instance, given label / own segment:")
+            for f in fs:
+                names = {i: n for i, n in f.objects.items() if n in meshes}
+                print("\n".join(compare_clouds(pipe, f, names)))
     t0 = time.perf_counter()
     pipe = train_library(load_meshes(OBJECTS), config)
     res = []
