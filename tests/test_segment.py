@@ -362,3 +362,31 @@ def test_real_frame_ball_in_front_of_a_board_keeps_none_of_the_board(ocid_root):
     # its silhouette went to the ball when crease pixels grew breadth-first (5 pixels)
     assert row["iou"] >= 0.995
     assert int((mine & (frame.labels != ball) & (frame.depth > 0)).sum()) == 0
+
+
+def test_large_box_top_is_an_object_not_the_table():
+    # a box 4.6 cm tall whose flat top holds 5,400 pixels, over a third of the table's
+    # 13,800 in view: a plane parallel to the table, nearer the camera, but no floor
+    depth = _table()
+    depth[35:95, 35:125] = 0.954
+    labels = segment_tabletop(depth, K, min_pixels=100)
+    assert np.all(labels[35:95, 35:125] == 3)
+    assert int((labels == 2).sum()) == 120 * 160 - 60 * 90
+    assert not (labels == 1).any()
+
+
+def test_box_top_larger_than_the_table_in_view_is_an_object():
+    # two halves of a box top 6 cm above the table (12,100 pixels) hold more of the frame
+    # than the table around and between them (7,100): the box top is the dominant plane,
+    # the table the parallel plane below it
+    depth = _table()
+    depth[5:115, 20:140] = 0.94
+    depth[5:115, 75:85] = 1.0
+    labels = segment_tabletop(depth, K, min_pixels=100)
+    assert int((labels == 2).sum()) == 120 * 160 - 110 * 110
+    left, right = labels[60, 40], labels[60, 100]
+    assert left >= 3
+    assert right >= 3
+    assert left != right
+    assert np.all(labels[5:115, 20:75] == left)
+    assert np.all(labels[5:115, 85:140] == right)

@@ -339,13 +339,8 @@ def segment_tabletop(
             f"no table in view: the frame has {n_valid} pixels with depth, fewer than "
             f"min_table_pixels={min_table_pixels}"
         )
-    plane, height, table = _table(z, valid, K, plane_threshold, n_iter, max_points, random_state)
-    if int(table.sum()) < min_table_pixels:
-        raise ValueError(
-            f"no table in view: the dominant plane of the frame has {int(table.sum())} "
-            f"connected pixels within {plane_threshold} m, fewer than "
-            f"min_table_pixels={min_table_pixels}"
-        )
+    ransac = (plane_threshold, n_iter, max_points, random_state)
+    plane, height, table = _table(z, valid, K, ransac, max_height, min_table_pixels)
     labels[valid & (height > -plane_threshold) & (height < min_height)] = TABLE
     cand = valid & (height >= min_height) & (height < max_height)
     if cand.any():
@@ -388,22 +383,32 @@ def _label_objects(labels, z, K, cand, table, crease, split) -> None:
         _grow(labels, rest, z, K, max_distance)
 
 
-def _table(z, valid, K, plane_threshold, n_iter, max_points, random_state) -> tuple:
-    """Return the RANSAC table plane, each pixel's height above it and the table's pixels.
+def _table(z, valid, K, ransac, max_height: float, min_table_pixels: int) -> tuple:
+    """Return the table plane, each pixel's height above it and the table's pixels.
 
-    The plane comes from every 2nd pixel of every 2nd row: a quarter of the work, the same
-    plane. The table is the plane's inliers in their largest connected piece of the image.
+    ``ransac`` is (inlier distance, iterations, points sampled, seed). The plane comes from
+    every 2nd pixel of every 2nd row: a quarter of the work, the same plane. The table is the
+    plane's inliers in their largest connected piece of the image; fewer than
+    ``min_table_pixels`` of them: no table in view, an error.
     """
+    threshold = ransac[0]
     sub = np.zeros_like(valid)
     sub[::2, ::2] = valid[::2, ::2]
-    plane = _table_plane(_points(z, sub, K), plane_threshold, n_iter, max_points, random_state)
+    plane = _table_plane(_points(z, sub, K), *ransac, max_height=max_height)
     ray = (
         (plane.normal[0] * (np.arange(z.shape[1]) - K.cx) / K.fx)[None, :]
         + (plane.normal[1] * (np.arange(z.shape[0]) - K.cy) / K.fy)[:, None]
         + plane.normal[2]
     )
     height = np.where(valid, z * ray + plane.offset, np.nan)
-    return plane, height, _main_table(valid & (np.abs(height) < plane_threshold))
+    table = _main_table(valid & (np.abs(height) < threshold))
+    if int(table.sum()) < min_table_pixels:
+        raise ValueError(
+            f"no table in view: the table plane of the frame has {int(table.sum())} "
+            f"connected pixels within {threshold} m, fewer than "
+            f"min_table_pixels={min_table_pixels}"
+        )
+    return plane, height, table
 
 
 def _within_table(z, K, cand, table, plane, margin: float) -> np.ndarray:
@@ -430,30 +435,40 @@ def _table_plane(
     n_iter: int,
     max_points: int,
     random_state: Any,
+    *,
+    max_height: float,
     min_share: float = 0.25,
 ) -> TablePlane:
-    """Return the dominant plane of ``pts``, or a plane parallel to it and nearer the camera.
+    """Return the table's plane: the dominant plane of ``pts`` or one parallel to it.
 
-    A table seen with much floor around it: the floor may be the dominant plane. A second
-    RANSAC over the points off the dominant plane finds the table when it is parallel to
-    it (within 10 degrees), lies on the camera's side of it and holds at least
-    ``min_share`` as many points.
+    The dominant plane (RANSAC) may be the table, the floor around a table, or the top
+    of a large object on the table. A second RANSAC over the points above it (nearer the
+    camera) and, when that finds no plane, one over the points below it look for a plane
+    parallel to it (within 10 degrees) holding at least ``min_share`` as many points.
+    Of two such planes the upper is the table when it lies ``max_height`` or more above
+    the lower (no object is that tall: the lower is the floor); otherwise the lower is
+    (the upper is an object's top).
     """
     rng = check_random_state(random_state)
     plane = plane_from_points(
         pts, threshold=threshold, n_iter=n_iter, max_points=max_points, random_state=rng
     )
-    n_plane = int((np.abs(plane.distance(pts)) < threshold).sum())
-    above = pts[plane.distance(pts) > 2 * threshold]
-    if above.shape[0] < max(min_share * n_plane, 3):
-        return plane
-    other = plane_from_points(
-        above, threshold=threshold, n_iter=n_iter, max_points=max_points, random_state=rng
-    )
-    parallel = float(other.normal @ plane.normal) > np.cos(np.radians(10.0))
-    n_other = int((np.abs(other.distance(above)) < threshold).sum())
-    if parallel and n_other >= min_share * n_plane:
-        return other
+    dist = plane.distance(pts)
+    n_plane = int((np.abs(dist) < threshold).sum())
+    for side in (1.0, -1.0):
+        off = pts[side * dist > 2 * threshold]
+        if off.shape[0] < max(min_share * n_plane, 3):
+            continue
+        other = plane_from_points(
+            off, threshold=threshold, n_iter=n_iter, max_points=max_points, random_state=rng
+        )
+        inliers = np.abs(other.distance(off)) < threshold
+        parallel = float(other.normal @ plane.normal) > np.cos(np.radians(10.0))
+        if not (parallel and int(inliers.sum()) >= min_share * n_plane):
+            continue
+        gap = abs(float(np.median(plane.distance(off[inliers]))))
+        # above: the table over the floor, or an object's top; below: the reverse
+        return other if (gap >= max_height) == (side > 0) else plane
     return plane
 
 
