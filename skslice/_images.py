@@ -10,6 +10,7 @@ from sklearn.base import _fit_context
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
+from . import _kernels
 from ._base import RecordTransformer
 from ._cloud import _as_2col_tuple, check_batch
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch, DiagramBatch
@@ -40,12 +41,22 @@ def pixel_edges(lo: float, hi: float, pixel_size: float) -> np.ndarray:
     return (lo - pad / 2) + pixel_size * np.arange(n + 1)
 
 
+#: Standard scores beyond this are evaluated at it (the tail there is 1.1e-160).
+TAIL_Z = 27.0
+
+#: Pixel masses below this (2**-511, 1.5e-154) are taken as 0: their products
+#: would be subnormal numbers, which most processors compute a hundred times
+#: slower, and no pixel changes by more than the diagram's weight times this.
+TINY_MASS = 2.0**-511
+
+
 def _axis_mass(edges: np.ndarray, centres: np.ndarray, sd: float) -> np.ndarray:
     """Mass of N(centre, sd^2) in each interval between edges: (n_points, n_pixels)."""
     z = (edges[None, :] - centres[:, None]) / sd
     # one tail evaluation per edge; right of the mean, differences of the upper
-    # tail keep their precision, left of it those of the lower tail
-    tail = ndtr(-np.abs(z))
+    # tail keep their precision, left of it those of the lower tail. Beyond
+    # TAIL_Z the tail (below 1e-160) is that of TAIL_Z: no subnormal numbers
+    tail = ndtr(-np.minimum(np.abs(z), TAIL_Z))
     right = z >= 0
     lower = np.where(right, 1.0 - tail, tail)
     return np.where(right[:, :-1], tail[:, :-1] - tail[:, 1:], lower[:, 1:] - lower[:, :-1])
@@ -58,10 +69,12 @@ def images_of(diagrams: list, b_edges, p_edges, bandwidth: float, weight) -> np.
     integral over every pixel of an isotropic Gaussian of standard deviation
     ``bandwidth`` centred at ``(b, d - b)`` in the birth–persistence plane.
 
-    The image of a diagram with ``s`` points is one matrix product of its
-    ``(n_birth, s)`` and ``(s, n_pers)`` pixel masses, computed together with
-    the other diagrams of ``s`` points: the same product of the same shape
-    whatever else is in the batch, so an image does not depend on the batch.
+    The image of a diagram is the sum over its points of the outer product of
+    the point's birth and persistence pixel masses, added point after point
+    with every product and sum rounded on its own: the same operations in the
+    same order whatever else is in the batch, so an image does not depend on
+    the batch (a compiled loop when numba is available, the same arithmetic
+    in numpy otherwise).
     """
     nb, npers = b_edges.size - 1, p_edges.size - 1
     out = np.zeros((len(diagrams), nb * npers))
@@ -82,14 +95,23 @@ def _fill_images(
     w = weight(birth, pers)
     # births repeat (they lie on the column grid): one row per distinct birth
     ub, inv = np.unique(birth, return_inverse=True)
-    mb = _axis_mass(b_edges, ub, bandwidth)[inv] * w[:, None]
-    mp = _axis_mass(p_edges, pers, bandwidth)
+    mb = np.ascontiguousarray(_axis_mass(b_edges, ub, bandwidth)[inv] * w[:, None], np.float64)
+    mp = np.ascontiguousarray(_axis_mass(p_edges, pers, bandwidth), np.float64)
+    for m in (mb, mp):
+        m[np.abs(m) < TINY_MASS] = 0.0  # no subnormal products
     first = np.cumsum(sizes) - sizes  # each diagram's first point
-    for s in np.unique(sizes[sizes > 0]).tolist():
+    some = sizes > 0
+    if _kernels.enabled() and out.dtype == np.float64 and out.flags.c_contiguous:
+        _kernels.image_sums(mb, mp, first[some], sizes[some], np.asarray(dest)[some], out)
+        return
+    nb, npers = mb.shape[1], mp.shape[1]
+    for s in np.unique(sizes[some]).tolist():
         which = np.flatnonzero(sizes == s)
-        rows = first[which, None] + np.arange(s)  # (n_s, s) point indices
-        prod = np.matmul(mb[rows].transpose(0, 2, 1), mp[rows])
-        out[dest[which]] = prod.reshape(which.size, -1)
+        at = first[which]
+        acc = mb[at, :, None] * mp[at, None, :]  # (n_s, nb, npers): the first points
+        for k in range(1, s):
+            acc += mb[at + k, :, None] * mp[at + k, None, :]
+        out[dest[which]] = acc.reshape(which.size, nb * npers)
 
 
 def _check_diagram_values(diagrams: tuple, i: int) -> None:

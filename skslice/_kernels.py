@@ -17,6 +17,10 @@ the BLAS of this process computes (a fused multiply-add chain, as OpenBLAS's
 Haswell kernels, or plain products and sums), and the compiled path is used
 only when one of them matches.
 
+The persistence images are sums of outer products of pixel masses, added
+point after point (:func:`image_sums`); the numpy reference adds the same
+products in the same order.
+
 Without numba (or with ``SKSLICE_COMPILED=0`` in the environment) every step
 runs its numpy code.
 """
@@ -257,13 +261,97 @@ if numba is not None:
         return lo, hi, shift
 
     @_jit
-    def slice_sort(P, starts, sizes, thickness, max_slices):
+    def moments(P, starts, sizes, bits):
+        """Per-cloud extremes, means and centred second moments, cloud after cloud.
+
+        ``minmax``, ``grid_sums`` and ``centre_products`` on each cloud in
+        turn (its points stay in the cache), with the exponents between them
+        as ``_normalize._frames_compiled`` computes them: returns the minima
+        and maxima (3, m), the means (m, 3), the exponents ``radius_exp`` and
+        ``half`` (m,) and the sums of products (m, 6).
+        """
+        m = starts.size
+        lo = np.empty((3, m))
+        hi = np.empty((3, m))
+        mean = np.empty((m, 3))
+        radius_exp = np.empty(m, dtype=np.int64)
+        half = np.empty(m, dtype=np.int64)
+        sums = np.empty((m, 6))
+        at = np.zeros(1, dtype=np.int64)
+        g = np.empty(1, dtype=np.int64)
+        for c in range(m):
+            pc = P[starts[c] : starts[c] + sizes[c]]
+            n = sizes[c : c + 1]
+            lc, hc = minmax(pc, at, n)
+            big = 0.0
+            for k in range(3):
+                lo[k, c], hi[k, c] = lc[k, 0], hc[k, 0]
+                big = max(big, max(hc[k, 0], -lc[k, 0]))
+            g[0] = bits[c] - math.frexp(big)[1]
+            total = grid_sums(pc, at, n, g)
+            radius = 0.0
+            for k in range(3):
+                mean[c, k] = math.ldexp(total[0, k], -g[0]) / sizes[c]
+                radius = max(radius, max(hi[k, c] - mean[c, k], mean[c, k] - lo[k, c]))
+            radius_exp[c] = math.frexp(radius * (1.0 + 2.0**-40))[1]
+            half[c] = (bits[c] - 2 * radius_exp[c]) // 2
+            sums[c] = centre_products(pc, at, n, mean[c : c + 1], half[c : c + 1])[0]
+        return lo, hi, mean, radius_exp, half, sums
+
+    @_jit
+    def box_points(P, starts, sizes, mean, axes, grid3, mode, occ, boundary, end, mx, my, rot):
+        """Project, fix the x and y signs and finish each cloud in turn, as ``_normalize``.
+
+        ``project_cubes``, ``end_counts`` (occluded clouds) and ``finish`` on
+        each cloud with its box coordinates in one buffer of the largest
+        cloud's size; the finished points overwrite ``P``. Returns the
+        extremes (3, m), the shift (3, m), and per cloud the sign of x and
+        whether x and y were turned (the ``flip`` of ``_frames_compiled``).
+        """
+        m = starts.size
+        lo = np.empty((3, m))
+        hi = np.empty((3, m))
+        shift = np.empty((3, m))
+        sign_x = np.empty(m)
+        flip = np.zeros(m, dtype=np.bool_)
+        buf = np.empty((sizes.max() if m else 0, 3))
+        at = np.zeros(1, dtype=np.int64)
+        sx = np.empty(1)
+        sy = np.empty(1)
+        for c in range(m):
+            a, b = starts[c], starts[c] + sizes[c]
+            n = sizes[c : c + 1]
+            proj = buf[: b - a]
+            cubes = project_cubes(
+                P[a:b], at, n, mean[c : c + 1], axes[c : c + 1], grid3[c : c + 1], mode, proj
+            )
+            flip_x = math.ldexp(cubes[0], -grid3[c]) < 0
+            sx[0] = -1.0 if flip_x else 1.0
+            towards_end = False
+            if occ[c]:
+                s, e = end_counts(proj, at, n, boundary[a:b], occ[c : c + 1], sx, end)
+                towards_end = s[0] > e[0]
+            flip[c] = flip_x ^ towards_end
+            if towards_end:
+                sx[0] *= -1.0
+            sy[0] = -1.0 if flip[c] else 1.0
+            lc, hc, sc = finish(proj, at, n, sx, sy, mx[c : c + 1], my[c : c + 1], rot, P[a:b])
+            for k in range(3):
+                lo[k, c], hi[k, c], shift[k, c] = lc[k, 0], hc[k, 0], sc[k, 0]
+            sign_x[c] = sx[0]
+        return lo, hi, shift, sign_x, flip
+
+    @_jit
+    def slice_sort(P, starts, sizes, thickness, max_slices, xy, key):
         """Cut each cloud into slices by a stable counting sort, as ``_slicing._slice_group``.
 
-        Returns the (x, y) points (N, 2) in (cloud, slice) order measured from
-        each cloud's minimum corner, the points of every slice and the slices
-        of every cloud; a cloud with more than ``max_slices`` slices stops the
-        work and is returned as ``-1 - index`` in place of the slice counts.
+        Writes the (x, y) points (N, 2) in (cloud, slice) order measured from
+        each cloud's minimum corner to ``xy``, using ``key`` (N,) for each
+        point's slice (both allocated by the caller: numpy asks the kernel for
+        huge pages for large arrays); returns ``xy``, the points of every slice
+        and the slices of every cloud; a cloud with more than ``max_slices``
+        slices stops the work and is returned as ``-1 - index`` in place of
+        the slice counts.
         """
         m = starts.size
         lo, hi = minmax(P, starts, sizes)
@@ -271,30 +359,29 @@ if numba is not None:
         for c in range(m):
             n_slices[c] = np.int64(np.floor((hi[2, c] - lo[2, c]) / thickness)) + 1
             if n_slices[c] > max_slices:
-                return np.empty((0, 2)), np.empty(0, dtype=np.int64), np.array([-1 - c])
-        xy = np.empty((P.shape[0], 2))
+                return xy[:0], np.empty(0, dtype=np.int64), np.array([-1 - c])
         counts = np.zeros(n_slices.sum(), dtype=np.int64)
+        pos = np.empty(n_slices.max() if m else 0, dtype=np.int64)
         first = 0
         for c in range(m):
             a, b = starts[c], starts[c] + sizes[c]
-            key = np.empty(b - a, dtype=np.int64)
             z0 = lo[2, c]
             for i in range(a, b):
                 k = np.int64(np.floor((P[i, 2] - z0) / thickness))
-                key[i - a] = k
+                key[i] = k
                 counts[first + k] += 1
             # exclusive prefix sums: where each slice's points start
-            pos = np.empty(n_slices[c], dtype=np.int64)
             at = a
             for k in range(n_slices[c]):
                 pos[k] = at
                 at += counts[first + k]
             x0, y0 = lo[0, c], lo[1, c]
             for i in range(a, b):
-                k = key[i - a]
-                xy[pos[k], 0] = P[i, 0] - x0
-                xy[pos[k], 1] = P[i, 1] - y0
-                pos[k] += 1
+                k = key[i]
+                j = pos[k]
+                xy[j, 0] = P[i, 0] - x0
+                xy[j, 1] = P[i, 1] - y0
+                pos[k] = j + 1
             first += n_slices[c]
         return xy, counts, n_slices
 
@@ -344,7 +431,31 @@ if numba is not None:
                     n_out += 1
                     per_slice[s] += 1
             a = b
-        return out[:n_out], per_slice, 0
+        return out[:n_out].copy(), per_slice, 0  # not the whole buffer's memory
+
+    @_jit
+    def image_sums(mb, mp, first, sizes, dest, out):
+        """Write the image of diagram ``i`` to row ``dest[i]`` of ``out``, as ``_images``.
+
+        The image is ``sum_k outer(mb[f + k], mp[f + k])`` over the diagram's
+        points ``k = 0 .. sizes[i] - 1`` (``f = first[i]``), flattened
+        birth-major: the first point's products, then each further point's
+        products added in point order, every product and sum rounded on its
+        own, so that a pixel is the same whatever the other diagrams are.
+        """
+        nb, npers = mb.shape[1], mp.shape[1]
+        for i in range(sizes.size):
+            row = out[dest[i]]
+            f = first[i]
+            for p in range(nb):
+                a = mb[f, p]
+                for q in range(npers):
+                    row[p * npers + q] = a * mp[f, q]
+            for k in range(f + 1, f + sizes[i]):
+                for p in range(nb):
+                    a = mb[k, p]
+                    for q in range(npers):
+                        row[p * npers + q] += a * mp[k, q]
 
 
 @functools.cache

@@ -265,22 +265,25 @@ def _boundaries(clouds: list, seg: _Segments) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _frames_compiled(
-    clouds: list, P: np.ndarray, seg: _Segments, bounding_box: str, scale: float, end: float
+    clouds: list,
+    P: np.ndarray,
+    seg: _Segments,
+    alpha: float,
+    bounding_box: str,
+    scale: float,
+    end: float,
 ):
-    """Compute :func:`_frames` with the point passes compiled, on points ``P`` (N, 3).
+    """Compute :func:`_frames` and the rest of the map with the point passes compiled.
 
-    Returns the axes, means, camera offsets, the box
-    coordinates (N, 3) before the sign rules, and the per-cloud signs of x and
-    y; the same values as :func:`_frames`, bit for bit.
+    Two compiled passes over the clouds, one cloud at a time (its points stay
+    in the cache): the moments, then, after the batched ``eigh``, the box
+    coordinates, the sign rules and the finished points, written over ``P``
+    (N, 3). Returns the axes, means, camera offsets and the extremes and
+    shift of the box coordinates: the values of :func:`_frames` and
+    :func:`_normalize_group`, bit for bit.
     """
     starts, sizes = seg.starts, seg.sizes
-    lo, hi = _kernels.minmax(P, starts, sizes)
-    grid = seg.grid(_magnitude_exp(np.maximum(hi, -lo).max(axis=0)))
-    mean = np.ldexp(_kernels.grid_sums(P, starts, sizes, grid), -grid[:, None]) / sizes[:, None]
-    radius = np.maximum(hi - mean.T, mean.T - lo).max(axis=0) * (1.0 + 2.0**-40)
-    radius_exp = _magnitude_exp(radius)
-    half = seg.grid(2 * radius_exp) // 2
-    sums = _kernels.centre_products(P, starts, sizes, mean, half)
+    lo, hi, mean, radius_exp, half, sums = _kernels.moments(P, starts, sizes, seg.bits)
     cov = np.empty((sizes.size, 3, 3))
     for col, (i, j) in enumerate(PAIRS):
         cov[:, i, j] = cov[:, j, i] = np.ldexp(sums[:, col], -2 * half) / sizes
@@ -289,21 +292,28 @@ def _frames_compiled(
         return np.ascontiguousarray((P[starts[i] : starts[i] + sizes[i]] - mean[i]).T)
 
     axes, cam_c = _box_axes(clouds, centred, seg, mean, cov, bounding_box, scale)
-    proj = np.empty_like(P)
     grid3 = seg.grid(3 * (radius_exp + 1))
     mode = _kernels.projection_mode() if _pointwise_products() else _kernels.PLAIN
-    cubes = _kernels.project_cubes(P, starts, sizes, mean, axes, grid3, mode, proj)
-    flip_x = np.ldexp(cubes, -grid3) < 0
-    sign_x = np.where(flip_x, -1.0, 1.0)
     occ, boundary = _boundaries(clouds, seg)
-    towards_end = occ.copy()
-    if occ.any():
-        at_start, at_end = _kernels.end_counts(proj, starts, sizes, boundary, occ, sign_x, end)
-        towards_end &= at_start > at_end
-    flip = flip_x ^ towards_end
+    mirror, rot = _mirror_signs(clouds), _rot_y(alpha)
+    box = _kernels.box_points(
+        P,
+        starts,
+        sizes,
+        mean,
+        axes,
+        grid3,
+        mode,
+        occ,
+        boundary,
+        end,
+        mirror[:, 0].copy(),
+        mirror[:, 1].copy(),
+        rot,
+    )
+    lo, hi, shift, _, flip = box
     axes[flip, :2] *= -1.0
-    sign_x *= np.where(towards_end, -1.0, 1.0)
-    return axes, mean, cam_c, proj, sign_x, np.where(flip, -1.0, 1.0)
+    return axes, mean, cam_c, lo, hi, shift, mirror, rot
 
 
 #: Columns per matrix product of the projection (one BLAS thread: 3 * 3 * 16384
@@ -420,12 +430,9 @@ def _normalize_group_compiled(
     P = np.concatenate([c.points for c in clouds])  # (N, 3)
     if scale != 1.0:
         P *= scale
-    axes, mean, cam_c, proj, sx, sy = _frames_compiled(clouds, P, seg, bounding_box, scale, end)
-    flip, rot = _mirror_signs(clouds), _rot_y(alpha)
-    q = P  # the points are no longer needed
-    lo, hi, shift = _kernels.finish(
-        proj, seg.starts, seg.sizes, sx, sy, flip[:, 0], flip[:, 1], rot, q
-    )
+    frame = _frames_compiled(clouds, P, seg, alpha, bounding_box, scale, end)
+    axes, mean, cam_c, lo, hi, shift, flip, rot = frame
+    q = P  # the finished points, written over the scaled ones
     q.setflags(write=False)
     return _records(clouds, seg, q, (axes, mean, cam_c, lo, hi, shift, flip, rot, scale))
 

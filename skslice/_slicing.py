@@ -70,7 +70,10 @@ def _slice_group(points: list, thickness: float, empty: str) -> list[tuple]:
         P = _joined_rows(points)  # the normaliser's records: one array already
         if P is None:
             P = np.concatenate(points)  # (N, 3)
-        xy, counts, n_slices = _kernels.slice_sort(P, starts, sizes, thickness, MAX_SLICES)
+        xy, key = np.empty((P.shape[0], 2)), np.empty(P.shape[0], dtype=np.int64)
+        xy, counts, n_slices = _kernels.slice_sort(
+            P, starts, sizes, thickness, MAX_SLICES, xy, key
+        )
         if n_slices.size and n_slices[0] < 0:
             raise _too_many_slices(points[-1 - int(n_slices[0])], thickness)
         xy.setflags(write=False)

@@ -121,3 +121,22 @@ def test_other_float_types_take_the_numpy_path(monkeypatch):
     ref, got = _both(monkeypatch, lambda: exact_diagrams([[s]], 0.01))
     np.testing.assert_array_equal(got[0][0], ref[0][0])
     assert got[0][0].dtype == ref[0][0].dtype
+
+
+@pytest.mark.parametrize("weight", ["linear", "constant", lambda b, p: p - 0.02])
+def test_images_equal_the_numpy_path(monkeypatch, weight):
+    rng = np.random.default_rng(8)
+    clouds = []
+    for _ in range(12):
+        dgms = []
+        for _ in range(int(rng.integers(1, 6))):
+            b = rng.uniform(0.0, 0.32, int(rng.integers(0, 40)))
+            dgms.append(np.column_stack([b, b + rng.uniform(0.0, 0.35, b.size)]))
+        clouds.append(dgms)
+    imager = PersistenceImager(weight=weight).fit(clouds)
+    ref, got = _both(monkeypatch, lambda: np.asarray(imager.transform(clouds)))
+    np.testing.assert_array_equal(got, ref)
+    # pixel masses are never subnormal numbers: neither are the pixels
+    tiny = (got != 0.0) & (np.abs(got) < np.finfo(np.float64).tiny)
+    assert not tiny.any()
+    assert (got != 0.0).mean() > 0.3
