@@ -343,6 +343,36 @@ def fit_in_chunks(
             f"[fit_in_chunks] diagrams of {len(diagrams)} views: {time.perf_counter() - t0:.1f} s",
             file=sys.stderr,
         )
+    return fit_on_diagrams(pipeline, diagrams, y, groups=groups, verbose=verbose)
+
+
+def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, verbose: bool = False):
+    """Fit the image and library steps of a slicing pipeline on the views' diagrams.
+
+    The second half of :func:`fit_in_chunks`: the images are made when the
+    library reads them, chunk by chunk. The diagram steps are set as fitted
+    (they have no fitted state).
+
+    Parameters
+    ----------
+    pipeline : Pipeline
+        A slicing pipeline; fitted in place.
+    diagrams : DiagramBatch
+        The diagrams and view information of the training views.
+    y : array-like of shape (n_samples,)
+        Their labels.
+    groups : array-like of shape (n_samples,), default=None
+        The library's calibration groups.
+    verbose : bool, default=False
+        Report the time on stderr.
+
+    Returns
+    -------
+    pipeline : Pipeline
+        The fitted ``pipeline``.
+    """
+    for _, step in pipeline[:3].steps:
+        step.fit(None)
     t0 = time.perf_counter()
     imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
     imager.fit(diagrams)

@@ -191,3 +191,20 @@ def test_parallel_workers(client):
     with joblib.parallel_config(backend="dask"):
         assert parallel_workers(None) == parallel_workers(-1) == 2  # the cluster's threads
         assert parallel_workers(1) == 0  # n_jobs=1 stays in this process
+
+
+def test_streamed_training_diagrams(client, meshes):
+    from skslice._descriptor import DiagramBatch
+    from skslice.training import TrainingConfig, training_set
+    from skslice.training._train import training_diagrams
+
+    cfg = TrainingConfig(**GRID)
+    X, y = training_set(meshes, cfg)
+    ref = DiagramBatch.from_records(slicing_pipeline()[:3].fit_transform(X))
+    (got, yd), workers = on_cluster(
+        client, lambda: training_diagrams(meshes, cfg, slicing_pipeline()[:3], n_jobs=2)
+    )
+    check_ran_on(client, workers, len(MESHES))  # one task per mesh's chunk of viewpoints
+    np.testing.assert_array_equal(yd, y)
+    for name in ("points", "slice_sizes", "n_slices", "occluded", "face_areas", "viewed_face"):
+        np.testing.assert_array_equal(getattr(got, name), getattr(ref, name))

@@ -12,7 +12,9 @@ import pytest
 
 import skslice
 from skslice import DepthNoise
+from skslice._descriptor import DiagramBatch
 from skslice.datasets import load_meshes, make_training_views
+from skslice.datasets._occlusion import occluded_copies
 from skslice.training import (
     LIBRARY_FORMAT,
     TrainingConfig,
@@ -21,6 +23,7 @@ from skslice.training import (
     train_library,
     training_set,
 )
+from skslice.training._train import training_diagrams
 
 OBJECTS = ["058_golf_ball", "077_rubiks_cube"]
 TINY = TrainingConfig(azimuth_step=120, elevation_step=80, mirror=False, view_sets=None)
@@ -182,6 +185,75 @@ def test_occluded_hidden_sets_the_share_each_copy_hides(meshes):
         # 40 uniform draws fill the range: the mean within 0.06 of its middle
         assert abs(hidden.mean() - (lo + hi) / 2) < 0.06
         assert hidden.max() - hidden.min() > 0.6 * (hi - lo)
+
+
+def _same_diagrams(a, b) -> bool:
+    names = ("points", "slice_sizes", "n_slices", "occluded", "face_areas", "viewed_face")
+    return all(np.array_equal(getattr(a, k), getattr(b, k)) for k in names) and list(
+        a.view_sets
+    ) == list(b.view_sets)
+
+
+def test_occluded_copies_do_not_depend_on_the_other_views(meshes):
+    views, _ = make_training_views(meshes, azimuth_step=120, elevation_step=80, progress=False)
+    whole = occluded_copies(views, seed=3)
+    parts = occluded_copies(views[:5], seed=3) + occluded_copies(views[5:], seed=3, first=5)
+    assert all(np.array_equal(a.points, b.points) for a, b in zip(whole, parts))
+    assert all(np.array_equal(a.boundary, b.boundary) for a, b in zip(whole, parts))
+    # another seed, other cuts; every copy loses 20-60 % of its points
+    other = occluded_copies(views, seed=4)
+    assert sum(a.n_points != b.n_points for a, b in zip(whole, other)) > len(views) // 2
+    kept = np.array([c.n_points / v.n_points for c, v in zip(whole, views)])
+    assert kept.min() >= 0.4 - 1e-3
+    assert kept.max() <= 0.8 + 1e-3
+
+
+@pytest.mark.parametrize("n_jobs", [None, 2])
+def test_streamed_diagrams_are_those_of_the_training_set(meshes, n_jobs, monkeypatch):
+    import skslice.datasets._training as views_module
+
+    monkeypatch.setattr(views_module, "CHUNK_SIZE", 5)  # several chunks per mesh
+    cfg = TrainingConfig(
+        azimuth_step=90,
+        elevation_step=80,
+        occluded_copies=2,
+        occluded_hidden=(0.3, 0.7),
+        noise=DepthNoise(),
+        noise_fraction=0.5,
+        random_state=3,
+    )
+    X, y = training_set(meshes, cfg)
+    ref = DiagramBatch.from_records(skslice.slicing_pipeline()[:3].fit_transform(X))
+    got, y_got = training_diagrams(meshes, cfg, skslice.slicing_pipeline()[:3], n_jobs=n_jobs)
+    assert list(y_got) == list(y)
+    assert _same_diagrams(got, ref)
+    assert got.occluded[len(X) // 3 :].all()
+    assert not got.occluded[: len(X) // 3].any()
+
+
+def test_streamed_training_memory_grows_by_the_diagrams_only(meshes):
+    """Peak traced memory of making the diagrams of N and 2N views: the increase is bounded."""
+    import tracemalloc
+
+    def peak(step):
+        cfg = TrainingConfig(azimuth_step=step, elevation_step=20)
+        head = skslice.slicing_pipeline()[:3]
+        tracemalloc.start()
+        got, _ = training_diagrams(meshes, cfg, head)
+        size, top = tracemalloc.get_traced_memory()
+        tracemalloc.stop()
+        return top, size, got
+
+    peak(90)  # compile and import once, outside the measurement
+    top1, kept1, d1 = peak(40)  # 9 azimuths x 9 elevations x 4 mirrors x 2 per mesh
+    top2, kept2, d2 = peak(20)  # twice as many viewpoints
+    assert len(d2) == 2 * len(d1)
+    diagram_bytes = d2.points.nbytes - d1.points.nbytes + 200 * (len(d2) - len(d1))
+    cloud_bytes = 24 * 2000 * (len(d2) - len(d1))  # what the clouds of the extra views hold
+    # the clouds of all views are never held: the peak grows by about what is kept
+    assert top2 - top1 <= 3 * diagram_bytes + 2**20
+    assert top2 - top1 < cloud_bytes / 10
+    assert kept2 - kept1 <= 3 * diagram_bytes + 2**20
 
 
 def test_train_library_fits_the_pipeline_as_pipeline_fit_does(meshes, pipe):

@@ -70,38 +70,86 @@ def occlude_views(
     rng = check_random_state(random_state)
     out = []
     for i, item in enumerate(check_batch(X, "views")):
-        cloud = as_object_cloud(item, i)
-        rel = cloud.points - cloud.camera
-        if (rel[:, 2] <= 0).any():
-            raise ValueError(
-                f"X[{i}] has points behind its camera; occlude_views needs views in their "
-                "camera frame (looking along +z)"
-            )
+        cloud = _camera_frame_view(item, i)
         theta = rng.uniform(0.0, 2.0 * np.pi)
         frac = rng.uniform(lo, hi)
-        s = (np.cos(theta) * rel[:, 0] + np.sin(theta) * rel[:, 1]) / rel[:, 2]
-        n = s.size
-        n_keep = max(1, n - round(frac * n))
-        order = np.argsort(s, kind="stable")
-        keep = np.zeros(n, dtype=bool)
-        keep[order[:n_keep]] = True
-        edge = s[order[n_keep - 1]] if n_keep < n else np.inf
-        boundary = s[keep] >= edge - boundary_width / focal_length
-        if not boundary.any():
-            boundary[np.argmax(s[keep])] = True
-        out.append(
-            cloud._evolve(
-                points=_readonly(cloud.points[keep]),
-                boundary=_readonly(boundary),
-                occluded=True,
-                transform=None,
-                box_extent=None,
-                viewed_face=None,
-                slices=None,
-                diagrams=None,
-            )
-        )
+        out.append(_cut(cloud, theta, frac, boundary_width / focal_length))
     return out
+
+
+def occluded_copies(
+    X: Sequence, seed: int, first: int = 0, hidden: tuple[float, float] = (0.2, 0.6)
+) -> list[ObjectCloud]:
+    """Return :func:`occlude_views` copies, each view's cut from its own stream.
+
+    The other options are :func:`occlude_views`'s defaults. The direction
+    and the hidden fraction (in ``hidden``) of view ``i`` are drawn from
+    ``np.random.default_rng([seed, first + i])``: a view gets the same cut
+    whatever other views it is occluded with, so that training views made
+    chunk by chunk are those made all at once.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import ObjectCloud
+    >>> from skslice.datasets._occlusion import occluded_copies
+    >>> rng = np.random.default_rng(0)
+    >>> views = [ObjectCloud(rng.uniform(-0.05, 0.05, size=(500, 3)) + [0, 0, 1])
+    ...          for _ in range(3)]
+    >>> whole = occluded_copies(views, seed=1)
+    >>> part = occluded_copies(views[2:], seed=1, first=2)
+    >>> bool(np.array_equal(whole[2].points, part[0].points))
+    True
+    """
+    lo, hi = (float(v) for v in hidden)
+    if not 0.0 <= lo <= hi < 1.0:
+        raise ValueError(f"hidden must be (low, high) with 0 <= low <= high < 1, got {hidden!r}")
+    out = []
+    for i, item in enumerate(check_batch(X, "views")):
+        cloud = _camera_frame_view(item, i)
+        rng = np.random.default_rng([int(seed), int(first) + i])
+        theta = rng.uniform(0.0, 2.0 * np.pi)
+        frac = rng.uniform(lo, hi)
+        out.append(_cut(cloud, theta, frac, 2.0 / 570.3))
+    return out
+
+
+def _camera_frame_view(item, i: int) -> ObjectCloud:
+    cloud = as_object_cloud(item, i)
+    if (cloud.points[:, 2] - cloud.camera[2] <= 0).any():
+        raise ValueError(
+            f"X[{i}] has points behind its camera; occlude_views needs views in their "
+            "camera frame (looking along +z)"
+        )
+    return cloud
+
+
+def _cut(cloud: ObjectCloud, theta: float, frac: float, band: float) -> ObjectCloud:
+    """Return the copy of ``cloud`` with ``frac`` of its points hidden beyond direction ``theta``.
+
+    ``band`` is the boundary band's width as a slope (pixels / focal length).
+    """
+    rel = cloud.points - cloud.camera
+    s = (np.cos(theta) * rel[:, 0] + np.sin(theta) * rel[:, 1]) / rel[:, 2]
+    n = s.size
+    n_keep = max(1, n - round(frac * n))
+    order = np.argsort(s, kind="stable")
+    keep = np.zeros(n, dtype=bool)
+    keep[order[:n_keep]] = True
+    edge = s[order[n_keep - 1]] if n_keep < n else np.inf
+    boundary = s[keep] >= edge - band
+    if not boundary.any():
+        boundary[np.argmax(s[keep])] = True
+    return cloud._evolve(
+        points=_readonly(cloud.points[keep]),
+        boundary=_readonly(boundary),
+        occluded=True,
+        transform=None,
+        box_extent=None,
+        viewed_face=None,
+        slices=None,
+        diagrams=None,
+    )
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:

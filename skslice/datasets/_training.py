@@ -225,8 +225,49 @@ def make_training_views(
     >>> sum(a.n_points == b.n_points for a, b in zip(X, clean))
     6
     """
+    chunks, names = view_chunks(
+        meshes,
+        azimuth_step=azimuth_step,
+        elevation_step=elevation_step,
+        distance=distance,
+        view_sets=view_sets,
+        mirror=mirror,
+        noise=noise,
+        random_state=random_state,
+        n_jobs=n_jobs,
+        intrinsics=intrinsics,
+        noise_fraction=noise_fraction,
+    )
     from joblib import delayed
 
+    tasks = [(c.n_viewpoints, delayed(c)()) for c in chunks]
+    n_viewpoints = sum(c.n_viewpoints for c in chunks)
+    return run_render_tasks(tasks, parallel_workers(n_jobs), n_jobs, progress, n_viewpoints), names
+
+
+class ViewChunk:
+    """A picklable task: render some viewpoints of one mesh, with their view sets and mirrors.
+
+    Calling it returns the clouds of :func:`make_training_views` for these
+    viewpoints, in its order (viewpoint, then mirror); ``n_views`` of them.
+    """
+
+    def __init__(self, render_args: tuple, labels, mirror: bool):
+        self.render_args, self.labels, self.mirror = render_args, labels, mirror
+        self.n_viewpoints = len(render_args[4])
+        self.n_views = self.n_viewpoints * (4 if mirror else 1)
+
+    def __call__(self) -> list:
+        clouds = _render_chunk(*self.render_args)
+        if self.labels is not None:
+            clouds = [c._evolve(view_set=s) for c, s in zip(clouds, self.labels)]
+        if self.mirror:
+            clouds = [c._evolve(mirror=k) for c in clouds for k in range(4)]
+        return clouds
+
+
+def _check_view_options(meshes, view_sets, distance, noise, intrinsics, noise_fraction):
+    """Return the meshes (names loaded) and the camera; raise for invalid options."""
     if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
         from ._meshes import load_meshes
 
@@ -255,46 +296,44 @@ def make_training_views(
         or not 0 <= noise_fraction <= 1
     ):
         raise ValueError(f"noise_fraction must be a number in [0, 1], got {noise_fraction!r}")
+    return meshes, K
+
+
+def view_chunks(
+    meshes,
+    *,
+    azimuth_step,
+    elevation_step,
+    distance,
+    view_sets,
+    mirror,
+    noise,
+    random_state,
+    n_jobs,
+    intrinsics,
+    noise_fraction=1.0,
+) -> tuple[list, np.ndarray]:
+    """Return the :class:`ViewChunk` tasks of :func:`make_training_views` and the view names.
+
+    The tasks' clouds, concatenated in order, are the views of
+    :func:`make_training_views` with the same arguments (each view's noise
+    comes from its own stream, so a chunk renders the same views alone).
+    """
+    meshes, K = _check_view_options(meshes, view_sets, distance, noise, intrinsics, noise_fraction)
     entropy = seed_entropy(random_state)
     grid = viewpoint_grid(azimuth_step, elevation_step)
     views = np.column_stack([grid, np.full(len(grid), float(distance))])
-    arrays = {}
-    for name, mesh in meshes.items():
-        arrays[name] = mesh_arrays(mesh, str(name))
-
-    n_workers = parallel_workers(n_jobs)
-    nthreads = _NTHREADS if n_workers == 0 else 1
-    tasks = []
-    for m, (name, (vertices, triangles)) in enumerate(arrays.items()):
+    labels = _viewpoint_labels(grid) if view_sets == "viewpoint" else None
+    nthreads = _NTHREADS if parallel_workers(n_jobs) == 0 else 1
+    arrays = [(str(name), *mesh_arrays(mesh, str(name))) for name, mesh in meshes.items()]
+    chunks = []
+    for m, (name, vertices, triangles) in enumerate(arrays):
         noisy = _noisy_views(len(views), noise_fraction, entropy, m)
         for start in range(0, len(views), CHUNK_SIZE):
             idx = np.arange(start, min(start + CHUNK_SIZE, len(views)))
-            tasks.append(
-                (
-                    len(idx),
-                    delayed(_render_chunk)(
-                        vertices,
-                        triangles,
-                        str(name),
-                        views[idx],
-                        idx,
-                        m,
-                        K,
-                        noise,
-                        entropy,
-                        nthreads,
-                        view_sets == "geometric",
-                        noisy[idx],
-                    ),
-                )
-            )
-    clouds = run_render_tasks(tasks, n_workers, n_jobs, progress, len(views) * len(arrays))
-    if view_sets == "viewpoint":
-        labels = _viewpoint_labels(grid) * len(arrays)
-        clouds = [c._evolve(view_set=s) for c, s in zip(clouds, labels)]
-
-    names = np.repeat(np.array([str(n) for n in arrays]), len(views))
-    if mirror:
-        clouds = [c._evolve(mirror=k) for c in clouds for k in range(4)]
-        names = np.repeat(names, 4)
-    return clouds, names
+            args = (vertices, triangles, name, views[idx], idx, m, K, noise, entropy)
+            args += (nthreads, view_sets == "geometric", noisy[idx])
+            part = None if labels is None else labels[idx[0] : idx[-1] + 1]
+            chunks.append(ViewChunk(args, part, bool(mirror)))
+    names = np.repeat(np.array([a[0] for a in arrays]), len(views) * (4 if mirror else 1))
+    return chunks, names

@@ -2,11 +2,13 @@
 
 from __future__ import annotations
 
+import sys
+import time
 from collections.abc import Mapping
 
 import numpy as np
 
-from .._parallel import drained, fit_in_chunks
+from .._parallel import _Chunk, _single_threaded, drained, fit_in_chunks, fit_on_diagrams
 from .._pipeline import slicing_pipeline
 from ._config import TrainingConfig
 
@@ -35,8 +37,9 @@ def training_set(
     The rendered views (:func:`~skslice.datasets.make_training_views` for
     ``config.views == "grid"``, else :func:`~skslice.datasets.make_table_views`) followed
     by ``config.occluded_copies`` occluded copies of each
-    (:func:`~skslice.datasets.occlude_views` with ``hidden=config.occluded_hidden``, seeds
-    ``random_state + 1, + 2, ...``).
+    (:func:`~skslice.datasets.occlude_views` with ``hidden=config.occluded_hidden``; copy
+    ``c`` of view ``i`` cut by draws from ``np.random.default_rng([random_state + c, i])``,
+    ``c = 1, 2, ...``, so that a view's copies do not depend on the others).
 
     Parameters
     ----------
@@ -67,7 +70,8 @@ def training_set(
     >>> len(X), sum(c.occluded is True for c in X)
     (16, 8)
     """
-    from ..datasets import make_table_views, make_training_views, occlude_views
+    from ..datasets import make_table_views, make_training_views
+    from ..datasets._occlusion import occluded_copies
 
     config = _check_config(config)
     if config.views == "grid":
@@ -79,7 +83,7 @@ def training_set(
     labels = np.asarray(y)
     base_seed = 0 if config.random_state is None else config.random_state
     copies = [
-        occlude_views(X, hidden=config.occluded_hidden, random_state=base_seed + 1 + copy)
+        occluded_copies(X, base_seed + 1 + copy, hidden=config.occluded_hidden)
         for copy in range(config.occluded_copies)
     ]
     return list(X) + [c for part in copies for c in part], np.tile(labels, 1 + len(copies))
@@ -176,12 +180,25 @@ def train_library(
         names = sorted(meshes) if isinstance(meshes, Mapping) else meshes
         raise ValueError(f"a library needs at least two objects, got {names!r}")
     pipe = slicing_pipeline(n_jobs=n_jobs, **config.pipeline_params)
-    X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
-    groups = training_groups(len(X), config)
     try:
-        # chunk by chunk: each view is dropped once turned into diagrams, and the
-        # images are made when the library reads them (the same fit as pipe.fit)
-        fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose, groups=groups)
+        if config.views == "grid":
+            # rendered and described chunk by chunk: only the diagrams are kept
+            t0 = time.perf_counter()
+            diagrams, y = training_diagrams(meshes, config, pipe[:3], n_jobs=n_jobs)
+            if verbose:
+                print(
+                    f"[train_library] {len(y)} views rendered and described: "
+                    f"{time.perf_counter() - t0:.1f} s",
+                    file=sys.stderr,
+                )
+            groups = training_groups(len(y), config)
+            fit_on_diagrams(pipe, diagrams, y, groups=groups, verbose=verbose)
+        else:
+            X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
+            groups = training_groups(len(X), config)
+            # each view is dropped once turned into diagrams, and the images are
+            # made when the library reads them (the same fit as pipe.fit)
+            fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose, groups=groups)
     except ValueError as exc:
         if "cross-validation" not in str(exc):
             raise
@@ -193,3 +210,84 @@ def train_library(
         ) from None
     pipe.training_config_ = config
     return pipe
+
+
+class _DescribedChunk:
+    """A task: render a chunk of training views, occlude copies of them, keep their diagrams.
+
+    Returns one :class:`~skslice._descriptor.DiagramBatch` for the chunk's
+    views and one for each of their occluded copies (copy ``c`` of view
+    ``i``: :func:`~skslice.datasets._occlusion.occluded_copies` with seed
+    ``base_seed + c`` and the view's index ``i`` in the training set).
+    """
+
+    def __init__(self, featurizer, base_seed: int, copies: int, hidden: tuple):
+        self.featurizer, self.base_seed, self.copies = featurizer, base_seed, copies
+        self.hidden = hidden
+
+    def __call__(self, chunk, first: int) -> list:
+        from .._descriptor import DiagramBatch
+        from ..datasets._occlusion import occluded_copies
+
+        views = chunk()
+        parts = [views] + [
+            occluded_copies(views, self.base_seed + 1 + c, first, hidden=self.hidden)
+            for c in range(self.copies)
+        ]
+        return [DiagramBatch.from_records(self.featurizer.transform(p)) for p in parts]
+
+
+def training_diagrams(meshes: Mapping, config: TrainingConfig, featurizer, *, n_jobs=None):
+    """Return the diagrams of :func:`training_set`'s views, made chunk by chunk, and the labels.
+
+    For a grid configuration (``config.views == "grid"``): each task renders
+    a chunk of viewpoints of one mesh (:class:`~skslice.datasets._training.ViewChunk`),
+    makes their occluded copies and turns all of them into diagrams with
+    ``featurizer`` (``slicing_pipeline()[:3]``, set as fitted here: it has no
+    fitted state), in this process or
+    on joblib/Dask workers; only the diagrams come back. The result is
+    ``DiagramBatch.from_records(featurizer.transform(training_set(...)[0]))``,
+    bit for bit, in memory that grows with the views' diagrams, not their clouds.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice import slicing_pipeline
+    >>> from skslice.datasets import load_meshes
+    >>> from skslice.training import TrainingConfig, training_set
+    >>> from skslice.training._train import training_diagrams
+    >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
+    >>> cfg = TrainingConfig(azimuth_step=180, elevation_step=80, mirror=False)
+    >>> D, y = training_diagrams(meshes, cfg, slicing_pipeline()[:3])
+    >>> X, y_all = training_set(meshes, cfg)
+    >>> len(D), bool((y == y_all).all())
+    (24, True)
+    """
+    from joblib import Parallel, delayed
+
+    from .._descriptor import DiagramBatch
+    from .._parallel import parallel_workers
+    from ..datasets._training import view_chunks
+
+    for _, step in featurizer.steps:
+        step.fit(None)
+    chunks, names = view_chunks(meshes, **config.view_options(), n_jobs=n_jobs, intrinsics=None)
+    base_seed = 0 if config.random_state is None else config.random_state
+    task = _DescribedChunk(
+        _single_threaded(featurizer), base_seed, config.occluded_copies, config.occluded_hidden
+    )
+    firsts = np.concatenate(([0], np.cumsum([c.n_views for c in chunks])))[:-1].tolist()
+    if parallel_workers(n_jobs) == 0:
+        parts = [task(c, f) for c, f in zip(chunks, firsts)]
+    else:
+        jobs = (delayed(_run_chunk)(task, _Chunk([c]), f) for c, f in zip(chunks, firsts))
+        parts = list(Parallel(n_jobs=n_jobs, batch_size=1, return_as="generator")(jobs))
+    if not parts:
+        raise ValueError("no training views")
+    # the training set's order: all views, then all first copies, and so on
+    ordered = [p[k] for k in range(1 + config.occluded_copies) for p in parts]
+    return DiagramBatch.concatenate(ordered), np.tile(names, 1 + config.occluded_copies)
+
+
+def _run_chunk(task, box, first: int) -> list:
+    return task(box.items[0], first)
