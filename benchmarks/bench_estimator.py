@@ -50,10 +50,10 @@ from skslice.training import TrainingConfig, training_groups, training_set
 #: name -> HistGradientBoostingClassifier parameters (random_state=0 and the others'
 #: defaults: early stopping on 10 % of the views above 10,000 views).
 SETTINGS = {
-    "lr 0.1 (before)": {"max_iter": 100},
+    "100 iterations, 255 bins (before)": {"max_iter": 100},
+    "100 iterations, 63 bins": {"max_iter": 100, "max_bins": 63},
+    "60 iterations, 63 bins": {"max_iter": 60, "max_bins": 63},
     "lr 0.2": {"max_iter": 100, "learning_rate": 0.2},
-    "lr 0.2, 63 bins": {"max_iter": 100, "learning_rate": 0.2, "max_bins": 63},
-    "lr 0.3": {"max_iter": 100, "learning_rate": 0.3},
 }
 
 

@@ -419,12 +419,17 @@ class _Images:
             for j, d in enumerate(dgms[:k]):
                 flat.append(d)
                 slots.append(i * k + j)
-        feats = np.full((len(per_cloud) * k, npix), self.pad_value)
+        # every row is written once: the images, zeros for empty diagrams, the
+        # padding for missing slices
+        feats = np.empty((len(per_cloud) * k, npix))
+        missing = np.ones(len(feats), dtype=bool)
         if flat:
             slots = np.asarray(slots)
+            missing[slots] = False
             empty = np.fromiter((d.shape[0] == 0 for d in flat), dtype=bool, count=len(flat))
-            feats[slots[empty]] = 0.0  # the others are written whole
+            feats[slots[empty]] = 0.0
             _fill_images(
                 flat, self.b_edges, self.p_edges, self.bandwidth, self.weight, feats, slots
             )
+        feats[missing] = self.pad_value
         return feats.reshape(len(per_cloud), k * npix)
