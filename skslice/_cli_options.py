@@ -33,6 +33,8 @@ CONFIG_OPTIONS = (
     "n_views",
     "focal_jitter",
     "label_band",
+    "noise_fraction",
+    "occluded_hidden",
 )
 
 
@@ -75,8 +77,15 @@ def _add_training(p) -> None:
         choices=choices,
         default=d.view_sets or "none",
     )
+    fraction_help = (
+        "grid views: the share of the viewpoints rendered with the noise, the rest exact"
+    )
+    _opt(g, "--noise-fraction", fraction_help, type=float, default=d.noise_fraction, metavar="F")
     copies = d.occluded_copies
     _opt(g, "--occluded-copies", "occluded copies of every view", type=int, default=copies)
+    hidden_help = "range of the fraction of points each occluded copy hides"
+    hidden = {"nargs": 2, "metavar": ("LO", "HI"), "default": d.occluded_hidden}
+    _opt(g, "--occluded-hidden", hidden_help, type=float, **hidden)
     for opt, key in DESCRIPTOR_OPTIONS.items():
         _opt(g, "--" + opt.replace("_", "-"), f"{key} in metres (default: the pipeline's)", **M)
     param_help = "any slicing_pipeline parameter, e.g. library__area_tolerance=0.3 (repeatable)"

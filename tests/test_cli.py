@@ -74,6 +74,20 @@ def test_help_of_each_command(capsys, command, option):
     assert "--quiet" in out
 
 
+def test_training_options_set_the_config_fields():
+    from skslice.cli import _config
+
+    args = build_parser().parse_args(
+        ["train", "--meshes", "x", "--noise", "--noise-fraction", "0.5"]
+        + ["--occluded-hidden", "0.2", "0.8", "--out", "lib.skops"]
+    )
+    cfg = _config(args)
+    assert (cfg.noise_fraction, cfg.occluded_hidden) == (0.5, (0.2, 0.8))
+    assert cfg.noise is not None
+    plain = _config(build_parser().parse_args(["train", "--meshes", "x", "--out", "lib.skops"]))
+    assert (plain.noise_fraction, plain.occluded_hidden) == (1.0, (0.2, 0.6))
+
+
 def test_no_command_is_a_usage_error(capsys):
     with pytest.raises(SystemExit) as exc:
         main([])
