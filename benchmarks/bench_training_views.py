@@ -79,13 +79,7 @@ CONFIGS = {
         "noise_fraction": 0.5,
         "occluded_hidden": (0.2, 0.8),
     },
-    "grid+mixed-model+2-copies": {
-        "views": "grid",
-        "noise": MODEL,
-        "noise_fraction": 0.5,
-        "occluded_copies": 2,
-        "occluded_hidden": (0.2, 0.8),
-    },
+    "grid+2-copies": {"views": "grid", "occluded_copies": 2},
 }
 
 #: The noise models of the two scene test sets.
