@@ -178,10 +178,13 @@ def segment_tabletop(
 
     1. *table plane*: RANSAC over the pixels with depth (every second pixel of
        every second row) finds the dominant plane of the frame, as
-       :func:`fit_table_plane` does without a table label; when much floor is in
-       view the dominant plane can be the floor, so a plane parallel to it,
-       nearer the camera and holding at least a quarter as many points, is
-       taken instead. The table is the largest connected piece of the plane's
+       :func:`fit_table_plane` does without a table label. It can be the
+       floor around the table, or the top of a large object, so a plane
+       parallel to it (within 10 degrees) holding at least a quarter as many
+       points is looked for above it and, failing that, below it. Of two such
+       planes the upper one is the table when it lies ``max_height`` or more
+       above the lower (the floor), the lower one otherwise (the upper one is
+       an object's top). The table is the largest connected piece of the plane's
        inliers (within ``plane_threshold``) in the image; table pixels (label
        2) lie between ``plane_threshold`` below and ``min_height`` above the
        plane.
@@ -241,7 +244,9 @@ def segment_tabletop(
         Below it: table (sensor noise, and the lowest millimetres of every
         object, which real annotations such as OCID's leave out too).
     max_height : float, default=0.5
-        Pixels higher above the plane are background, metres.
+        Pixels higher above the plane are background, metres. Also the least
+        height of a table above the floor: of two parallel planes closer than
+        this, the lower one is the table.
     table_margin : float, default=0.02
         How far outside the hull of the table's points an object point's foot
         may lie, metres.
