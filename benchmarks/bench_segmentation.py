@@ -211,7 +211,8 @@ def compare_clouds(pipe, frame, names: dict) -> list[str]:
         g, o = given.get(i), own.get(m["segment"]) if m and m["segment"] else None
         if g is None:
             continue
-        gm, om = truth == i, (seg == m["segment"]) if o is not None else np.zeros_like(truth)
+        gm = truth == i
+        om = seg == m["segment"] if o is not None else np.zeros(truth.shape, dtype=bool)
         extra = om & ~gm & (depth > 0)
         other = np.unique(truth[extra])
         where = ",".join("table" if k == 2 else "background" if k == 1 else f"#{k}" for k in other)
@@ -266,7 +267,8 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
             print("  per instance, given label / own segment:")
             for f in fs:
                 names = {i: n for i, n in f.objects.items() if n in meshes}
-                print("\n".join(compare_clouds(pipe, f, names)))
+                for line in compare_clouds(pipe, f, names):
+                    print(line)
     t0 = time.perf_counter()
     pipe = train_library(load_meshes(OBJECTS), config)
     res = []
