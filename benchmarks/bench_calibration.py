@@ -88,17 +88,28 @@ def fit_libraries(meshes, step, n_jobs, methods=METHODS):
     libs = {}
     for m in methods:
         t0 = time.perf_counter()
-        libs[m] = ObjectUnityLibrary(calibration=m, n_jobs=n_jobs).fit(F, y, groups=groups)
+        calibration, _, score = (m or "").partition(":")
+        libs[m] = ObjectUnityLibrary(
+            calibration=calibration or None, unknown_score=score or "probability", n_jobs=n_jobs
+        ).fit(F, y, groups=groups)
         lib = libs[m]
+        fit_time = time.perf_counter() - t0
+        # every analysis but unknown_scores() is of the combined probability
+        lib.set_params(unknown_score="probability")
         per_model = [
             round(e.temperature_, 2)
             for _, e in sorted(lib.estimators_.items())
             if hasattr(e, "temperature_")
         ]
         print(
-            f"  fit {m}: {time.perf_counter() - t0:.0f} s ({len(X)} views); temperature "
+            f"  fit {m}: {fit_time:.0f} s ({len(X)} views); temperature "
             f"{lib.temperature_:.3f}, per model {per_model}, auto threshold "
-            f"{lib.auto_threshold_:.3f}",
+            f"{lib.auto_threshold_:.3f}"
+            + (
+                f", learned score's auto threshold {lib.auto_known_threshold_:.3f}"
+                if lib.known_score_ is not None
+                else ""
+            ),
             flush=True,
         )
     return features, libs
@@ -230,6 +241,39 @@ def auto_unknowns(lib, F, y, label, calibration):
     }
 
 
+def unknown_scores(lib, F, y, label):
+    """Known-object scores against unknown objects: AUROC, ``"auto"``, the best possible."""
+    from sklearn.metrics import roc_auc_score
+
+    k = np.isin(y, lib.classes_)
+    out = []
+    for score in ("probability", "learned"):
+        if score == "learned" and lib.known_score_ is None:
+            continue
+        lib.set_params(unknown_score=score, unknown_threshold="auto")
+        s = lib.known_score(F)
+        unknown = lib.predict(F) == lib.unknown_label_
+        auto = lib.known_score_ is not None and score == "learned"
+        row = {
+            "set": label,
+            "score": score,
+            "threshold": lib.auto_known_threshold_ if auto else lib.auto_threshold_,
+            "n_known": int(k.sum()),
+            "n_unknown": int((~k).sum()),
+            "false_rejects": int(np.sum(unknown[k])),
+            "rejected": int(np.sum(unknown[~k])),
+            "wrong": int(np.sum(~unknown[k] & (lib.predict(F)[k] != y[k]))),
+            "auroc": float(roc_auc_score(k, s)) if 0 < k.sum() < k.size else None,
+        }
+        if 0 < k.sum() < k.size:
+            # an upper bound, not a method: the threshold chosen on these known clouds
+            t5 = np.quantile(s[k], 0.05)
+            row["best_rejected@5"] = float(np.mean(s[~k] < t5))
+        out.append(row)
+    lib.set_params(unknown_score="probability", unknown_threshold=None)
+    return out
+
+
 def fmt(v):
     if v is None:
         return "-"
@@ -277,7 +321,7 @@ def main() -> None:
             "held-out views": (features.transform(Xv), yv),
             "scenes": (features.transform(Xs), ys),
         }
-    sweeps, autos = [], []
+    sweeps, autos, scores = [], [], []
     for m, lib in libs.items():
         for size in (False, True):
             for tname, (F, y) in tests.items():
@@ -285,6 +329,11 @@ def main() -> None:
                 rows.append({"calibration": str(m), "size_check": size, **row})
         if m is not None:
             autos += [auto_unknowns(lib, F, y, tname, m) for tname, (F, y) in tests.items()]
+            scores += [
+                {"calibration": m, **r}
+                for tname, (F, y) in tests.items()
+                for r in unknown_scores(lib, F, y, tname)
+            ]
     if "temperature" in libs:
         for tname, (F, y) in tests.items():
             sweeps += size_sweep(libs["temperature"], F, y, tname)
@@ -307,6 +356,9 @@ def main() -> None:
                     rows.append({"calibration": str(m), "size_check": size, **row})
                 if m is not None:
                     autos.append(auto_unknowns(lib, F, y, f"real {seq}", m))
+                    scores += [
+                        {"calibration": m, **r} for r in unknown_scores(lib, F, y, f"real {seq}")
+                    ]
     cols = [
         "calibration",
         "size_check",
@@ -356,10 +408,23 @@ def main() -> None:
             f"false rejects {r['false_rejects']}/{r['n_known']}  wrong {r['wrong']}/{r['n_known']}"
             f"  rejected {r['rejected']}/{r['n_unknown']}"
         )
+    print(
+        "\nknown-object scores (unknown_score) on the same library: AUROC (known against "
+        'unknown), at "auto" false rejects / wrong / unknowns rejected, and the best possible '
+        "(threshold at 5 % false rejects chosen on the set itself: an upper bound):"
+    )
+    for r in scores:
+        print(
+            f"{r['calibration']:>20s} {r['set']:<15s} {r['score']:<11s} AUROC {fmt(r['auroc'])}"
+            f"  auto {r['threshold']:.3f}: false rejects {r['false_rejects']}/{r['n_known']}"
+            f"  wrong {r['wrong']}/{r['n_known']}  rejected {r['rejected']}/{r['n_unknown']}"
+            f"  best possible {fmt(r.get('best_rejected@5'))}"
+        )
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:
         Path(args.out).write_text(
-            json.dumps({"rows": rows, "size": sweeps, "auto": autos}, indent=1) + "\n"
+            json.dumps({"rows": rows, "size": sweeps, "auto": autos, "scores": scores}, indent=1)
+            + "\n"
         )
 
 

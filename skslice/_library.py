@@ -33,6 +33,7 @@ from sklearn.utils.validation import (
 
 from ._calibration import TemperatureScaling
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
+from ._open_set import KnownScore, answer_features
 from ._size import SizeModel
 from ._view_sets import candidate_view_sets
 
@@ -96,6 +97,9 @@ UNKNOWN_THRESHOLD = 0.6
 
 #: ``unknown_threshold="auto"`` rejects this share of the held-out views.
 AUTO_FALSE_REJECTS = 0.05
+
+#: ``unknown_score="learned"`` deals the classes into this many folds, each held out once.
+KNOWN_SCORE_FOLDS = 2
 
 #: Per-model calibrations: the value of ``calibration`` -> the method of each model.
 PER_MODEL = {"model-temperature": "temperature", "sigmoid": "sigmoid", "isotonic": "isotonic"}
@@ -365,6 +369,20 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     unknown_label : str, int or None, default=None
         The answer for unknown objects; None: ``"unknown"`` for string
         classes, ``-1`` for numeric ones.
+    unknown_score : {"probability", "learned"}, default="probability"
+        What ``unknown_threshold`` is compared with (:meth:`known_score`):
+        the combined probability of the best candidate, or "learned": the
+        probability that the object is one of the library's, from a logistic
+        regression on what the answer looks like (its probability, the
+        margin to the second class, the entropy, the size plausibility, the
+        agreement of the model of one slice fewer), learned at fit by holding
+        half the classes out at a time (``KNOWN_SCORE_FOLDS``): models fitted
+        on the other classes answer the held-out views of all classes. It
+        needs ``calibration`` (held-out views) and at least four classes (else,
+        and for a library fitted with "probability", the combined probability
+        is used), and fits the models once more per fold, each on about half
+        the views of half the classes. Set at fit; a library fitted with
+        "learned" can be switched to "probability" and back.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -401,6 +419,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         view was held out.
     size_model_ : SizeModel or None
         The size distributions of the classes' unoccluded training views.
+    known_score_ : KnownScore or None
+        The learned known-object score (``unknown_score="learned"`` at fit),
+        else None.
+    auto_known_threshold_ : float
+        With ``known_score_``: the threshold of ``unknown_threshold="auto"``
+        for the learned score, its 5 % quantile on the held-out views'
+        answers.
 
     Notes
     -----
@@ -493,6 +518,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "size_tolerance": [Interval(Real, 0, None, closed="neither")],
         "unknown_threshold": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"}), None],
         "unknown_label": [None, str, Integral],
+        "unknown_score": [StrOptions({"probability", "learned"})],
         "n_jobs": [None, Integral],
     }
 
@@ -512,6 +538,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         size_tolerance: float = 0.2,
         unknown_threshold: float | None = None,
         unknown_label=None,
+        unknown_score: str = "probability",
         n_jobs: int | None = None,
     ):
         self.estimator = estimator
@@ -528,6 +555,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.size_tolerance = size_tolerance
         self.unknown_threshold = unknown_threshold
         self.unknown_label = unknown_label
+        self.unknown_score = unknown_score
         self.n_jobs = n_jobs
 
     def __getstate__(self):
@@ -638,35 +666,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.slice_pca_ = self._fit_slice_pca(batch)
         features, width = self._reduce(batch)
         sets = self._view_sets_of(batch)
-        jobs, members = [], {}
-        for s in sets:
-            if s == ALL_VIEWS:
-                mask = np.ones(len(batch), dtype=bool)
-            else:
-                mask = np.array([s in vs for vs in batch.view_sets], dtype=bool)
-            if not mask.any():
-                continue
-            members[s] = int(mask.sum())
-            fit_rows = mask & ~held
-            for k in range(1, self.n_slices_ + 1):
-                jobs.append(((s, k), features[fit_rows, : k * width], y[fit_rows], mask & held))
+        jobs, fitted, members = self._fit_models(estimator, batch, features, width, y, ~held)
         if not jobs:
             raise ValueError(
                 f"no training sample belongs to any of the view sets {sets!r}; "
                 "set view_set on the training clouds or use view_sets=None"
             )
-        # largest models first: on several workers the small ones fill the gaps
-        order = sorted(range(len(jobs)), key=lambda j: -jobs[j][1].size)
-        done = Parallel(n_jobs=self.n_jobs)(
-            delayed(_fit_one)(estimator, jobs[j][1], jobs[j][2]) for j in order
-        )
-        fitted = [None] * len(jobs)
-        for j, est in zip(order, done):
-            fitted[j] = est
         self.estimators_ = {}
         self.calibrated_ = False
         per_model = PER_MODEL.get(self.calibration)
-        for (key, _, _, cal), est in zip(jobs, fitted):
+        for (key, mask), est in zip(jobs, fitted):
+            cal = mask & held
             if per_model and cal.any() and np.unique(y[cal]).size >= 2:
                 est = _calibrate_one(est, per_model, features[cal, : key[1] * width], y[cal])
                 self.calibrated_ = True
@@ -681,7 +691,102 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             )
         )
         self._calibrate_answers(batch, features, width, y, held)
+        self.known_score_ = None
+        if self.unknown_score == "learned":
+            self._fit_known_score(estimator, batch, features, width, y, held)
         return self
+
+    def _fit_models(self, estimator, batch, features, width, y, rows):
+        """Fit a model per view set and slice count on the samples ``rows`` (a mask).
+
+        Returns the jobs (``(view_set, k)`` and the view set's mask), the
+        fitted models in the same order, and the sample count per view set.
+        """
+        jobs, data, members = [], [], {}
+        for s in self._view_sets_of(batch):
+            if s == ALL_VIEWS:
+                mask = np.ones(len(batch), dtype=bool)
+            else:
+                mask = np.array([s in vs for vs in batch.view_sets], dtype=bool)
+            if not (mask & rows).any():
+                continue
+            members[s] = int(mask.sum())
+            fit_rows = mask & rows
+            for k in range(1, self.n_slices_ + 1):
+                jobs.append(((s, k), mask))
+                data.append((features[fit_rows, : k * width], y[fit_rows]))
+        # largest models first: on several workers the small ones fill the gaps
+        order = sorted(range(len(jobs)), key=lambda j: -data[j][0].size)
+        done = Parallel(n_jobs=self.n_jobs)(delayed(_fit_one)(estimator, *data[j]) for j in order)
+        fitted = [None] * len(jobs)
+        for j, est in zip(order, done):
+            fitted[j] = est
+        return jobs, fitted, members
+
+    def _fit_known_score(self, estimator, batch, features, width, y, held) -> None:
+        """Learn the known-object score by holding classes out (``unknown_score="learned"``).
+
+        The classes are dealt into ``KNOWN_SCORE_FOLDS`` folds; for each, models
+        fitted on the fitting views of the other classes (with their own
+        answer temperature and size model) answer the held-out views of every
+        class, and :class:`~skslice._open_set.KnownScore` learns to tell the
+        answers about their own classes from those about the fold's.
+        ``auto_known_threshold_`` is the ``AUTO_FALSE_REJECTS`` quantile of
+        the score of the library's own answers to its held-out views.
+        """
+        import copy
+
+        rows = np.flatnonzero(held)
+        n_folds = min(KNOWN_SCORE_FOLDS, self.classes_.size // 2)
+        self.auto_known_threshold_ = UNKNOWN_THRESHOLD
+        if rows.size == 0 or n_folds < 2:
+            return
+        fold_of = np.random.default_rng(0).permutation(self.classes_.size) % n_folds
+        known, unknown = [], []
+        for f in range(n_folds):
+            out = np.isin(y, self.classes_[fold_of == f])
+            sub = copy.copy(self)
+            sub.set_params(unknown_threshold=None, unknown_score="probability")
+            sub.classes_ = self.classes_[fold_of != f]
+            jobs, fitted, _ = sub._fit_models(estimator, batch, features, width, y, ~out & ~held)
+            sub.estimators_ = {key: est for (key, _), est in zip(jobs, fitted)}
+            if self.size_model_ is not None:
+                sub.size_model_ = SizeModel(self.size_tolerance).fit(
+                    batch.face_areas, batch.occluded, y, sub.classes_
+                )
+            sub._calibrate_answers(batch, features, width, y, held & ~out)
+            F = sub._answer_features(_Rows(batch, rows), features[rows], width)
+            known.append(F[~out[rows]])
+            unknown.append(F[out[rows]])
+        self.known_score_ = KnownScore().fit(np.vstack(known), np.vstack(unknown))
+        d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score="learned")
+        self.auto_known_threshold_ = float(np.quantile(d["score"], AUTO_FALSE_REJECTS))
+
+    def _answer_features(self, batch, features, width, d=None) -> np.ndarray:
+        """Return the answer features of the learned score (:func:`answer_features`)."""
+        if d is None:
+            d = self._answer(batch, features, width)
+        agreement = np.array([ps[b][t] for ps, b, t in zip(d["probs"], d["best"], d["top"])])
+        keys = [plan[b] for plan, b in zip(d["plans"], d["best"])]
+        lower = {}
+        for i, (s, k) in enumerate(keys):
+            if k > 1 and (s, k - 1) in self.estimators_:
+                lower.setdefault((s, k - 1), []).append(i)
+        index = {label: j for j, label in enumerate(self.classes_)}
+        T = getattr(self, "temperature_", 1.0)
+        for key, members in lower.items():
+            members = np.array(members)
+            est = self.estimators_[key]
+            with _few_threads(members.size):
+                p = est.predict_proba(features[members, : key[1] * width])
+            full = np.zeros((members.size, self.classes_.size))
+            full[:, [index[label] for label in est.classes_]] = p
+            if T != 1.0:
+                full = _temper(full, T)
+            agreement[members] = full[np.arange(members.size), d["top"][members]]
+        occluded = np.array([o is True for o in batch.occluded], dtype=float)
+        observed = np.minimum(np.asarray(batch.n_observed_slices), self.n_slices_)
+        return answer_features(d, agreement, occluded, observed / self.n_slices_)
 
     def _calibrate_answers(self, batch, features, width, y, held) -> None:
         """Fit the answer's temperature and the automatic unknown threshold on held-out views.
@@ -709,7 +814,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             scaling = TemperatureScaling(bounds=(1.0, 50.0)).fit(chosen, index)
             self.temperature_ = scaling.temperature_
             self.calibrated_ = True
-        conf = self._decide_reduced(sub, features[rows], width)["confidence"]
+        conf = self._answer(sub, features[rows], width)["confidence"]
         self.auto_threshold_ = float(np.quantile(conf, AUTO_FALSE_REJECTS))
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
@@ -805,13 +910,32 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         batch, features, width = self._consult(X)
         return self._decide_reduced(batch, features, width)
 
-    def _threshold_value(self) -> float | None:
+    def _threshold_value(self, learned: bool) -> float | None:
         """Return the unknown threshold in use (``"auto"`` resolved), or None."""
         if isinstance(self.unknown_threshold, str):
-            return float(getattr(self, "auto_threshold_", UNKNOWN_THRESHOLD))
+            name = "auto_known_threshold_" if learned else "auto_threshold_"
+            return float(getattr(self, name, UNKNOWN_THRESHOLD))
         return self.unknown_threshold
 
-    def _decide_reduced(self, batch, features, width) -> dict:
+    def _decide_reduced(self, batch, features, width, score: str | None = None) -> dict:
+        """Decide every sample; ``score``: the known-object score (None: ``unknown_score``)."""
+        score = self.unknown_score if score is None else score
+        learned = score == "learned" and getattr(self, "known_score_", None) is not None
+        d = self._answer(batch, features, width)
+        d["score"] = d["confidence"]
+        if learned:
+            F = self._answer_features(batch, features, width, d)
+            d["score"] = np.where(d["rejected_all"], 0.0, self.known_score_.score(F))
+        d["learned"] = learned
+        threshold = self._threshold_value(learned)
+        d["threshold"] = threshold
+        d["unknown"] = np.zeros(len(d["top"]), dtype=bool)
+        if threshold is not None:
+            d["unknown"] = d["rejected_all"] | (d["score"] < threshold)
+        return d
+
+    def _answer(self, batch, features, width) -> dict:
+        """Return the most confident model's answer with the size check (not yet unknown)."""
         plans = self._plan(batch)
         probs, best = self._consult_features(features, width, plans)
         p = np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
@@ -828,10 +952,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         proba = np.where(rejected_all[:, None], p, combined / np.where(total > 0, total, 1.0))
         top = np.argmax(proba, axis=1)
         confidence = np.where(rejected_all, 0.0, combined.max(axis=1))
-        unknown = np.zeros(len(p), dtype=bool)
-        threshold = self._threshold_value()
-        if threshold is not None:
-            unknown = rejected_all | (confidence < threshold)
         return {
             "plans": plans,
             "probs": probs,
@@ -841,8 +961,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "confidence": confidence,
             "size_pvalues": size_p,
             "rejected_all": rejected_all,
-            "unknown": unknown,
-            "threshold": threshold,
         }
 
     @property
@@ -903,6 +1021,42 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         """
         return self._decide(X)["confidence"]
 
+    def known_score(self, X) -> np.ndarray:
+        """Return the score compared with ``unknown_threshold``: how likely the object is known.
+
+        With ``unknown_score="probability"``, the combined probability
+        (:meth:`predict_confidence`); with "learned" (and ``known_score_``
+        fitted), the learned probability that the sample shows one of the
+        library's objects (0 when the size check rejects every class).
+
+        Parameters
+        ----------
+        X : DescriptorBatch or array-like of shape (n_samples, n_features)
+            Descriptors.
+
+        Returns
+        -------
+        score : ndarray of shape (n_samples,)
+            Scores in [0, 1]; a sample scoring below ``unknown_threshold`` is
+            answered unknown.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from sklearn.linear_model import LogisticRegression
+        >>> from skslice import DescriptorBatch, ObjectUnityLibrary
+        >>> rng = np.random.default_rng(0)
+        >>> y = np.repeat([0, 1, 2, 3], 30)
+        >>> feats = rng.normal(size=(120, 4)) + 3 * np.eye(4)[y]
+        >>> batch = DescriptorBatch(feats, [1] * 120, image_shape=(4,))
+        >>> lib = ObjectUnityLibrary(LogisticRegression(), unknown_score="learned",
+        ...                          size_check=None).fit(batch, y, groups=np.arange(120))
+        >>> score = lib.known_score(batch)
+        >>> bool(score[:4].mean() > lib.known_score(-batch.features[:4]).mean())
+        True
+        """
+        return self._decide(X)["score"]
+
     def predict(self, X) -> np.ndarray:
         """Return the class of each sample, or ``unknown_label`` where the library abstains.
 
@@ -941,7 +1095,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             ``probabilities`` (dict class -> probability) and ``chosen`` (True
             for the model whose answer was taken). Every dict of a sample also
             holds the decision: ``answer`` (a class or ``unknown_label``),
-            ``confidence`` (see :meth:`predict_confidence`), ``candidates``
+            ``confidence`` (see :meth:`predict_confidence`), ``known_score``
+            (see :meth:`known_score`), ``candidates``
             (every class with its combined probability, the model's
             probability or 0 where the size check rejects it, most probable
             first), ``size_pvalues``
@@ -984,6 +1139,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         conf = float(d["confidence"][i])
         if d["rejected_all"][i]:
             reason = "the size check rejects every class"
+        elif d["unknown"][i] and d["learned"]:
+            reason = (
+                f"known-object score {float(d['score'][i]):.3f} (answer {top}, probability "
+                f"{conf:.3f}) is below the unknown threshold {d['threshold']:.3g}"
+            )
         elif d["unknown"][i]:
             reason = (
                 f"probability {conf:.3f} of {top} is below the unknown threshold "
@@ -998,6 +1158,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         return {
             "answer": self._unknown_label() if d["unknown"][i] else self.classes_[d["top"][i]],
             "confidence": conf,
+            "known_score": float(d["score"][i]),
             "candidates": [(names[j], float(combined[j])) for j in order],
             "size_pvalues": dict(zip(names, size_p.tolist())),
             "size_rejected": rejected,

@@ -300,3 +300,119 @@ def test_explain_lists_candidates_best_first():
         assert cands[0][1] == pytest.approx(c)
         assert all(a[1] >= b[1] for a, b in itertools.pairwise(cands))
         assert cands[0][0] == entries[0]["answer"]
+
+
+def _clusters(n_per_class=60, seed=0, centres=None):
+    """Classes as Gaussian clusters in 8 features (default: 6 classes, one axis each)."""
+    rng = np.random.default_rng(seed)
+    centres = 3.0 * np.eye(8)[:6] if centres is None else np.asarray(centres, dtype=float)
+    y = np.repeat(np.array([f"c{c}" for c in range(len(centres))]), n_per_class)
+    feats = rng.normal(size=(y.size, 8)) + np.repeat(centres, n_per_class, axis=0)
+    return DescriptorBatch(feats, [2] * y.size, (2, 2)), y
+
+
+def test_answer_features_against_a_direct_computation():
+    from skslice._open_set import FEATURES, answer_features
+
+    p = np.array([[0.7, 0.2, 0.1], [0.5, 0.5, 0.0]])
+    d = {
+        "proba": p,
+        "top": np.array([0, 1]),
+        "probs": [[p[0]], [np.array([0.9, 0.1, 0.0]), p[1]]],
+        "best": [0, 1],
+        "confidence": np.array([0.7, 0.0]),
+        "size_pvalues": np.array([[0.5, 1.0, 1.0], [1.0, 0.2, 0.0]]),
+    }
+    F = answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5])
+    assert F.shape == (2, len(FEATURES))
+    ent0 = -(0.7 * np.log(0.7) + 0.2 * np.log(0.2) + 0.1 * np.log(0.1)) / np.log(3)
+    ent1 = -2 * 0.5 * np.log(0.5) / np.log(3)
+    expected = [
+        [np.log(0.7), 0.5, ent0, np.log(0.5), 0.0, np.log(0.6), 0.0, 1.0],
+        [np.log(1e-3), 0.0, ent1, np.log(0.2), 0.0, np.log(0.25), 1.0, 0.5],
+    ]
+    np.testing.assert_allclose(F, expected)
+
+
+def test_known_score_is_a_logistic_regression_on_standardised_features():
+    from skslice._open_set import KnownScore
+
+    rng = np.random.default_rng(0)
+    Fk = rng.normal(size=(80, 3)) + [1.0, 0.0, 5.0]
+    Fu = rng.normal(size=(40, 3)) * [1.0, 2.0, 1.0]
+    ks = KnownScore(C=0.5).fit(Fk, Fu)
+    F = np.vstack([Fk, Fu])
+    Z = (F - F.mean(axis=0)) / F.std(axis=0)
+    t = np.r_[np.ones(80), np.zeros(40)]
+    ref = LogisticRegression(C=0.5, class_weight="balanced", max_iter=1000).fit(Z, t)
+    np.testing.assert_allclose(ks.score(F), ref.predict_proba(Z)[:, 1], rtol=1e-6)
+
+
+def test_learned_known_score_rejects_unseen_classes():
+    X, y = _clusters()
+    groups = np.arange(y.size)
+    lib = ObjectUnityLibrary(
+        LogisticRegression(),
+        slice_components=None,
+        size_check=None,
+        unknown_score="learned",
+        unknown_threshold="auto",
+    ).fit(X, y, groups=groups)
+    assert lib.known_score_ is not None
+    # the threshold: 5 % of the library's own held-out views rejected
+    held = calibration_split(y, groups, lib.calibration_fraction)
+    Xh = DescriptorBatch(X.features[held], [2] * int(held.sum()), (2, 2))
+    score_h = lib.known_score(Xh)
+    assert lib.auto_known_threshold_ == pytest.approx(np.quantile(score_h, AUTO_FALSE_REJECTS))
+    assert np.mean(lib.predict(Xh) == "unknown") == pytest.approx(AUTO_FALSE_REJECTS, abs=0.02)
+    # objects of two classes the library never saw: on axes of their own, and between two
+    Xu, _ = _clusters(
+        40, seed=3, centres=[3.0 * np.eye(8)[6], 1.5 * (np.eye(8)[0] + np.eye(8)[1])]
+    )
+    Xk, yk = _clusters(40, seed=4)
+    from sklearn.metrics import roc_auc_score
+
+    known = np.r_[np.ones(len(yk)), np.zeros(80)]
+    both = DescriptorBatch(np.vstack([Xk.features, Xu.features]), [2] * (len(yk) + 80), (2, 2))
+    learned = lib.known_score(both)
+    # (measured: AUROC 0.77, 40 % of the unseen ones rejected at 10 % false rejects)
+    assert roc_auc_score(known, learned) > 0.7
+    pred = lib.predict(both)
+    np.testing.assert_array_equal(pred == "unknown", learned < lib.auto_known_threshold_)
+    assert np.mean(pred[len(yk) :] == "unknown") > 0.3
+    assert np.mean(pred[: len(yk)] == "unknown") < 0.15
+    why = lib.explain(both)
+    i = int(np.flatnonzero(pred == "unknown")[0])
+    assert "known-object score" in why[i][0]["reason"]
+    assert why[i][0]["known_score"] == pytest.approx(learned[i])
+    # the probabilities do not change; "probability" on the same library is the old rule
+    lib.set_params(unknown_score="probability")
+    np.testing.assert_array_equal(lib.known_score(both), lib.predict_confidence(both))
+    np.testing.assert_array_equal(
+        lib.predict(both) == "unknown", lib.predict_confidence(both) < lib.auto_threshold_
+    )
+    plain = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_check=None)
+    plain.fit(X, y, groups=groups)
+    np.testing.assert_allclose(plain.predict_proba(both), lib.predict_proba(both))
+    assert plain.known_score_ is None
+    # a library that could not learn it uses the combined probability
+    plain.set_params(unknown_score="learned")
+    np.testing.assert_array_equal(plain.known_score(both), plain.predict_confidence(both))
+    two, y2 = _boxes(60)
+    few = ObjectUnityLibrary(LogisticRegression(), slice_components=None, unknown_score="learned")
+    assert few.fit(two, y2).known_score_ is None
+
+
+def test_a_library_with_a_learned_score_round_trips_through_a_library_file(tmp_path):
+    from sklearn.pipeline import make_pipeline
+
+    from skslice.training import load_library, save_library
+
+    X, y = _clusters(40)
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, size_check=None, unknown_score="learned"
+    ).fit(X, y, groups=np.arange(y.size))
+    path = save_library(make_pipeline(lib), tmp_path / "lib.skops")
+    back = load_library(path).pipeline[-1]  # no trusted=True needed
+    np.testing.assert_array_equal(back.known_score(X), lib.known_score(X))
+    assert back.auto_known_threshold_ == lib.auto_known_threshold_

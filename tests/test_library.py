@@ -185,12 +185,14 @@ def test_default_and_published_estimators():
     assert cal.estimator.gamma == "auto"
 
 
-def test_scikit_learn_estimator_checks_on_plain_arrays():
+@pytest.mark.parametrize("unknown_score", ["probability", "learned"])
+def test_scikit_learn_estimator_checks_on_plain_arrays(unknown_score):
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, unknown_score=unknown_score
+    )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        results = check_estimator(
-            ObjectUnityLibrary(LogisticRegression(), slice_components=None), on_fail=None
-        )
+        results = check_estimator(lib, on_fail=None)
     failed = [r["check_name"] for r in results if r["status"] == "failed"]
     assert len(results) > 40
     assert failed == []

@@ -41,6 +41,7 @@ LIBRARY_TYPES = (
     "skslice._library._Tempered",
     "skslice._calibration.TemperatureScaling",
     "skslice._size.SizeModel",
+    "skslice._open_set.KnownScore",
     "skslice._noise.DepthNoise",
     "skslice._normalize.ViewNormalizer",
     "skslice._persistence.SlicePersistence",
