@@ -390,3 +390,20 @@ def test_box_top_larger_than_the_table_in_view_is_an_object():
     assert left != right
     assert np.all(labels[5:115, 20:75] == left)
     assert np.all(labels[5:115, 85:140] == right)
+
+
+def test_sliver_of_an_object_behind_a_tall_one_is_an_object():
+    # 8 rows of a box top seen above a box 10 cm nearer the camera: the crease test sets
+    # nearly all of the sliver aside (the far side of the depth jump), leaving a piece
+    # under min_pixels, and no object is within max_distance to grow into it
+    depth = _table()
+    depth[52:60, 40:100] = 0.95
+    depth[60:100, 30:110] = 0.85
+    labels = segment_tabletop(depth, K)
+    front = labels[80, 70]
+    assert front == 3
+    assert np.all(labels[60:100, 30:110] == front)
+    assert np.all(labels[52:60, 40:100] == 4)
+    # a sliver under min_pixels stays background
+    small = segment_tabletop(depth, K, min_pixels=500)
+    assert np.all(small[52:60, 40:100] == 1)

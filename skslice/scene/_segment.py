@@ -221,10 +221,13 @@ def segment_tabletop(
        along the surface, the shortest path through 8-neighbours whose points
        lie within ``max_distance`` of each other (so the far side of a depth
        jump, where one object stands in front of another, joins the surface it
-       continues, not the object in front); what no object reaches stays
-       background.
+       continues, not the object in front). What no object reaches splits
+       into connected pieces as above: those of ``min_pixels`` or more become
+       objects too (a sliver of an object seen behind another lies all within
+       the crease test's reach of the depth jump), the rest stays background.
 
-    Objects get ids 3, 4, ... in raster order of their first pixel. The result
+    Objects get ids 3, 4, ... in raster order of their first pixel (those made of
+    pixels no object reached after the others). The result
     is deterministic: the RANSAC sampling is seeded by ``random_state``.
 
     Parameters
@@ -386,6 +389,23 @@ def _label_objects(labels, z, K, cand, table, crease, split) -> None:
     rest = cand & (labels < FIRST_OBJECT)  # crease pixels and pieces under min_pixels
     if rest.any() and sel.any():
         _grow(labels, rest, z, K, max_distance)
+    _leftover_objects(labels, cand & (labels < FIRST_OBJECT), z, K, max_distance, min_pixels)
+
+
+def _leftover_objects(labels, rest, z, K, max_distance: float, min_pixels: int) -> None:
+    """Make objects of the pieces of ``rest`` (pixels no object reached) of ``min_pixels`` or more.
+
+    A sliver of an object seen behind another lies all within reach of the crease test
+    at the depth jump: set aside, it leaves no piece to grow from. Its connected pieces
+    (8-neighbours within ``max_distance`` in 3-D) take the ids after the other objects'.
+    """
+    if int(rest.sum()) < min_pixels:
+        return
+    rc = np.argwhere(rest)
+    obj = _number_objects(_components(_points(z, rest, K), rc, z.shape, max_distance), min_pixels)
+    sel = obj >= 0
+    first = int(labels.max()) + 1 - FIRST_OBJECT if (labels >= FIRST_OBJECT).any() else 0
+    labels[rc[sel, 0], rc[sel, 1]] = (obj[sel] + first).astype(np.uint16)
 
 
 def _table(z, valid, K, ransac, max_height: float, min_table_pixels: int) -> tuple:
