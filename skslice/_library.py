@@ -137,9 +137,13 @@ def _project(pca: PCA, X: np.ndarray) -> np.ndarray:
     many) would then get features a few ulps apart, the trees would put split
     thresholds between them, and a sample's prediction would depend on which
     other samples it was predicted with. ``einsum`` without BLAS sums each
-    output in a fixed order.
+    output in a fixed order, which depends on the memory layout of its
+    operands: both are made C-contiguous (a fitted PCA's components are a
+    strided view, a loaded one's are contiguous), so that a library predicts
+    the same after pickling.
     """
-    return np.einsum("ij,kj->ik", X - pca.mean_, pca.components_, optimize=False)
+    centred = np.ascontiguousarray(X - pca.mean_)
+    return np.einsum("ij,kj->ik", centred, np.ascontiguousarray(pca.components_), optimize=False)
 
 
 def _temper(P: np.ndarray, T: float) -> np.ndarray:
