@@ -49,24 +49,27 @@ ALL_VIEWS = "all"
 def default_estimator():
     """Return skslice's default classifier: gradient-boosted trees on the projected slices.
 
-    ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``, used by
-    :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
+    ``HistGradientBoostingClassifier(max_iter=60, max_bins=63, random_state=0)``,
+    used by :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
     probabilities come from a log-loss fit. See the Notes of
     :class:`ObjectUnityLibrary` for the measurement against
-    :func:`published_estimator`.
+    :func:`published_estimator`, and :doc:`/method` for the iterations and bins
+    (against scikit-learn's 100 iterations and 255 bins: as accurate, and the
+    25-object library fits its models in about two thirds of the time).
 
     Returns
     -------
     estimator : HistGradientBoostingClassifier
-        A new, unfitted ``HistGradientBoostingClassifier(max_iter=100, random_state=0)``.
+        A new, unfitted ``HistGradientBoostingClassifier(max_iter=60, max_bins=63,
+        random_state=0)``.
 
     Examples
     --------
     >>> from skslice import default_estimator
-    >>> default_estimator().max_iter
-    100
+    >>> default_estimator().max_iter, default_estimator().max_bins
+    (60, 63)
     """
-    return HistGradientBoostingClassifier(max_iter=100, random_state=0)
+    return HistGradientBoostingClassifier(max_iter=60, max_bins=63, random_state=0)
 
 
 def published_estimator():

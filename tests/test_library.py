@@ -176,7 +176,9 @@ def test_n_jobs_gives_identical_models():
 
 
 def test_default_and_published_estimators():
-    assert isinstance(default_estimator(), HistGradientBoostingClassifier)
+    est = default_estimator()
+    assert isinstance(est, HistGradientBoostingClassifier)
+    assert (est.max_iter, est.max_bins, est.learning_rate, est.random_state) == (60, 63, 0.1, 0)
     steps = [name for name, _ in published_estimator().steps]
     assert steps == ["standardscaler", "calibratedclassifiercv"]
     cal = published_estimator().steps[-1][1]
