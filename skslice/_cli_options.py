@@ -94,7 +94,7 @@ def _add_training(p) -> None:
 
 #: ``--unknown-threshold`` given alone, and the default of ``skslice recognize`` (and of
 #: ``skslice evaluate-ocid --include-unknown``): the threshold each library chose at fit, the
-#: one that rejects 5 % of its held-out views (measured on synthetic cluttered scenes: 96.5 %
+#: one that rejects 5 % of its held-out views (measured on synthetic cluttered scenes: 96 %
 #: of the known objects' clouds answered, see the calibration page of the docs).
 UNKNOWN_DEFAULT = "auto"
 
@@ -119,7 +119,7 @@ def _add_unknown(p, default) -> None:
     help = (
         "answer 'unknown' where the best candidate's probability is below P or the object's "
         "size fits none of the library's; auto: the threshold the library chose at fit "
-        "(rejects 5 %% of its held-out views; measured: 96.5 %% of the known objects answered "
+        "(rejects 5 %% of its held-out views; measured: 96 %% of the known objects answered "
         "on synthetic cluttered scenes); none: always name an object (the option alone: auto)"
     )
     _opt(

@@ -388,8 +388,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         needs ``calibration`` (held-out views) and at least four classes (else,
         and for a library fitted with "probability", the combined probability
         is used), and fits the models once more per fold, each on about half
-        the views of half the classes. Set at fit; a library fitted with
-        "learned" can be switched to "probability" and back.
+        the views of half the classes (1.5 times the fit time of 10 objects).
+        Measured (see :doc:`/calibration`): it rejects more unknown objects
+        on synthetic scenes (48 % against 32 % of 103 at ``"auto"``) but more
+        known ones on the real dev frames (8 of 32 against 2), whose masks
+        cut the boxes short. Set at fit; a library fitted with "learned" can
+        be switched to "probability" and back.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
