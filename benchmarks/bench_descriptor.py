@@ -8,8 +8,10 @@ the process (``time.process_time``: a shared machine's other jobs disturb it far
 less than the wall clock; training also reports its wall time):
 
 * per cloud of 5,000 points, batched: the four stages (ViewNormalizer, Slicer,
-  SlicePersistence, PersistenceImager) and the whole descriptor, best of
-  ``--repeat`` runs;
+  SlicePersistence, PersistenceImager) and the whole descriptor (the four back
+  to back), best of ``--repeat`` rounds; every round times each stage alone and
+  then the whole, so that the stages and the whole see the same machine load,
+  and the whole's own stages are reported too;
 * the exact closed-form diagrams against the gudhi reference (chain construction),
   and whether they are bit-equal;
 * our persistence images against persim's ``PersistenceImager`` on the same grid
@@ -106,16 +108,21 @@ def stage_times(n_clouds: int, n_points: int, seed: int, repeat: int) -> dict:
         "points": float(np.mean([c.n_points for c in clouds])),
         "slices": float(np.mean([len(c.diagrams) for c in data[3]])),
     }
-    for name, step, x in zip(STAGES, steps, data):
-        out[name] = best_of(lambda s=step, x=x: s.transform(x), repeat) / len(clouds)
-
-    def whole():
-        x = clouds
-        for step in steps:
+    # the stages alone and the whole are timed in turn, round after round, so
+    # that both see the same machine (a shared machine's load drifts between
+    # separate blocks of repeats); each figure is the best of its rounds
+    best = dict.fromkeys((*STAGES, "whole", *(f"in_whole_{n}" for n in STAGES)), np.inf)
+    for _ in range(repeat):
+        for name, step, x in zip(STAGES, steps, data):
+            best[name] = min(best[name], best_of(lambda s=step, x=x: s.transform(x), 1))
+        x, start = clouds, clock()
+        for name, step in zip(STAGES, steps):
+            t0 = clock()
             x = step.transform(x)
-        return x
-
-    out["whole"] = best_of(whole, repeat) / len(clouds)
+            best[f"in_whole_{name}"] = min(best[f"in_whole_{name}"], clock() - t0)
+        best["whole"] = min(best["whole"], clock() - start)
+        del x
+    out.update({k: v / len(clouds) for k, v in best.items()})
     features = np.asarray(data[-1])
     alone = np.vstack([np.asarray(whole_of(steps, [c])) for c in clouds])
     chunks = np.vstack(
@@ -297,16 +304,23 @@ def report_stages(trees: dict, args) -> None:
         f"{now['slices']:.1f} slices per cloud; one core; CPU ms per cloud "
         f"(best of {args.repeat})"
     )
-    print(f"{'':10}" + "".join(f"{k:>12}" for k in (*STAGES, "whole")))
+    print(f"{'':14}" + "".join(f"{k:>12}" for k in (*STAGES, "whole")))
     for k, s in stages.items():
         print(
-            f"{k:10}"
+            f"{k:14}"
             + "".join(f"{_ms(s[n]):>12}" for n in (*STAGES, "whole"))
             + f"   features bit-identical alone/batch/chunks: {s['bit_identical']}"
         )
+    for k, s in stages.items():
+        print(
+            f"{k + ' in whole':14}"
+            + "".join(f"{_ms(s['in_whole_' + n]):>12}" for n in STAGES)
+            + f"{_ms(sum(s['in_whole_' + n] for n in STAGES)):>12}"
+            + "   (each stage's best within the whole; last column their sum)"
+        )
     if "before" in stages:
         b = stages["before"]
-        print(f"{'ratio':10}" + "".join(f"{b[n] / now[n]:>11.1f}x" for n in (*STAGES, "whole")))
+        print(f"{'ratio':14}" + "".join(f"{b[n] / now[n]:>11.1f}x" for n in (*STAGES, "whole")))
     print("targets: whole <= 0.300, normalise <= 0.150 ms per cloud")
 
     for k, src in trees.items():
