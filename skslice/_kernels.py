@@ -351,39 +351,45 @@ if numba is not None:
         huge pages for large arrays); returns ``xy``, the points of every slice
         and the slices of every cloud; a cloud with more than ``max_slices``
         slices stops the work and is returned as ``-1 - index`` in place of
-        the slice counts.
+        the slice counts. One cloud after the other: its extremes, keys and
+        sorted points while its points are in the cache.
         """
         m = starts.size
-        lo, hi = minmax(P, starts, sizes)
         n_slices = np.empty(m, dtype=np.int64)
-        for c in range(m):
-            n_slices[c] = np.int64(np.floor((hi[2, c] - lo[2, c]) / thickness)) + 1
-            if n_slices[c] > max_slices:
-                return xy[:0], np.empty(0, dtype=np.int64), np.array([-1 - c])
-        counts = np.zeros(n_slices.sum(), dtype=np.int64)
-        pos = np.empty(n_slices.max() if m else 0, dtype=np.int64)
+        counts = np.zeros(max(64, 8 * m), dtype=np.int64)  # grown when more slices come
+        pos = np.empty(max_slices, dtype=np.int64)
+        at0 = np.zeros(1, dtype=np.int64)
         first = 0
         for c in range(m):
             a, b = starts[c], starts[c] + sizes[c]
-            z0 = lo[2, c]
+            lo, hi = minmax(P[a:b], at0, sizes[c : c + 1])
+            ns = np.int64(np.floor((hi[2, 0] - lo[2, 0]) / thickness)) + 1
+            if ns > max_slices:
+                return xy[:0], np.empty(0, dtype=np.int64), np.array([-1 - c])
+            n_slices[c] = ns
+            if first + ns > counts.size:
+                grown = np.zeros(max(2 * counts.size, first + ns), dtype=np.int64)
+                grown[:first] = counts[:first]
+                counts = grown
+            z0 = lo[2, 0]
             for i in range(a, b):
                 k = np.int64(np.floor((P[i, 2] - z0) / thickness))
                 key[i] = k
                 counts[first + k] += 1
             # exclusive prefix sums: where each slice's points start
             at = a
-            for k in range(n_slices[c]):
+            for k in range(ns):
                 pos[k] = at
                 at += counts[first + k]
-            x0, y0 = lo[0, c], lo[1, c]
+            x0, y0 = lo[0, 0], lo[1, 0]
             for i in range(a, b):
                 k = key[i]
                 j = pos[k]
                 xy[j, 0] = P[i, 0] - x0
                 xy[j, 1] = P[i, 1] - y0
                 pos[k] = j + 1
-            first += n_slices[c]
-        return xy, counts, n_slices
+            first += ns
+        return xy, counts[:first].copy(), n_slices
 
     @_jit
     def column_extents(xy, slice_sizes, column_width, max_columns):
