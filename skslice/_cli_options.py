@@ -69,6 +69,11 @@ def _add_training(p) -> None:
     _opt(g, "--mirror", "four mirrorings of every training view", action=yes_no, default=d.mirror)
     noise_help = "depth-sensor noise on the training views (DepthNoise())"
     _opt(g, "--noise", noise_help, action=yes_no, default=d.noise is not None)
+    sensor_help = (
+        "train through SensorModel(), the sensor and annotation model fitted to the real dev"
+        " frames, instead of DepthNoise() (implies --noise)"
+    )
+    _opt(g, "--sensor-model", sensor_help, action=yes_no, default=False)
     choices = ["viewpoint", "geometric", "none"]
     _opt(
         g,

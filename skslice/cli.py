@@ -46,11 +46,12 @@ def _pipeline_params(args) -> dict:
 
 def _config(args) -> TrainingConfig:
     """Return the training configuration of the command line's options."""
-    from . import DepthNoise
+    from . import DepthNoise, SensorModel
 
+    noise = (DEFAULTS.noise or DepthNoise()) if args.noise else None
     return DEFAULTS.replace(
         **{name: getattr(args, name) for name in _cli_options.CONFIG_OPTIONS},
-        noise=(DEFAULTS.noise or DepthNoise()) if args.noise else None,
+        noise=SensorModel() if args.sensor_model else noise,
         view_sets=None if args.view_sets == "none" else args.view_sets,
         pipeline_params=_pipeline_params(args),
     )

@@ -86,6 +86,29 @@ def test_training_options_set_the_config_fields():
     assert cfg.noise is not None
     plain = _config(build_parser().parse_args(["train", "--meshes", "x", "--out", "lib.skops"]))
     assert (plain.noise_fraction, plain.occluded_hidden) == (1.0, (0.2, 0.6))
+    assert plain.noise is None
+
+
+def test_train_sensor_model_option():
+    from skslice import DepthNoise, SensorModel
+    from skslice.cli import _config
+
+    def noise_of(*flags):
+        argv = ["train", "--meshes", "x", *flags, "--out", "lib.skops"]
+        return _config(build_parser().parse_args(argv)).noise
+
+    mixed = _config(
+        build_parser().parse_args(
+            ["train", "--meshes", "x", "--sensor-model", "--noise-fraction", "0.5"]
+            + ["--out", "lib.skops"]
+        )
+    )
+    assert isinstance(mixed.noise, SensorModel)
+    assert mixed.noise.get_params() == SensorModel().get_params()
+    assert mixed.noise_fraction == 0.5
+    assert isinstance(noise_of("--noise", "--sensor-model"), SensorModel)
+    assert isinstance(noise_of("--noise"), DepthNoise)
+    assert noise_of("--no-sensor-model") is None
 
 
 def test_no_command_is_a_usage_error(capsys):
