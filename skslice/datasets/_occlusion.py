@@ -9,6 +9,10 @@ from sklearn.utils import check_random_state
 
 from .._cloud import ObjectCloud, as_object_cloud, check_batch
 
+#: Width in pixels of the boundary band along the occluding edge, and the focal
+#: length in pixels that turns it into a slope (OCID's camera).
+BOUNDARY_WIDTH, FOCAL_LENGTH = 2.0, 570.3
+
 __all__ = ["occlude_views"]
 
 
@@ -16,8 +20,8 @@ def occlude_views(
     X: Sequence,
     *,
     hidden: tuple[float, float] = (0.2, 0.6),
-    boundary_width: float = 2.0,
-    focal_length: float = 570.3,
+    boundary_width: float = BOUNDARY_WIDTH,
+    focal_length: float = FOCAL_LENGTH,
     random_state=None,
 ) -> list[ObjectCloud]:
     """Return copies of views with a part hidden behind a straight occluding edge.
@@ -62,9 +66,7 @@ def occlude_views(
     >>> cut.n_points, cut.occluded, bool(cut.boundary.any())
     (500, True, True)
     """
-    lo, hi = (float(v) for v in hidden)
-    if not 0.0 <= lo <= hi < 1.0:
-        raise ValueError(f"hidden must be (low, high) with 0 <= low <= high < 1, got {hidden!r}")
+    lo, hi = _hidden_range(hidden)
     if boundary_width < 0 or focal_length <= 0:
         raise ValueError("boundary_width must be >= 0 and focal_length > 0")
     rng = check_random_state(random_state)
@@ -101,17 +103,22 @@ def occluded_copies(
     >>> bool(np.array_equal(whole[2].points, part[0].points))
     True
     """
-    lo, hi = (float(v) for v in hidden)
-    if not 0.0 <= lo <= hi < 1.0:
-        raise ValueError(f"hidden must be (low, high) with 0 <= low <= high < 1, got {hidden!r}")
+    lo, hi = _hidden_range(hidden)
     out = []
     for i, item in enumerate(check_batch(X, "views")):
         cloud = _camera_frame_view(item, i)
         rng = np.random.default_rng([int(seed), int(first) + i])
         theta = rng.uniform(0.0, 2.0 * np.pi)
         frac = rng.uniform(lo, hi)
-        out.append(_cut(cloud, theta, frac, 2.0 / 570.3))
+        out.append(_cut(cloud, theta, frac, BOUNDARY_WIDTH / FOCAL_LENGTH))
     return out
+
+
+def _hidden_range(hidden) -> tuple[float, float]:
+    lo, hi = (float(v) for v in hidden)
+    if not 0.0 <= lo <= hi < 1.0:
+        raise ValueError(f"hidden must be (low, high) with 0 <= low <= high < 1, got {hidden!r}")
+    return lo, hi
 
 
 def _camera_frame_view(item, i: int) -> ObjectCloud:
