@@ -80,6 +80,26 @@ CONFIGS = {
         "occluded_hidden": (0.2, 0.8),
     },
     "grid+2-copies": {"views": "grid", "occluded_copies": 2},
+    # the exact grid and n_views modelled table views per mesh
+    "grid+table-model-54": {
+        "views": "grid+table",
+        "noise": MODEL,
+        "noise_fraction": 0.0,
+        "n_views": 54,
+    },
+    "grid+table-model-108": {
+        "views": "grid+table",
+        "noise": MODEL,
+        "noise_fraction": 0.0,
+        "n_views": 108,
+    },
+    "grid+table+occluders-model-54+focal": {
+        "views": "grid+table+occluders",
+        "noise": MODEL,
+        "noise_fraction": 0.0,
+        "n_views": 54,
+        "focal_jitter": 0.03,
+    },
 }
 
 #: The noise models of the two scene test sets.

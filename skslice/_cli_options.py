@@ -11,6 +11,7 @@ import argparse
 from ._labels import TABLE_IGNORE
 from .evaluation._demo import DEMO_OBJECTS, DEMO_SCENES, DEMO_SEED, DEMO_STEP
 from .training import TrainingConfig
+from .training._config import VIEWS
 
 #: The training defaults, shown by ``--help``.
 DEFAULTS = TrainingConfig()
@@ -54,9 +55,11 @@ def _add_training(p) -> None:
     g = p.add_argument_group("training views and descriptor (skslice.training.TrainingConfig)")
     views_help = (
         "grid: the viewpoint sphere (the paper's protocol); table: table-top frames cut out as "
-        "real frames are; table+occluders: a share of them with another mesh in front"
+        "real frames are; table+occluders: a share of them with another mesh in front; "
+        "grid+table(+occluders): the grid's views and the table's (e.g. --sensor-model "
+        "--noise-fraction 0 --n-views 54: exact grid views, modelled table views)"
     )
-    _opt(g, "--views", views_help, choices=["grid", "table", "table+occluders"], default=d.views)
+    _opt(g, "--views", views_help, choices=list(VIEWS), default=d.views)
     n_views_help = "table views per mesh (default: as many as the viewpoint grid has viewpoints)"
     _opt(g, "--n-views", n_views_help, type=int, default=d.n_views, metavar="N")
     jitter_help = "table views: the focal length of each render scaled by up to exp(+-F)"

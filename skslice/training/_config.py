@@ -16,7 +16,7 @@ __all__ = ["TrainingConfig"]
 _VIEW_SETS = ("viewpoint", "geometric", None)
 
 #: The kinds of training views (:attr:`TrainingConfig.views`).
-VIEWS = ("grid", "table", "table+occluders")
+VIEWS = ("grid", "table", "table+occluders", "grid+table", "grid+table+occluders")
 
 
 def _positive(name: str, value: Any) -> float:
@@ -67,20 +67,25 @@ class TrainingConfig:
         Camera distance from each mesh, metres.
     random_state : int or None, default=0
         Seed of the noise and of the occluded copies.
-    views : {"grid", "table", "table+occluders"}, default="grid"
+    views : str, default="grid"
         How the training views are made: "grid", the viewpoint sphere of the
         paper's protocol (:func:`skslice.datasets.make_training_views` with the
         grid steps and ``distance`` above); "table", whole synthetic table-top
         frames cut out by the real frames' extraction
         (:func:`skslice.datasets.make_table_views`, ``n_views`` per mesh);
         "table+occluders", the same with a share ``occluders`` of them having
-        another mesh in front.
+        another mesh in front; "grid+table" and "grid+table+occluders", the
+        union of the grid's training set and the table's (:meth:`parts`): the
+        grid views through ``noise`` for a share ``noise_fraction`` of their
+        viewpoints (0: all exact), the table views all through ``noise``,
+        ``n_views`` table views per mesh besides the grid's.
     n_views : int, default=None
         Table views per mesh; None: as many as the viewpoint grid of
         ``azimuth_step`` x ``elevation_step`` has viewpoints (162 at 20
         degrees), so that a coarser grid gives fewer table views too.
     occluders : float, default=0.5
-        Share of the table views with an occluder, for "table+occluders".
+        Share of the table views with an occluder, for the views ending in
+        "+occluders".
     focal_jitter : float, default=0.0
         Table views: the focal length of each render scaled by up to
         ``exp(±focal_jitter)`` (robustness to an unknown focal length).
@@ -88,8 +93,9 @@ class TrainingConfig:
         Table views: object pixels less than this many metres above the table
         are labelled table, as real annotations stop short of it.
     noise_fraction : float, default=1.0
-        Grid views: the share of the viewpoints of each mesh rendered through
-        ``noise``, drawn from ``random_state``; the others are exact (each
+        Grid views (also those of "grid+table"): the share of the
+        viewpoints of each mesh rendered through ``noise``, drawn from
+        ``random_state``; the others are exact (each
         view is the one ``noise`` or no noise gives alone, so a mixed set
         keeps the exact views' accuracy and learns the noise's look).
     occluded_hidden : tuple of float, default=(0.2, 0.6)
@@ -111,6 +117,8 @@ class TrainingConfig:
     True
     >>> TrainingConfig(noise_fraction=0.5, occluded_hidden=[0.2, 0.8]).occluded_hidden
     (0.2, 0.8)
+    >>> [p.views for p in TrainingConfig(views="grid+table", n_views=54).parts()]
+    ['grid', 'table']
     """
 
     occluded_copies: int = 1
@@ -193,9 +201,9 @@ class TrainingConfig:
                     f"TrainingConfig.{name} must be a number in [0, {hi:g}], got {v!r}"
                 )
             put(name, float(v))
-        if self.noise_fraction < 1 and self.views != "grid":
+        if self.noise_fraction < 1 and not self.views.startswith("grid"):
             raise ValueError(
-                "TrainingConfig.noise_fraction < 1 is only available for grid views, got "
+                "TrainingConfig.noise_fraction < 1 is only available with grid views, got "
                 f"views={self.views!r}"
             )
         put("occluded_hidden", _hidden_range(self.occluded_hidden))
@@ -223,6 +231,23 @@ class TrainingConfig:
             A new configuration; this one is unchanged (it is frozen).
         """
         return dataclasses.replace(self, **changes)
+
+    def parts(self) -> tuple[TrainingConfig, ...]:
+        """Return the configurations of one kind of views whose training sets make this one's.
+
+        Returns
+        -------
+        parts : tuple of TrainingConfig
+            ``(self,)`` for "grid", "table" and "table+occluders"; for "grid+table" (and
+            "grid+table+occluders") the grid's configuration (``views="grid"``) and the
+            table's (``views="table"`` or "table+occluders", ``noise_fraction=1``), every
+            other field unchanged: :func:`~skslice.training.training_set` of the union is
+            the grid's training set followed by the table's.
+        """
+        if not self.views.startswith("grid+"):
+            return (self,)
+        table = self.views.removeprefix("grid+")
+        return self.replace(views="grid"), self.replace(views=table, noise_fraction=1.0)
 
     def view_options(self) -> dict[str, Any]:
         """Return the options of :func:`skslice.datasets.make_training_views` this sets.
@@ -263,7 +288,7 @@ class TrainingConfig:
             n_views = len(viewpoint_grid(self.azimuth_step, self.elevation_step))
         return {
             "n_views": n_views,
-            "occluders": self.occluders if self.views == "table+occluders" else 0.0,
+            "occluders": self.occluders if self.views.endswith("+occluders") else 0.0,
             "focal_jitter": self.focal_jitter,
             "label_band": self.label_band,
             "noise": self.noise,

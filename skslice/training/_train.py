@@ -8,7 +8,13 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from .._parallel import _Chunk, _single_threaded, drained, fit_in_chunks, fit_on_diagrams
+from .._parallel import (
+    _Chunk,
+    _diagrams_in_chunks,
+    _single_threaded,
+    drained,
+    fit_on_diagrams,
+)
 from .._pipeline import slicing_pipeline
 from ._config import TrainingConfig
 
@@ -39,7 +45,10 @@ def training_set(
     by ``config.occluded_copies`` occluded copies of each
     (:func:`~skslice.datasets.occlude_views` with ``hidden=config.occluded_hidden``; copy
     ``c`` of view ``i`` cut by draws from ``np.random.default_rng([random_state + c, i])``,
-    ``c = 1, 2, ...``, so that a view's copies do not depend on the others).
+    ``c = 1, 2, ...``, so that a view's copies do not depend on the others). A union
+    ("grid+table") is the training set of each of
+    :meth:`TrainingConfig.parts <skslice.training.TrainingConfig.parts>` in turn, each
+    with its own copies.
 
     Parameters
     ----------
@@ -74,6 +83,9 @@ def training_set(
     from ..datasets._occlusion import occluded_copies
 
     config = _check_config(config)
+    if len(config.parts()) > 1:
+        sets = [training_set(meshes, p, n_jobs=n_jobs, verbose=verbose) for p in config.parts()]
+        return [c for X, _ in sets for c in X], np.concatenate([y for _, y in sets])
     if config.views == "grid":
         X, y = make_training_views(
             meshes, **config.view_options(), n_jobs=n_jobs, progress=verbose
@@ -94,7 +106,8 @@ def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.nd
 
     A viewpoint's mirrorings and its occluded copies share its group (they are
     near-copies), so that the library's calibration split
-    (:meth:`skslice.ObjectUnityLibrary.fit`, ``groups``) keeps them together.
+    (:meth:`skslice.ObjectUnityLibrary.fit`, ``groups``) keeps them together. In a
+    union ("grid+table") the table views' groups follow the grid views'.
 
     Parameters
     ----------
@@ -118,11 +131,30 @@ def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.nd
     config = _check_config(config)
     copies = 1 + int(config.occluded_copies)
     per_view = 4 if config.mirror else 1
+    parts = config.parts()
+    if len(parts) > 1:
+        grid, table = parts
+        per_mesh = [_viewpoints(grid), table.table_options()["n_views"]]
+        n_meshes, rest = divmod(n_views, sum(per_mesh) * per_view * copies)
+        if rest or not n_meshes:
+            raise ValueError(
+                f"{n_views} views are not {copies} copies of whole sets of {per_view} "
+                f"mirrorings of {per_mesh[0]} grid and {per_mesh[1]} table views per mesh"
+            )
+        first = training_groups(n_meshes * per_mesh[0] * per_view * copies, grid)
+        second = training_groups(n_meshes * per_mesh[1] * per_view * copies, table)
+        return np.concatenate([first, second + first.max() + 1])
     if n_views % (copies * per_view):
         raise ValueError(
             f"{n_views} views are not {copies} copies of whole sets of {per_view} mirrorings"
         )
     return np.tile(np.arange(n_views // copies) // per_view, copies)
+
+
+def _viewpoints(config: TrainingConfig) -> int:
+    from .._render import viewpoint_grid
+
+    return len(viewpoint_grid(config.azimuth_step, config.elevation_step))
 
 
 def train_library(
@@ -179,26 +211,17 @@ def train_library(
     if not isinstance(meshes, Mapping) or len(meshes) < 2:
         names = sorted(meshes) if isinstance(meshes, Mapping) else meshes
         raise ValueError(f"a library needs at least two objects, got {names!r}")
+    from .._descriptor import DiagramBatch
+
     pipe = slicing_pipeline(n_jobs=n_jobs, **config.pipeline_params)
     try:
-        if config.views == "grid":
-            # rendered and described chunk by chunk: only the diagrams are kept
-            t0 = time.perf_counter()
-            diagrams, y = training_diagrams(meshes, config, pipe[:3], n_jobs=n_jobs)
-            if verbose:
-                print(
-                    f"[train_library] {len(y)} views rendered and described: "
-                    f"{time.perf_counter() - t0:.1f} s",
-                    file=sys.stderr,
-                )
-            groups = training_groups(len(y), config)
-            fit_on_diagrams(pipe, diagrams, y, groups=groups, verbose=verbose)
-        else:
-            X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
-            groups = training_groups(len(X), config)
-            # each view is dropped once turned into diagrams, and the images are
-            # made when the library reads them (the same fit as pipe.fit)
-            fit_in_chunks(pipe, drained(X), y, n_jobs=n_jobs, verbose=verbose, groups=groups)
+        parts = [_part_diagrams(meshes, p, pipe[:3], n_jobs, verbose) for p in config.parts()]
+        diagrams = (
+            parts[0][0] if len(parts) == 1 else DiagramBatch.concatenate([d for d, _ in parts])
+        )
+        y = np.concatenate([labels for _, labels in parts])
+        # the images are made when the library reads them (the same fit as pipe.fit)
+        fit_on_diagrams(pipe, diagrams, y, groups=training_groups(len(y), config), verbose=verbose)
     except ValueError as exc:
         if "cross-validation" not in str(exc):
             raise
@@ -210,6 +233,27 @@ def train_library(
         ) from None
     pipe.training_config_ = config
     return pipe
+
+
+def _part_diagrams(meshes, config: TrainingConfig, featurizer, n_jobs, verbose: bool):
+    """Return the diagrams and labels of the training set of one kind of views."""
+    t0 = time.perf_counter()
+    if config.views == "grid":
+        # rendered and described chunk by chunk: only the diagrams are kept
+        diagrams, y = training_diagrams(meshes, config, featurizer, n_jobs=n_jobs)
+    else:
+        X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
+        for _, step in featurizer.steps:
+            step.fit(None)
+        # each view is dropped once turned into diagrams
+        diagrams = _diagrams_in_chunks(featurizer, drained(X), n_jobs, 256)
+    if verbose:
+        print(
+            f"[train_library] {len(y)} {config.views} views rendered and described: "
+            f"{time.perf_counter() - t0:.1f} s",
+            file=sys.stderr,
+        )
+    return diagrams, np.asarray(y)
 
 
 class _DescribedChunk:
