@@ -84,6 +84,14 @@ def test_training_options_set_the_config_fields():
     cfg = _config(args)
     assert (cfg.noise_fraction, cfg.occluded_hidden) == (0.5, (0.2, 0.8))
     assert cfg.noise is not None
+    union = _config(
+        build_parser().parse_args(
+            ["train", "--meshes", "x", "--views", "grid+table", "--n-views", "54"]
+            + ["--sensor-model", "--noise-fraction", "0", "--out", "lib.skops"]
+        )
+    )
+    assert (union.views, union.n_views, union.noise_fraction) == ("grid+table", 54, 0.0)
+    assert [p.views for p in union.parts()] == ["grid", "table"]
     plain = _config(build_parser().parse_args(["train", "--meshes", "x", "--out", "lib.skops"]))
     assert (plain.noise_fraction, plain.occluded_hidden) == (1.0, (0.2, 0.6))
     assert plain.noise is None

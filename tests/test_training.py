@@ -21,6 +21,7 @@ from skslice.training import (
     load_library,
     save_library,
     train_library,
+    training_groups,
     training_set,
 )
 from skslice.training._train import training_diagrams
@@ -83,6 +84,10 @@ def test_config_defaults_and_conversions():
         ({"noise_fraction": 1.5}, "noise_fraction"),
         ({"noise_fraction": -0.1}, "noise_fraction"),
         ({"noise_fraction": 0.5, "views": "table"}, "noise_fraction"),
+        ({"noise_fraction": 0.5, "views": "table+occluders"}, "noise_fraction"),
+        ({"views": "grid+table", "view_sets": "geometric"}, "view_sets"),
+        ({"views": "table+grid"}, "views"),
+        ({"views": "grid+table", "n_views": 0}, "n_views"),
         ({"occluded_hidden": (0.6, 0.2)}, "occluded_hidden"),
         ({"occluded_hidden": (0.2, 1.0)}, "occluded_hidden"),
         ({"occluded_hidden": 0.5}, "occluded_hidden"),
@@ -122,6 +127,79 @@ def test_config_to_dict_is_json_and_names_the_noise():
 # ---------------------------------------------------------------------------
 # training
 # ---------------------------------------------------------------------------
+def test_a_union_of_views_is_its_grid_part_and_its_table_part():
+    model = skslice.SensorModel()
+    cfg = TrainingConfig(views="grid+table+occluders", n_views=5, noise=model, noise_fraction=0)
+    grid, table = cfg.parts()
+    assert grid == cfg.replace(views="grid")
+    assert table == cfg.replace(views="table+occluders", noise_fraction=1.0)
+    assert grid.view_options()["noise_fraction"] == 0.0
+    assert table.table_options() == {**cfg.table_options(), "occluders": 0.5}
+    assert TrainingConfig(views="grid+table").table_options()["occluders"] == 0.0
+    assert [p.views for p in TrainingConfig(views="grid+table").parts()] == ["grid", "table"]
+    for views in ("grid", "table", "table+occluders"):
+        assert TrainingConfig(views=views).parts() == (TrainingConfig(views=views),)
+
+
+def _union(**changes):
+    return TrainingConfig(
+        views="grid+table",
+        azimuth_step=180,
+        elevation_step=80,
+        n_views=2,
+        noise=skslice.SensorModel(),
+        noise_fraction=0.0,
+        random_state=4,
+    ).replace(**changes)
+
+
+@pytest.mark.parametrize("mirror", [False, True])
+def test_union_training_set_is_the_grid_set_then_the_table_set(meshes, mirror):
+    cfg = _union(mirror=mirror)
+    X, y = training_set(meshes, cfg)
+    grid, table = cfg.parts()
+    Xg, yg = training_set(meshes, grid)
+    Xt, yt = training_set(meshes, table)
+    per_view = 4 if mirror else 1
+    # 6 viewpoints of the 180 x 80 degree grid and 2 table views per mesh, each with a copy
+    assert len(Xg) == 2 * 6 * per_view * 2
+    assert len(Xt) == 2 * 2 * per_view * 2
+    assert len(X) == len(Xg) + len(Xt)
+    assert list(y) == list(yg) + list(yt)
+    assert all(_same(a, b) for a, b in zip(X, Xg + Xt))
+    # the grid part is exact (noise_fraction 0), the table part went through the model
+    exact, _ = training_set(meshes, grid.replace(noise=None))
+    assert all(_same(a, b) for a, b in zip(X[: len(Xg)], exact))
+    assert sum(c.occluded is True for c in Xt) >= len(Xt) // 2
+    # the same set with two processes
+    again, y2 = training_set(meshes, cfg, n_jobs=2)
+    assert list(y2) == list(y)
+    assert all(_same(a, b) for a, b in zip(X, again))
+
+
+def test_union_groups_follow_the_grid_groups_with_the_table_groups(meshes):
+    cfg = _union(occluded_copies=2)
+    # 2 meshes x (6 grid + 2 table viewpoints) x 4 mirrorings x 3 copies
+    groups = training_groups(2 * 8 * 4 * 3, cfg)
+    grid, table = cfg.parts()
+    grid_groups = training_groups(2 * 6 * 4 * 3, grid)
+    table_groups = training_groups(2 * 2 * 4 * 3, table)
+    assert groups.tolist() == grid_groups.tolist() + (table_groups + 12).tolist()
+    assert len(set(groups.tolist())) == 2 * 8
+    with pytest.raises(ValueError, match="6 grid and 2 table views per mesh"):
+        training_groups(2 * 8 * 4 * 3 + 4, cfg)
+
+
+def test_train_library_on_a_union_fits_as_pipeline_fit_does(meshes):
+    cfg = _union(mirror=False, view_sets=None)
+    pipe = train_library(meshes, cfg, n_jobs=2)
+    assert pipe.training_config_ is cfg
+    X, y = training_set(meshes, cfg)
+    groups = training_groups(len(X), cfg)
+    reference = skslice.slicing_pipeline().fit(X, y, library__groups=groups)
+    assert np.array_equal(reference.predict_proba(X), pipe.predict_proba(X))
+
+
 def test_training_set_is_the_views_and_their_occluded_copies(meshes):
     cfg = TrainingConfig(azimuth_step=180, elevation_step=160, mirror=False, occluded_copies=2)
     X, y = training_set(meshes, cfg)
