@@ -21,7 +21,10 @@ Run (heavy: about 6-8 minutes per configuration with the 25 bundled objects on t
     flock /tmp/skslice-heavy.lock python -m benchmarks.bench_training_views \
         --out benchmarks/results/training_views.md
 
-``--objects 6 --scenes 40 --configs grid table`` for a quick look.
+``--objects 6 --scenes 40 --configs grid table`` for a quick look. ``--seeds 1 2`` runs every
+configuration once per training seed (``random_state``: the noise, the mixed set's draw, the
+occluded cuts, the focal jitter) and adds a table of the mean and min-max over the seeds of
+every column; ``--tests-cache FILE`` keeps the tests (deterministic) between runs.
 """
 
 from __future__ import annotations
@@ -100,6 +103,8 @@ CONFIGS = {
         "n_views": 54,
         "focal_jitter": 0.03,
     },
+    "grid+focal": {"views": "grid", "focal_jitter": 0.03},
+    "grid+focal-0.05": {"views": "grid", "focal_jitter": 0.05},
 }
 
 #: The noise models of the two scene test sets.
@@ -188,7 +193,9 @@ def _predict(head, tail, X) -> np.ndarray:
     return pred
 
 
-def run_config(name, options, meshes, tests, n_jobs) -> dict:
+def run_config(name, options, meshes, tests, n_jobs, seed=None) -> dict:
+    if seed is not None:
+        options = {**options, "random_state": seed}
     cfg = TrainingConfig(**options)
     pipe = slicing_pipeline(n_jobs=n_jobs)
     head = pipe[:3]  # view normalisation, slices, diagrams: no fitted state
@@ -204,6 +211,7 @@ def run_config(name, options, meshes, tests, n_jobs) -> dict:
     _log(f"{name}: diagrams in {t_head:.0f} s")
     row = {
         "config": name,
+        "seed": cfg.random_state,
         "commit": _commit(),
         "started": time.strftime("%Y-%m-%d %H:%M"),
         "options": {k: repr(v) for k, v in options.items()},
@@ -274,31 +282,68 @@ def _cell(score) -> str:
     return f"{100 * k / n:.1f} % ({k}/{n})" if n else "-"
 
 
-def table(rows, tests) -> str:
+def _columns(r, seqs, short) -> list:
+    """Return a row's ``(header, score)`` pairs, score ``(k, n)`` or None where not measured."""
+    cols = [("held-out views", r.get("held_out"))]
+    for key, label in (("scenes", "scenes"), ("scenes_model", "model scenes")):
+        by_hidden = r.get(f"{key}_by_hidden", [None] * len(HIDDEN_BINS))
+        cols.append((f"{label}, all", r.get(key)))
+        cols += [
+            (f"{label} {int(a * 100)}-{int(b * 100)} %", sc)
+            for (a, b), sc in zip(HIDDEN_BINS, by_hidden)
+        ]
+    cols += [(f"real {short[s]}, per sequence", r[f"real_seq:{s}"]) for s in seqs]
+    cols += [(f"real {short[s]}, all objects", r[f"real_all:{s}"]) for s in seqs]
+    cols += [(f"real per sequence, focal x{s:g}", r[f"real_seq@{s}"]) for s in FOCAL_SHIFTS]
+    return cols
+
+
+def _short(tests) -> tuple[list, dict]:
     seqs = list(tests["real"])
-    short = {s: s.split("/")[-2] + "/" + s.split("/")[-1] for s in seqs}
-    head = ["training views", "held-out views"]
-    for label in ("scenes", "model scenes"):
-        head += [f"{label}, all"]
-        head += [f"{label} {int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
-    head += [f"real {short[s]}, per sequence" for s in seqs]
-    head += [f"real {short[s]}, all objects" for s in seqs]
-    head += [f"real per sequence, focal x{s:g}" for s in FOCAL_SHIFTS]
+    return seqs, {s: s.split("/")[-2] + "/" + s.split("/")[-1] for s in seqs}
+
+
+def _label(r) -> str:
+    return r["config"] if r.get("seeded") is None else f"{r['config']} (seed {r['seed']})"
+
+
+def table(rows, tests) -> str:
+    seqs, short = _short(tests)
+    head = ["training views"] + [h for h, _ in _columns(rows[0], seqs, short)]
     head += ["train s (all objects)"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        cells = [r["config"], _cell(r["held_out"])]
-        for key in SCENE_NOISE:
-            if key in r:
-                cells += [_cell(r[key])] + [_cell(s) for s in r[f"{key}_by_hidden"]]
-            else:  # a row of a run without this test set
-                cells += ["-"] * (1 + len(HIDDEN_BINS))
-        cells += [_cell(r[f"real_seq:{s}"]) for s in seqs]
-        cells += [_cell(r[f"real_all:{s}"]) for s in seqs]
-        cells += [_cell(r[f"real_seq@{s}"]) for s in FOCAL_SHIFTS]
+        cells = [_label(r)] + [_cell(sc) if sc else "-" for _, sc in _columns(r, seqs, short)]
         cells += [
             f"{r['train_s']:.0f} ({r['render_s']:.0f} + {r['describe_s']:.0f} + {r['fit_s']:.0f})"
         ]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def spread_table(rows, tests) -> str:
+    """Return, per configuration, the mean and min-max over its seeds of every column.
+
+    A cell reads ``mean % [min-max of the counts]/n``; rows of one configuration with
+    the same seed are counted once (the last).
+    """
+    seqs, short = _short(tests)
+    groups: dict = {}
+    for r in rows:
+        groups.setdefault(r["config"], {})[r.get("seed", 0)] = r
+    head = ["training views", "seeds"] + [h for h, _ in _columns(rows[0], seqs, short)]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for name, by_seed in groups.items():
+        cols = [_columns(r, seqs, short) for r in by_seed.values()]
+        cells = [name, " ".join(str(s) for s in sorted(by_seed))]
+        for j in range(len(cols[0])):
+            scores = [c[j][1] for c in cols if c[j][1] and c[j][1][1]]
+            if not scores:
+                cells.append("-")
+                continue
+            k = np.array([sc[0] for sc in scores])
+            n = scores[0][1]
+            cells.append(f"{100 * k.mean() / n:.1f} % [{k.min()}-{k.max()}]/{n}")
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
@@ -326,6 +371,19 @@ def main(argv=None) -> None:
         default=None,
         help="table views per mesh (default: the configuration's)",
     )
+    ap.add_argument(
+        "--seeds",
+        type=int,
+        nargs="+",
+        default=None,
+        help="run every configuration once per training seed (random_state)",
+    )
+    ap.add_argument(
+        "--tests-cache",
+        type=Path,
+        default=None,
+        help="pickle of the tests: read when it exists, else written",
+    )
     ap.add_argument("--out", type=Path, default=None, help="write the table (markdown) here")
     ap.add_argument(
         "--previous",
@@ -343,12 +401,7 @@ def main(argv=None) -> None:
         n for n in BUNDLED_MESHES if n in list(BUNDLED_MESHES)[: args.objects] or n in real_names
     ]
     meshes = load_meshes(names)
-    _log(f"{len(meshes)} objects; building the tests")
-    tests = {"held_out": held_out(meshes), "real": real_objects(set(meshes))}
-    for key, noise in SCENE_NOISE.items():
-        tests[key] = scene_objects(meshes, args.scenes, noise=noise)
-    for s in FOCAL_SHIFTS:
-        tests[f"real@{s}"] = real_objects(set(meshes), s)
+    tests = _tests(meshes, args)
     _log(
         f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} and "
         f"{len(tests['scenes_model'][1])} scene objects of {args.scenes} scenes "
@@ -362,9 +415,35 @@ def main(argv=None) -> None:
         size["n_views"] = args.n_views
     rows = [r for path in args.previous for r in json.loads(path.read_text())]
     for c in args.configs:
-        rows.append(run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs))
-        _write(args, rows, tests, meshes, t_start)
+        for seed in args.seeds or [None]:
+            row = run_config(c, {**CONFIGS[c], **size}, meshes, tests, args.n_jobs, seed)
+            row["seeded"] = seed
+            rows.append(row)
+            _write(args, rows, tests, meshes, t_start)
     print(table(rows, tests))
+    if any(r.get("seeded") is not None for r in rows):
+        print(spread_table(rows, tests))
+
+
+def _tests(meshes, args) -> dict:
+    """Return the test sets (read from ``args.tests_cache`` when it holds them)."""
+    import pickle
+
+    key = (sorted(meshes), args.scenes, FOCAL_SHIFTS)
+    if args.tests_cache is not None and args.tests_cache.exists():
+        cached = pickle.loads(args.tests_cache.read_bytes())
+        if cached["key"] == key:
+            _log(f"tests read from {args.tests_cache}")
+            return cached["tests"]
+    _log(f"{len(meshes)} objects; building the tests")
+    tests = {"held_out": held_out(meshes), "real": real_objects(set(meshes))}
+    for name, noise in SCENE_NOISE.items():
+        tests[name] = scene_objects(meshes, args.scenes, noise=noise)
+    for s in FOCAL_SHIFTS:
+        tests[f"real@{s}"] = real_objects(set(meshes), s)
+    if args.tests_cache is not None:
+        args.tests_cache.write_bytes(pickle.dumps({"key": key, "tests": tests}))
+    return tests
 
 
 def _write(args, rows, tests, meshes, t_start) -> None:
@@ -384,6 +463,12 @@ def _write(args, rows, tests, meshes, t_start) -> None:
             f"{args.scenes} scenes, {args.n_jobs} jobs; this run {total:.1f} min).\n\n"
             f"{cfgs}\n\n{text}\n\n"
             "Train s: render + describe + fit, for the library of all objects.\n"
+            + (
+                "\nOver the seeds (mean, [min-max] of the counts):\n\n"
+                f"{spread_table(rows, tests)}\n"
+                if any(r.get("seeded") is not None for r in rows)
+                else ""
+            )
         )
         args.out.with_suffix(".json").write_text(json.dumps(rows, indent=1) + "\n")
 
