@@ -185,12 +185,16 @@ def render_views(
     rngs: list | None = None,
     nthreads: int = 0,
     return_depth: bool = False,
+    focal_scales: np.ndarray | None = None,
 ) -> list:
     """Render many views of one mesh with one ``cast_rays`` call.
 
     A :class:`SensorModel` as ``noise`` gets each pixel's incidence and its
     height above the mesh's base plane (the lowest z of the mesh frame: the
-    table the object stands on).
+    table the object stands on). With ``focal_scales``, view ``i`` is rendered
+    by a camera of focal lengths ``focal_scales[i]`` times ``K``'s and
+    back-projected with ``K``: its cloud is stretched across the optical axis
+    by that factor, as a real cloud is when the focal length assumed is off.
 
     Returns, per view, ``(points, boundary, window, depth_window, hit_window)``.
     """
@@ -199,9 +203,15 @@ def render_views(
     xs = (np.arange(K.width) - K.cx) / K.fx
     ys = (np.arange(K.height) - K.cy) / K.fy
     prepared, rays, pos_z = [], [], []
-    for view in views:
-        pos, R, (v0, v1, u0, u1) = _prepare_view(ms, view, K)
-        d = (xs[None, u0:u1, None] * R[0] + ys[v0:v1, None, None] * R[1] + R[2]).reshape(-1, 3)
+    for i, view in enumerate(views):
+        Kr, xr, yr = K, xs, ys
+        if focal_scales is not None and focal_scales[i] != 1:
+            s = float(focal_scales[i])
+            Kr = Intrinsics(K.fx * s, K.fy * s, K.cx, K.cy, K.width, K.height)
+            xr = (np.arange(K.width) - K.cx) / Kr.fx
+            yr = (np.arange(K.height) - K.cy) / Kr.fy
+        pos, R, (v0, v1, u0, u1) = _prepare_view(ms, view, Kr)
+        d = (xr[None, u0:u1, None] * R[0] + yr[v0:v1, None, None] * R[1] + R[2]).reshape(-1, 3)
         r = np.empty((len(d), 6), dtype=np.float32)
         r[:, :3] = pos
         r[:, 3:] = d

@@ -481,3 +481,24 @@ def test_a_library_file_has_the_usual_permissions(pipe, tmp_path):
 def test_save_library_needs_a_fitted_pipeline(tmp_path):
     with pytest.raises(ValueError, match="fitted"):
         save_library(skslice.slicing_pipeline(), tmp_path / "x.skops")
+
+
+@pytest.mark.parametrize("n_jobs", [None, 2])
+def test_focal_jitter_reaches_the_grid_views_and_the_streamed_training(meshes, n_jobs):
+    cfg = TrainingConfig(azimuth_step=90, elevation_step=80, mirror=False, random_state=4)
+    jittered = cfg.replace(focal_jitter=0.04)
+    assert jittered.view_options()["focal_jitter"] == 0.04
+    X, y = training_set(meshes, jittered, n_jobs=n_jobs)
+    views, _ = make_training_views(meshes, **jittered.view_options(), progress=False)
+    plain, _ = training_set(meshes, cfg)
+    n = len(views)
+    # the views are make_training_views' jittered ones; their occluded copies cut them
+    assert all(np.array_equal(a.points, b.points) for a, b in zip(X[:n], views))
+    assert sum(a.n_points == b.n_points for a, b in zip(X[:n], plain[:n])) < n // 2
+    # streamed diagrams, chunk by chunk on workers, are those of the training set
+    ref = DiagramBatch.from_records(skslice.slicing_pipeline()[:3].fit_transform(X))
+    got, y_got = training_diagrams(meshes, jittered, skslice.slicing_pipeline()[:3], n_jobs=n_jobs)
+    assert list(y_got) == list(y)
+    assert _same_diagrams(got, ref)
+    with pytest.raises(ValueError, match="focal_jitter"):
+        TrainingConfig(focal_jitter=0.6)

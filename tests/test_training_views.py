@@ -139,3 +139,71 @@ def test_bad_input_names_mesh_and_viewpoint():
         make_training_views(MESHES, view_sets="random", progress=False)
     with pytest.raises(ValueError, match="distance"):
         make_training_views(MESHES, distance=0, progress=False)
+
+
+# ---------------------------------------------------------------------------
+# focal_jitter: rendered with a scaled focal length, back-projected with the nominal one
+# ---------------------------------------------------------------------------
+def _scaled(K, s):
+    from skslice import Intrinsics
+
+    return Intrinsics(K.fx * s, K.fy * s, K.cx, K.cy, K.width, K.height)
+
+
+@pytest.mark.parametrize("noise", [None, DepthNoise(edge_dropout=0.3)])
+def test_focal_jitter_view_is_the_render_at_the_scaled_focal_length(noise):
+    from skslice import Intrinsics
+    from skslice.datasets._training import _focal_scales
+
+    kw = dict(azimuth_step=90, elevation_step=40, mirror=False, progress=False, noise=noise)
+    X, _ = make_training_views(MESHES, focal_jitter=0.05, random_state=3, **kw)
+    plain, _ = make_training_views(MESHES, random_state=3, **kw)
+    K = Intrinsics.ocid()
+    grid = viewpoint_grid(90, 40)
+    all_scales = []
+    for m, mesh in enumerate(MESHES.values()):
+        scales = _focal_scales(len(grid), 0.05, 3, m)
+        all_scales.append(scales)
+        for i, ((az, el), s) in enumerate(zip(grid, scales)):
+            view = X[m * len(grid) + i]
+            rng = np.random.default_rng(np.random.SeedSequence([3, m, i]))  # the view's noise
+            ref = render_view(
+                mesh, az, el, intrinsics=_scaled(K, s), noise=noise, random_state=rng
+            )
+            # the same pixels and depths as the render at the scaled focal length; x and y
+            # back-projected with the nominal one: stretched by the scale, z not
+            assert view.n_points == ref.n_points
+            assert np.array_equal(view.points[:, 2], ref.points[:, 2])
+            np.testing.assert_allclose(view.points[:, :2], s * ref.points[:, :2], rtol=1e-9)
+            assert np.array_equal(view.boundary, ref.boundary)
+            # the cloud's extent across the optical axis follows the scale (to two pixels)
+            p = plain[m * len(grid) + i]
+            width = np.ptp(view.points[:, 0]) / np.ptp(p.points[:, 0])
+            pixels = K.fx * np.ptp(p.points[:, 0]) / p.points[:, 2].mean()
+            assert abs(width - s) < 2.0 / pixels
+    scales = np.concatenate(all_scales)
+    assert scales.min() >= np.exp(-0.05)
+    assert scales.max() <= np.exp(0.05)
+    assert scales.max() - scales.min() > 0.06  # 40 draws spread over [0.951, 1.051]
+    assert not np.allclose(all_scales[0], all_scales[1])  # each mesh its own draws
+
+
+def test_focal_jitter_zero_is_the_default_and_jobs_do_not_matter():
+    kw = dict(azimuth_step=90, elevation_step=40, progress=False, random_state=2)
+    default, y = make_training_views(MESHES, **kw)
+    zero, y0 = make_training_views(MESHES, focal_jitter=0.0, **kw)
+    assert same_clouds(default, zero)
+    assert list(y) == list(y0)
+    assert all(np.array_equal(a.boundary, b.boundary) for a, b in zip(default, zero))
+    a, _ = make_training_views(MESHES, focal_jitter=0.03, **kw)
+    b, _ = make_training_views(MESHES, focal_jitter=0.03, n_jobs=2, **kw)
+    c, _ = make_training_views(MESHES, focal_jitter=0.03, **{**kw, "random_state": 5})
+    assert same_clouds(a, b)
+    assert not same_clouds(a, c)
+    assert not same_clouds(a, default)
+
+
+@pytest.mark.parametrize("bad", [-0.01, 0.6, True, "0.1", np.nan])
+def test_focal_jitter_rejects_bad_values(bad):
+    with pytest.raises(ValueError, match="focal_jitter"):
+        make_training_views(MESHES, azimuth_step=180, elevation_step=160, focal_jitter=bad)

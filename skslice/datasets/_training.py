@@ -40,8 +40,13 @@ def _render_chunk(
     nthreads: int,
     geometric: bool = False,
     noisy: np.ndarray | None = None,
+    focal_scales: np.ndarray | None = None,
 ) -> list:
-    """Render views of one mesh; ``noisy`` (a mask, None: all) says which get ``noise``."""
+    """Render views of one mesh; ``noisy`` (a mask, None: all) says which get ``noise``.
+
+    ``focal_scales`` (None: all 1) scales each view's focal length for the render, not for
+    the back-projection (:func:`skslice._render.render_views`).
+    """
     ms = MeshScene(vertices, triangles, name)
     if noise is None:
         noisy = np.zeros(len(views), dtype=bool)
@@ -59,7 +64,8 @@ def _render_chunk(
                 for i in view_index[idx]
             ]
         subset = [tuple(views[i]) for i in idx]
-        results = render_views(ms, subset, intrinsics, model, rngs, nthreads)
+        scales = None if focal_scales is None else focal_scales[idx]
+        results = render_views(ms, subset, intrinsics, model, rngs, nthreads, focal_scales=scales)
         for i, (points, boundary, *_) in zip(idx, results):
             clouds[i] = view_cloud(points, boundary)
     if geometric:
@@ -120,6 +126,17 @@ def _noisy_views(n_views: int, fraction: float, entropy: int, mesh_index: int) -
     return noisy
 
 
+def _focal_scales(n_views: int, jitter: float, entropy: int, mesh_index: int):
+    """Return the focal-length scale of each of a mesh's viewpoints, ``exp(u * jitter)``.
+
+    ``u`` uniform in [-1, 1], drawn from the mesh's own stream; None for no jitter.
+    """
+    if jitter == 0:
+        return None
+    rng = np.random.default_rng(np.random.SeedSequence([entropy, mesh_index, 2**31 + 1]))
+    return np.exp(rng.uniform(-1.0, 1.0, n_views) * jitter)
+
+
 def _viewpoint_labels(grid: np.ndarray) -> list:
     """Return the view set of each viewpoint: a name, or a tuple of names where sets overlap."""
     labels = []
@@ -143,6 +160,7 @@ def make_training_views(
     progress: bool = True,
     intrinsics: Intrinsics | None = None,
     noise_fraction: float = 1.0,
+    focal_jitter: float = 0.0,
 ) -> tuple[list, np.ndarray]:
     """Render training views of meshes from a grid of viewpoints around each.
 
@@ -190,6 +208,14 @@ def make_training_views(
         (``round(noise_fraction * n_viewpoints)`` of them, drawn from
         ``random_state``); the others are exact. Every view is the one
         ``noise`` alone, or no noise, gives at its viewpoint.
+    focal_jitter : float, default=0.0
+        Robustness to an unknown focal length: each view is rendered with the
+        focal lengths of ``intrinsics`` scaled by ``exp(u * focal_jitter)``
+        (``u`` uniform in [-1, 1], drawn from ``random_state`` for each mesh and
+        viewpoint) and back-projected with the nominal ones, so that its cloud is
+        stretched across the optical axis (x and y, not depth) by that factor, as
+        a real cloud is when the focal length assumed is off by it. At most 0.5;
+        0 renders every view with ``intrinsics``.
 
     Returns
     -------
@@ -237,6 +263,7 @@ def make_training_views(
         n_jobs=n_jobs,
         intrinsics=intrinsics,
         noise_fraction=noise_fraction,
+        focal_jitter=focal_jitter,
     )
     from joblib import delayed
 
@@ -266,7 +293,9 @@ class ViewChunk:
         return clouds
 
 
-def _check_view_options(meshes, view_sets, distance, noise, intrinsics, noise_fraction):
+def _check_view_options(
+    meshes, view_sets, distance, noise, intrinsics, noise_fraction, focal_jitter=0.0
+):
     """Return the meshes (names loaded) and the camera; raise for invalid options."""
     if isinstance(meshes, (list, tuple)) and all(isinstance(m, str) for m in meshes):
         from ._meshes import load_meshes
@@ -296,6 +325,12 @@ def _check_view_options(meshes, view_sets, distance, noise, intrinsics, noise_fr
         or not 0 <= noise_fraction <= 1
     ):
         raise ValueError(f"noise_fraction must be a number in [0, 1], got {noise_fraction!r}")
+    if (
+        isinstance(focal_jitter, bool)
+        or not isinstance(focal_jitter, numbers.Real)
+        or not 0 <= focal_jitter <= 0.5
+    ):
+        raise ValueError(f"focal_jitter must be a number in [0, 0.5], got {focal_jitter!r}")
     return meshes, K
 
 
@@ -312,6 +347,7 @@ def view_chunks(
     n_jobs,
     intrinsics,
     noise_fraction=1.0,
+    focal_jitter=0.0,
 ) -> tuple[list, np.ndarray]:
     """Return the :class:`ViewChunk` tasks of :func:`make_training_views` and the view names.
 
@@ -319,7 +355,9 @@ def view_chunks(
     :func:`make_training_views` with the same arguments (each view's noise
     comes from its own stream, so a chunk renders the same views alone).
     """
-    meshes, K = _check_view_options(meshes, view_sets, distance, noise, intrinsics, noise_fraction)
+    meshes, K = _check_view_options(
+        meshes, view_sets, distance, noise, intrinsics, noise_fraction, focal_jitter
+    )
     entropy = seed_entropy(random_state)
     grid = viewpoint_grid(azimuth_step, elevation_step)
     views = np.column_stack([grid, np.full(len(grid), float(distance))])
@@ -329,10 +367,12 @@ def view_chunks(
     chunks = []
     for m, (name, vertices, triangles) in enumerate(arrays):
         noisy = _noisy_views(len(views), noise_fraction, entropy, m)
+        scales = _focal_scales(len(views), float(focal_jitter), entropy, m)
         for start in range(0, len(views), CHUNK_SIZE):
             idx = np.arange(start, min(start + CHUNK_SIZE, len(views)))
             args = (vertices, triangles, name, views[idx], idx, m, K, noise, entropy)
             args += (nthreads, view_sets == "geometric", noisy[idx])
+            args += (None if scales is None else scales[idx],)
             part = None if labels is None else labels[idx[0] : idx[-1] + 1]
             chunks.append(ViewChunk(args, part, bool(mirror)))
     names = np.repeat(np.array([a[0] for a in arrays]), len(views) * (4 if mirror else 1))

@@ -87,8 +87,10 @@ class TrainingConfig:
         Share of the table views with an occluder, for the views ending in
         "+occluders".
     focal_jitter : float, default=0.0
-        Table views: the focal length of each render scaled by up to
-        ``exp(±focal_jitter)`` (robustness to an unknown focal length).
+        Grid and table views: the focal length of each render scaled by
+        ``exp(u * focal_jitter)``, ``u`` uniform in [-1, 1], and the view
+        back-projected with the nominal one (robustness to an unknown focal
+        length: the cloud stretched across the optical axis, not in depth).
     label_band : float, default=0.0
         Table views: object pixels less than this many metres above the table
         are labelled table, as real annotations stop short of it.
@@ -257,7 +259,7 @@ class TrainingConfig:
         options : dict
             Keyword arguments of :func:`~skslice.datasets.make_training_views`:
             ``azimuth_step``, ``elevation_step``, ``distance``, ``view_sets``, ``mirror``,
-            ``noise``, ``noise_fraction`` and ``random_state``.
+            ``noise``, ``noise_fraction``, ``focal_jitter`` and ``random_state``.
         """
         return {
             "azimuth_step": self.azimuth_step,
@@ -267,6 +269,7 @@ class TrainingConfig:
             "mirror": self.mirror,
             "noise": self.noise,
             "noise_fraction": self.noise_fraction,
+            "focal_jitter": self.focal_jitter,
             "random_state": self.random_state,
         }
 
