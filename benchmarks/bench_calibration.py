@@ -37,6 +37,7 @@ import numpy as np
 from skslice import (
     DepthNoise,
     ObjectUnityLibrary,
+    SensorModel,
     calibration_summary,
     expected_calibration_error,
     render_view,
@@ -64,6 +65,19 @@ METHODS = [None, "model-temperature", "temperature"]
 THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
 SIZE_TOLERANCES = [0.1, 0.2, 0.3]
 SIZE_LEVELS = [0.001, 0.01, 0.05]
+#: Inputs of the learned known-object score (``known_score_inputs``), by the name a method
+#: gives after its second colon ("temperature:learned:no-size"); none: the library's default.
+ANSWER = ["log_probability", "margin", "entropy", "log_agreement", "occluded", "observed_share"]
+SIZE = ["log_size_answer", "log_size_best"]
+UPPER = ["log_size_upper_answer", "log_size_upper_best"]
+DISTANCE = ["log_distance_answer", "log_distance_any"]
+INPUTS = {
+    "no-size": ANSWER,
+    "distance": ANSWER + DISTANCE,
+    "all": ANSWER + SIZE + DISTANCE,
+    "upper": ANSWER + UPPER,
+    "upper+distance": ANSWER + UPPER + DISTANCE,
+}
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(
     os.environ.get("SKSLICE_SHARED_DATA")
@@ -89,8 +103,12 @@ def fit_libraries(meshes, step, n_jobs, methods=METHODS):
     for m in methods:
         t0 = time.perf_counter()
         calibration, _, score = (m or "").partition(":")
+        score, _, inputs = score.partition(":")
         libs[m] = ObjectUnityLibrary(
-            calibration=calibration or None, unknown_score=score or "probability", n_jobs=n_jobs
+            calibration=calibration or None,
+            unknown_score=score or "probability",
+            known_score_inputs=INPUTS[inputs] if inputs else None,
+            n_jobs=n_jobs,
         ).fit(F, y, groups=groups)
         lib = libs[m]
         fit_time = time.perf_counter() - t0
@@ -112,6 +130,12 @@ def fit_libraries(meshes, step, n_jobs, methods=METHODS):
             ),
             flush=True,
         )
+        if lib.novelty_ is not None:
+            print(
+                f"  training views kept for the distances: {len(lib.novelty_.features_)} of "
+                f"{len(X)}, {lib.novelty_.features_.nbytes / 1e6:.1f} MB",
+                flush=True,
+            )
     return features, libs
 
 
@@ -131,9 +155,9 @@ def held_out_views(meshes):
     return X + occlude_views(X, random_state=2), np.array(y * 2)
 
 
-def scene_clouds(meshes, n_scenes, seed):
+def scene_clouds(meshes, n_scenes, seed, noise=None):
     scenes = make_cluttered_scenes(
-        meshes, n_scenes, n_objects=(4, 8), random_state=seed, noise=DepthNoise()
+        meshes, n_scenes, n_objects=(4, 8), random_state=seed, noise=noise or DepthNoise()
     )
     X, y = [], []
     for sc in scenes:
@@ -247,17 +271,26 @@ def unknown_scores(lib, F, y, label):
 
     k = np.isin(y, lib.classes_)
     out = []
-    for score in ("probability", "learned"):
-        if score == "learned" and lib.known_score_ is None:
+    thresholds = {
+        "probability": "auto_threshold_",
+        "learned": "auto_known_threshold_",
+        "distance": "auto_distance_threshold_",
+    }
+    for score, attribute in thresholds.items():
+        if (score == "learned" and lib.known_score_ is None) or (
+            score == "distance" and lib.novelty_ is None
+        ):
             continue
         lib.set_params(unknown_score=score, unknown_threshold="auto")
+        t0 = time.perf_counter()
         s = lib.known_score(F)
+        seconds = time.perf_counter() - t0
         unknown = lib.predict(F) == lib.unknown_label_
-        auto = lib.known_score_ is not None and score == "learned"
         row = {
             "set": label,
             "score": score,
-            "threshold": lib.auto_known_threshold_ if auto else lib.auto_threshold_,
+            "seconds": seconds,
+            "threshold": getattr(lib, attribute),
             "n_known": int(k.sum()),
             "n_unknown": int((~k).sum()),
             "false_rejects": int(np.sum(unknown[k])),
@@ -287,6 +320,12 @@ def main() -> None:
     ap.add_argument("--step", type=float, default=20.0)
     ap.add_argument("--scenes", type=int, default=60)
     ap.add_argument("--objects", type=int, default=len(OBJECTS))
+    ap.add_argument(
+        "--sensor-scenes",
+        type=int,
+        default=0,
+        help="also this many scenes through SensorModel() (the fit to the real frames)",
+    )
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--no-real", action="store_true")
     ap.add_argument("--no-synthetic", action="store_true")
@@ -316,11 +355,15 @@ def main() -> None:
     if not args.no_synthetic:
         features, libs = fit_libraries(meshes, args.step, args.n_jobs, methods)
         Xv, yv = held_out_views(meshes)
-        Xs, ys = scene_clouds({**meshes, **load_meshes(UNKNOWN)}, args.scenes, seed=5)
+        every = {**meshes, **load_meshes(UNKNOWN)}
+        Xs, ys = scene_clouds(every, args.scenes, seed=5)
         tests = {
             "held-out views": (features.transform(Xv), yv),
             "scenes": (features.transform(Xs), ys),
         }
+        if args.sensor_scenes:
+            Xs, ys = scene_clouds(every, args.sensor_scenes, seed=6, noise=SensorModel())
+            tests["sensor scenes"] = (features.transform(Xs), ys)
     sweeps, autos, scores = [], [], []
     for m, lib in libs.items():
         for size in (False, True):
@@ -418,7 +461,7 @@ def main() -> None:
             f"{r['calibration']:>20s} {r['set']:<15s} {r['score']:<11s} AUROC {fmt(r['auroc'])}"
             f"  auto {r['threshold']:.3f}: false rejects {r['false_rejects']}/{r['n_known']}"
             f"  wrong {r['wrong']}/{r['n_known']}  rejected {r['rejected']}/{r['n_unknown']}"
-            f"  best possible {fmt(r.get('best_rejected@5'))}"
+            f"  best possible {fmt(r.get('best_rejected@5'))}  ({r['seconds']:.2f} s)"
         )
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:

@@ -33,7 +33,7 @@ from sklearn.utils.validation import (
 
 from ._calibration import TemperatureScaling
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
-from ._open_set import KnownScore, answer_features
+from ._open_set import DEFAULT_INPUTS, FEATURES, FeatureNovelty, KnownScore, answer_features
 from ._size import SizeModel
 from ._view_sets import candidate_view_sets
 
@@ -227,6 +227,11 @@ def _calibrate_one(estimator, method: str, X, y):
     return CalibratedClassifierCV(FrozenEstimator(estimator), method=method).fit(X, y)
 
 
+def _uses_distances(columns) -> bool:
+    """Return whether the learned score's input ``columns`` include a distance."""
+    return any(FEATURES[j].startswith("log_distance") for j in columns)
+
+
 def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.ndarray:
     """Which samples to hold out for calibration: a ``fraction`` of each class's groups.
 
@@ -376,7 +381,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     unknown_label : str, int or None, default=None
         The answer for unknown objects; None: ``"unknown"`` for string
         classes, ``-1`` for numeric ones.
-    unknown_score : {"probability", "learned"}, default="probability"
+    unknown_score : {"probability", "learned", "distance"}, default="probability"
         What ``unknown_threshold`` is compared with (:meth:`known_score`):
         the combined probability of the best candidate, or "learned": the
         probability that the object is one of the library's, from a logistic
@@ -392,8 +397,25 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         Measured (see :doc:`/calibration`): it rejects more unknown objects
         on synthetic scenes (48 % against 32 % of 103 at ``"auto"``) but more
         known ones on the real dev frames (8 of 32 against 2), whose masks
-        cut the boxes short. Set at fit; a library fitted with "learned" can
-        be switched to "probability" and back.
+        cut the boxes short. "distance": ``1 / (1 + d)``, ``d`` the distance
+        of the sample to the nearest training view of its answer in the
+        projected features, relative to the class's typical distance between
+        viewpoints (``skslice._open_set.FeatureNovelty``); measured
+        weaker than the combined probability (AUROC 0.70 against 0.88 on
+        synthetic scenes). Set at fit; a library fitted with "learned" or
+        "distance" can be switched to "probability" and back (and between
+        the two when its ``novelty_`` is set).
+    known_score_inputs : list of str or None, default=None
+        The inputs of the learned score, names of
+        ``skslice._open_set.FEATURES``; None: the answer's probability,
+        margin, entropy, size plausibility (of the answer and of the most
+        plausible class), agreement, occlusion and observed share. Adding
+        ``"log_distance_answer"`` or ``"log_distance_any"`` (the distances of
+        "distance" to the answer's and to the nearest class) keeps the
+        training views' projected features in the library (``novelty_``);
+        ``"log_size_upper_answer"`` and ``"log_size_upper_best"`` are the size
+        plausibilities with every box an upper bound (only a box too large
+        counts). Measured in :doc:`/calibration`.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -437,6 +459,16 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         With ``known_score_``: the threshold of ``unknown_threshold="auto"``
         for the learned score, its 5 % quantile on the held-out views'
         answers.
+    novelty_ : FeatureNovelty or None
+        The projected features of the fitting views (float32, exact
+        duplicates once per class: 7,800 of the 12,960 training views of 10
+        objects, 3.5 MB) and each class's typical neighbour distance per slice
+        count, kept with ``unknown_score="distance"`` or distance inputs of the
+        learned score; else None.
+    auto_distance_threshold_ : float
+        The threshold of ``unknown_threshold="auto"`` for "distance" (its 5 %
+        quantile on the held-out views), :data:`UNKNOWN_THRESHOLD` without
+        ``novelty_``.
 
     Notes
     -----
@@ -529,7 +561,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "size_tolerance": [Interval(Real, 0, None, closed="neither")],
         "unknown_threshold": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"}), None],
         "unknown_label": [None, str, Integral],
-        "unknown_score": [StrOptions({"probability", "learned"})],
+        "unknown_score": [StrOptions({"probability", "learned", "distance"})],
+        "known_score_inputs": [None, list, tuple],
         "n_jobs": [None, Integral],
     }
 
@@ -550,6 +583,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         unknown_threshold: float | None = None,
         unknown_label=None,
         unknown_score: str = "probability",
+        known_score_inputs=None,
         n_jobs: int | None = None,
     ):
         self.estimator = estimator
@@ -567,6 +601,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.unknown_threshold = unknown_threshold
         self.unknown_label = unknown_label
         self.unknown_score = unknown_score
+        self.known_score_inputs = known_score_inputs
         self.n_jobs = n_jobs
 
     def __getstate__(self):
@@ -703,9 +738,44 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         )
         self._calibrate_answers(batch, features, width, y, held)
         self.known_score_ = None
+        self.novelty_ = None
+        inputs = self._known_score_columns()
+        if self.unknown_score == "distance" or (
+            self.unknown_score == "learned" and _uses_distances(inputs)
+        ):
+            self.novelty_ = self._fit_novelty(features, width, y, groups, ~held, self.classes_)
+        self.auto_distance_threshold_ = self._auto_threshold(
+            batch, features, width, held, "distance"
+        )
         if self.unknown_score == "learned":
-            self._fit_known_score(estimator, batch, features, width, y, held)
+            self._fit_known_score(estimator, batch, features, width, y, groups, held)
         return self
+
+    def _known_score_columns(self) -> np.ndarray:
+        """Return the columns of :func:`answer_features` the learned score uses."""
+        names = DEFAULT_INPUTS if self.known_score_inputs is None else self.known_score_inputs
+        unknown = [n for n in names if n not in FEATURES]
+        if unknown or not len(names):
+            raise ValueError(
+                f"known_score_inputs must be a non-empty list of {list(FEATURES)}; "
+                f"got {self.known_score_inputs!r}"
+            )
+        return np.array([FEATURES.index(n) for n in names])
+
+    @staticmethod
+    def _fit_novelty(features, width, y, groups, rows, classes) -> FeatureNovelty:
+        """Return the training views ``rows`` (a mask) of ``classes``, as a FeatureNovelty."""
+        rows = rows & np.isin(y, classes)
+        index = np.searchsorted(classes, y[rows])
+        return FeatureNovelty().fit(features[rows], index, groups[rows], classes.size, width)
+
+    def _auto_threshold(self, batch, features, width, held, score: str) -> float:
+        """Return the ``AUTO_FALSE_REJECTS`` quantile of a score on the held-out views."""
+        rows = np.flatnonzero(held)
+        if rows.size == 0 or (score == "distance" and self.novelty_ is None):
+            return UNKNOWN_THRESHOLD
+        d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score=score)
+        return float(np.quantile(d["score"], AUTO_FALSE_REJECTS))
 
     def _fit_models(self, estimator, batch, features, width, y, rows):
         """Fit a model per view set and slice count on the samples ``rows`` (a mask).
@@ -734,7 +804,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             fitted[j] = est
         return jobs, fitted, members
 
-    def _fit_known_score(self, estimator, batch, features, width, y, held) -> None:
+    def _fit_known_score(self, estimator, batch, features, width, y, groups, held) -> None:
         """Learn the known-object score by holding classes out (``unknown_score="learned"``).
 
         The classes are dealt into ``KNOWN_SCORE_FOLDS`` folds; for each, models
@@ -766,12 +836,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                     batch.face_areas, batch.occluded, y, sub.classes_
                 )
             sub._calibrate_answers(batch, features, width, y, held & ~out)
+            if self.novelty_ is not None:
+                sub.novelty_ = self._fit_novelty(
+                    features, width, y, groups, ~out & ~held, sub.classes_
+                )
             F = sub._answer_features(_Rows(batch, rows), features[rows], width)
             known.append(F[~out[rows]])
             unknown.append(F[out[rows]])
-        self.known_score_ = KnownScore().fit(np.vstack(known), np.vstack(unknown))
-        d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score="learned")
-        self.auto_known_threshold_ = float(np.quantile(d["score"], AUTO_FALSE_REJECTS))
+        self.known_score_ = KnownScore().fit(
+            np.vstack(known), np.vstack(unknown), self._known_score_columns()
+        )
+        self.auto_known_threshold_ = self._auto_threshold(batch, features, width, held, "learned")
 
     def _answer_features(self, batch, features, width, d=None) -> np.ndarray:
         """Return the answer features of the learned score (:func:`answer_features`)."""
@@ -797,7 +872,21 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             agreement[members] = full[np.arange(members.size), d["top"][members]]
         occluded = np.array([o is True for o in batch.occluded], dtype=float)
         observed = np.minimum(np.asarray(batch.n_observed_slices), self.n_slices_)
-        return answer_features(d, agreement, occluded, observed / self.n_slices_)
+        upper = None
+        if self.size_model_ is not None and self.size_check is not None:
+            every = np.ones(len(occluded), dtype=bool).tolist()
+            upper = self.size_model_.pvalues(batch.face_areas, every, self.size_tolerance)
+        return answer_features(
+            d, agreement, occluded, observed / self.n_slices_, self._distances(features, d), upper
+        )
+
+    def _distances(self, features, d) -> np.ndarray | None:
+        """Return :meth:`FeatureNovelty.distances` of the answers, None without ``novelty_``."""
+        novelty = getattr(self, "novelty_", None)
+        if novelty is None:
+            return None
+        k = [plan[b][1] for plan, b in zip(d["plans"], d["best"])]
+        return novelty.distances(features, k, d["top"])
 
     def _calibrate_answers(self, batch, features, width, y, held) -> None:
         """Fit the answer's temperature and the automatic unknown threshold on held-out views.
@@ -921,24 +1010,28 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         batch, features, width = self._consult(X)
         return self._decide_reduced(batch, features, width)
 
-    def _threshold_value(self, learned: bool) -> float | None:
-        """Return the unknown threshold in use (``"auto"`` resolved), or None."""
+    def _threshold_value(self, score: str) -> float | None:
+        """Return the unknown threshold of ``score`` in use (``"auto"`` resolved), or None."""
         if isinstance(self.unknown_threshold, str):
-            name = "auto_known_threshold_" if learned else "auto_threshold_"
-            return float(getattr(self, name, UNKNOWN_THRESHOLD))
+            name = {"learned": "auto_known_threshold_", "distance": "auto_distance_threshold_"}
+            return float(getattr(self, name.get(score, "auto_threshold_"), UNKNOWN_THRESHOLD))
         return self.unknown_threshold
 
     def _decide_reduced(self, batch, features, width, score: str | None = None) -> dict:
         """Decide every sample; ``score``: the known-object score (None: ``unknown_score``)."""
         score = self.unknown_score if score is None else score
         learned = score == "learned" and getattr(self, "known_score_", None) is not None
+        distance = score == "distance" and getattr(self, "novelty_", None) is not None
         d = self._answer(batch, features, width)
         d["score"] = d["confidence"]
         if learned:
             F = self._answer_features(batch, features, width, d)
             d["score"] = np.where(d["rejected_all"], 0.0, self.known_score_.score(F))
-        d["learned"] = learned
-        threshold = self._threshold_value(learned)
+        elif distance:
+            near = self._distances(features, d)[:, 0]
+            d["score"] = np.where(d["rejected_all"], 0.0, 1.0 / (1.0 + near))
+        d["learned"] = learned or distance
+        threshold = self._threshold_value("learned" if learned else "distance" if distance else "")
         d["threshold"] = threshold
         d["unknown"] = np.zeros(len(d["top"]), dtype=bool)
         if threshold is not None:

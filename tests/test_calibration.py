@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import pickle
 
 import numpy as np
 import pytest
@@ -323,7 +324,7 @@ def test_answer_features_against_a_direct_computation():
         "confidence": np.array([0.7, 0.0]),
         "size_pvalues": np.array([[0.5, 1.0, 1.0], [1.0, 0.2, 0.0]]),
     }
-    F = answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5])
+    F = answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5], [[1.0, 0.5], [3.0, 3.0]])
     assert F.shape == (2, len(FEATURES))
     ent0 = -(0.7 * np.log(0.7) + 0.2 * np.log(0.2) + 0.1 * np.log(0.1)) / np.log(3)
     ent1 = -2 * 0.5 * np.log(0.5) / np.log(3)
@@ -331,7 +332,93 @@ def test_answer_features_against_a_direct_computation():
         [np.log(0.7), 0.5, ent0, np.log(0.5), 0.0, np.log(0.6), 0.0, 1.0],
         [np.log(1e-3), 0.0, ent1, np.log(0.2), 0.0, np.log(0.25), 1.0, 0.5],
     ]
-    np.testing.assert_allclose(F, expected)
+    dist = np.log(np.array([[1.0, 0.5], [3.0, 3.0]]) + 0.05)
+    size = np.array(expected)[:, 3:5]
+    np.testing.assert_allclose(F, np.hstack([expected, dist, size]))
+    # without distances, their columns are 0; the sizes as upper bounds in the last two
+    upper = np.array([[0.9, 1.0, 1.0], [1.0, 0.5, 1.0]])
+    np.testing.assert_allclose(
+        answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5], size_upper=upper),
+        np.hstack([expected, np.zeros((2, 2)), np.log([[0.9, 1.0], [0.5, 1.0]])]),
+    )
+
+
+def test_feature_novelty_against_a_brute_force_reference():
+    from skslice._open_set import FeatureNovelty
+
+    rng = np.random.default_rng(1)
+    y = np.repeat([0, 1, 2], 30)
+    groups = np.arange(90) // 3
+    X = rng.normal(size=(90, 6)) + 4.0 * np.eye(6)[y * 2]
+    X[1] = X[0]  # a near-copy (a mirroring) of the same group: kept once
+    nov = FeatureNovelty().fit(X, y, groups, 3, width=3)
+    assert len(nov.features_) == 89
+    # the scale: median distance to the nearest view of the class in another group
+    rows = np.flatnonzero(y == 1)
+    for k in (1, 2):
+        cols = slice(0, 3 * k)
+        d = [
+            min(np.linalg.norm(X[i, cols] - X[j, cols]) for j in rows if groups[j] != groups[i])
+            for i in rows
+        ]
+        assert nov.scales_[1, k - 1] == pytest.approx(np.median(d))
+    Q = rng.normal(size=(5, 6)) + 4.0 * np.eye(6)[2]
+    k = np.array([1, 2, 2, 1, 2])
+    answer = np.array([0, 1, 2, 1, 0])
+    out = nov.distances(Q, k, answer)
+    for i in range(5):
+        cols = slice(0, 3 * k[i])
+        per = [
+            min(np.linalg.norm(Q[i, cols] - X[j, cols]) for j in np.flatnonzero(y == c))
+            / nov.scales_[c, k[i] - 1]
+            for c in range(3)
+        ]
+        np.testing.assert_allclose(out[i], [per[answer[i]], min(per)], rtol=1e-6)
+    # one sample's distances do not depend on the batch it is in
+    np.testing.assert_array_equal(nov.distances(Q[2:3], k[2:3], answer[2:3]), out[2:3])
+
+
+@pytest.mark.parametrize("unknown_score", ["distance", "learned"])
+def test_a_query_far_from_every_training_view_scores_lower_than_a_training_view(unknown_score):
+    X, y = _clusters()
+    lib = ObjectUnityLibrary(
+        LogisticRegression(),
+        slice_components=None,
+        size_check=None,
+        unknown_score=unknown_score,
+        unknown_threshold="auto",
+        known_score_inputs=["log_probability", "log_distance_answer", "log_distance_any"],
+    ).fit(X, y, groups=np.arange(y.size))
+    assert lib.novelty_ is not None
+    # far along the axis of class c0: the classifier answers c0 surely, yet no view is there
+    far = DescriptorBatch(X.features[:20] + 12.0 * np.eye(8)[0], [2] * 20, (2, 2))
+    assert (lib.predict_proba(far)[:, 0] > 0.99).all()
+    score_far, score_train = lib.known_score(far), lib.known_score(X)
+    assert score_far.max() < np.median(score_train)
+    assert (lib.predict(far) == "unknown").mean() > 0.9
+    assert np.mean(lib.predict(X) == "unknown") < 0.1
+    if unknown_score == "distance":
+        d = lib.novelty_.distances(far.features, [2] * 20, [0] * 20)[:, 0]
+        np.testing.assert_allclose(score_far, 1 / (1 + d))
+        assert lib.auto_distance_threshold_ < 1
+
+
+def test_known_score_inputs_choose_the_columns_and_bad_names_are_refused():
+    from skslice._open_set import FEATURES
+
+    X, y = _clusters()
+    kw = dict(slice_components=None, size_check=None, unknown_score="learned")
+    inputs = ["log_probability", "margin"]
+    lib = ObjectUnityLibrary(LogisticRegression(), known_score_inputs=inputs, **kw)
+    lib.fit(X, y, groups=np.arange(y.size))
+    assert [FEATURES[j] for j in lib.known_score_.columns_] == inputs
+    assert lib.known_score_.coef_.shape == (2,)
+    assert lib.novelty_ is None  # no distance among the inputs: no training views kept
+    for bad in (["log_probability", "size"], []):
+        with pytest.raises(ValueError, match="known_score_inputs must be"):
+            ObjectUnityLibrary(LogisticRegression(), known_score_inputs=bad, **kw).fit(X, y)
+    with pytest.raises(ValueError, match="unknown_score"):
+        ObjectUnityLibrary(LogisticRegression(), unknown_score="far").fit(X, y)
 
 
 def test_known_score_is_a_logistic_regression_on_standardised_features():
@@ -410,9 +497,21 @@ def test_a_library_with_a_learned_score_round_trips_through_a_library_file(tmp_p
 
     X, y = _clusters(40)
     lib = ObjectUnityLibrary(
-        LogisticRegression(), slice_components=None, size_check=None, unknown_score="learned"
+        LogisticRegression(),
+        slice_components=None,
+        size_check=None,
+        unknown_score="learned",
+        known_score_inputs=["log_probability", "margin", "log_distance_answer"],
     ).fit(X, y, groups=np.arange(y.size))
     path = save_library(make_pipeline(lib), tmp_path / "lib.skops")
     back = load_library(path).pipeline[-1]  # no trusted=True needed
     np.testing.assert_array_equal(back.known_score(X), lib.known_score(X))
     assert back.auto_known_threshold_ == lib.auto_known_threshold_
+    np.testing.assert_array_equal(back.novelty_.features_, lib.novelty_.features_)
+    np.testing.assert_array_equal(back.novelty_.scales_, lib.novelty_.scales_)
+    back.set_params(unknown_score="distance")
+    lib.set_params(unknown_score="distance")
+    np.testing.assert_array_equal(back.known_score(X), lib.known_score(X))
+    np.testing.assert_array_equal(
+        pickle.loads(pickle.dumps(lib)).known_score(X), lib.known_score(X)
+    )

@@ -187,7 +187,7 @@ def test_default_and_published_estimators():
     assert cal.estimator.gamma == "auto"
 
 
-@pytest.mark.parametrize("unknown_score", ["probability", "learned"])
+@pytest.mark.parametrize("unknown_score", ["probability", "learned", "distance"])
 def test_scikit_learn_estimator_checks_on_plain_arrays(unknown_score):
     lib = ObjectUnityLibrary(
         LogisticRegression(), slice_components=None, unknown_score=unknown_score

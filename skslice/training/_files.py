@@ -42,6 +42,7 @@ LIBRARY_TYPES = (
     "skslice._calibration.TemperatureScaling",
     "skslice._size.SizeModel",
     "skslice._open_set.KnownScore",
+    "skslice._open_set.FeatureNovelty",
     "skslice._noise.DepthNoise",
     "skslice._normalize.ViewNormalizer",
     "skslice._persistence.SlicePersistence",
