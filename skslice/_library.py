@@ -334,10 +334,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         list: those sets.
     area_tolerance : float, default=0.2
         Relative tolerance for equal face areas in the view-set rule.
-    slice_rule : {"occlusion", "observed", "full"}, default="occlusion"
+    slice_rule : {"occlusion", "upward", "observed", "full"}, default="occlusion"
         Slice count of the model consulted: observed slices for occluded
-        samples and ``K`` for the others; always the observed count; or always
-        ``K`` (a single model per view set).
+        samples and ``K`` for the others (the published rule); "upward": every
+        count from the observed one to ``K`` for occluded samples (the most
+        confident answer wins), ``K`` for the others; always the observed
+        count; or always ``K`` (a single model per view set).
     slice_size : int, default=None
         For plain 2-D feature arrays only: features per slice (None: the whole
         row is one slice).
@@ -547,7 +549,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "estimator": [HasMethods(["fit", "predict_proba"]), None],
         "view_sets": [StrOptions({"auto"}), None, list, tuple],
         "area_tolerance": [Interval(Real, 0, 1, closed="both")],
-        "slice_rule": [StrOptions({"occlusion", "observed", "full"})],
+        "slice_rule": [StrOptions({"occlusion", "upward", "observed", "full"})],
         "slice_size": [None, Interval(Integral, 1, None, closed="left")],
         "pad_value": [Real],
         "slice_components": [None, Interval(Integral, 1, None, closed="left")],
@@ -952,11 +954,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         for i in range(len(batch)):
             obs = int(min(max(batch.n_observed_slices[i], 1), K))
             if self.slice_rule == "full":
-                k = K
+                ks = (K,)
             elif self.slice_rule == "observed":
-                k = obs
+                ks = (obs,)
+            elif self.slice_rule == "upward" and batch.occluded[i]:
+                ks = tuple(range(obs, K + 1))
             else:
-                k = obs if batch.occluded[i] else K
+                ks = (obs,) if batch.occluded[i] else (K,)
             if self.view_sets_ == (ALL_VIEWS,):
                 sets = self.view_sets_
             else:
@@ -968,7 +972,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                     sets = tuple(s for s in wanted if s in self.view_sets_)
                 if not sets:
                     sets = self.view_sets_
-            plans.append([(s, k) for s in sets])
+            plans.append([(s, k) for s in sets for k in ks])
         return plans
 
     def _consult(self, X):

@@ -57,6 +57,27 @@ def test_two_boxes_occlusion_and_boundary():
     assert front.points[:, 0].min() == pytest.approx(x0)
 
 
+def test_occlusion_survives_eroded_silhouettes_and_dropped_readings():
+    # as SensorModel (and real annotation) leave them: the front box's outermost pixels are
+    # labelled as the rear box but keep the front box's depth, and readings drop inside it
+    depth, labels = two_boxes()
+    rim = np.zeros(labels.shape, dtype=bool)
+    rim[25, 35:60] = rim[25:40, 35] = True  # the front box's edge inside the rear box
+    labels[rim] = 3
+    rng = np.random.default_rng(0)
+    holes = (labels == 3) & ~rim & (rng.uniform(size=labels.shape) < 0.15)
+    labels[holes], depth[holes] = 0, 0
+    rear, front, _ = extract_objects(depth, labels, K)
+    assert rear.occluded
+    assert not front.occluded
+    # the rim (0.8 m) is cleaned away; the boundary runs along the front box's border
+    np.testing.assert_allclose(rear.points[:, 2], 0.9)
+    b = rear.points[rear.boundary]
+    u, v = np.rint(b[:, 0] * K.fx / b[:, 2] + K.cx), np.rint(b[:, 1] * K.fy / b[:, 2] + K.cy)
+    assert b.shape[0] > 20
+    assert np.all((v >= 23) & (u >= 33))
+
+
 def test_float_metres_equals_uint16_millimetres():
     depth, labels = two_boxes()
     a = extract_objects(depth, labels, K)

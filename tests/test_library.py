@@ -81,6 +81,22 @@ def test_slice_count_rule_follows_occlusion():
         LogisticRegression(), slice_components=None, slice_rule="observed"
     )
     assert [e[0]["n_slices"] for e in observed.fit(X, y).explain(Xt)] == [1, 1, 3, 2, 3, 3]
+    # "upward": an occluded sample consults every model from its observed count to K and
+    # takes the most confident; the others consult K alone
+    upward = clone(lib).set_params(slice_rule="upward").fit(X, y)
+    consulted = upward.explain(Xt)
+    assert [[e["n_slices"] for e in ex] for ex in consulted[:4]] == [
+        list(range(1, K + 1)),
+        [K],
+        [K],
+        [K],
+    ]
+    first = consulted[0]
+    best = max(range(K), key=lambda j: (first[j]["probability"], -j))
+    assert [e["chosen"] for e in first] == [j == best for j in range(K)]
+    np.testing.assert_allclose(
+        upward.predict_proba(Xt)[0], list(first[best]["probabilities"].values())
+    )
 
 
 def test_explain_matches_predict_proba():

@@ -156,7 +156,12 @@ def _clean(zc, m, depth_jump, min_component, depth_gap) -> np.ndarray:
 
 
 def _occluders(zc, lc, m, cand, occlusion_margin) -> np.ndarray:
-    """Return the candidate ring pixels of other instances that lie in front of this one."""
+    """Return the candidate ring pixels of other instances that lie in front of this one.
+
+    ``m`` is the instance's cleaned mask: each candidate is compared with the
+    nearest pixel kept, not with a stray pixel of the neighbour's depth that
+    the annotation gave to this instance.
+    """
     occluding = np.zeros_like(cand)
     if cand.any():
         _, (ir, ic) = ndimage.distance_transform_edt(~m, return_indices=True)
@@ -183,8 +188,10 @@ def _occlusion(
     boundary_px = m_lab & near_edge if on_edge.any() else np.zeros_like(m)
     if n_occ > 0:
         boundary_px |= m_lab & ndimage.binary_dilation(occluding, structure=struct)
-    # the share of the mask's contour that borders an occluder or the image edge
-    contour = m_lab & ~ndimage.binary_erosion(m_lab, structure=_CROSS, border_value=0)
+    # the share of the mask's outer contour that borders an occluder or the image edge
+    # (holes of dropped readings inside the mask are not part of the outline)
+    filled = ndimage.binary_fill_holes(m_lab)
+    contour = filled & ~ndimage.binary_erosion(filled, structure=_CROSS, border_value=0)
     # no-depth pixels (sensor shadow) next to an occluder do not separate it from the mask
     bridged = occluding | (~vc & ~m_lab & ndimage.binary_dilation(occluding, structure=struct))
     cut = on_edge | ndimage.binary_dilation(bridged, structure=_SQUARE)
@@ -233,20 +240,27 @@ def extract_objects(
     Occlusion: a pixel of another *object* (a label not in ``ignore``) within
     ``boundary_width`` pixels of the instance's mask occludes it when it is
     closer to the camera, by more than ``occlusion_margin``, than the nearest
-    pixel of the instance, and the median of that difference over all the
-    pixels of that object along the shared border exceeds the margin too (two
-    objects side by side at equal depth, touching, do not occlude each other
-    through sensor noise). Ignored labels (no depth, background, table) never
-    occlude. ``boundary`` marks the instance's points within ``boundary_width``
-    pixels of an occluding pixel or of the image border (when the mask touches
-    it). The instance is ``occluded`` when at least ``min_boundary_fraction``
-    of its mask's contour borders an occluding pixel (directly, or across
-    pixels without depth: sensor shadow) or lies on the image border: an
-    object whose outline is only grazed by a neighbour keeps ``occluded=False``
-    (its few boundary points stay marked). The default 0.2 was chosen on
-    synthetic scenes (:func:`~skslice.datasets.make_cluttered_scenes`, seeds 0
-    and 1, 90 scenes), where it agrees best with "more than 10 % of the
-    object hidden" (about 95 % of objects).
+    pixel of the instance kept by the cleaning above, and the median of that
+    difference over all the pixels of that object along the shared border
+    exceeds the margin too (two objects side by side at equal depth,
+    touching, do not occlude each other through sensor noise). Ignored labels
+    (no depth, background, table) never occlude. ``boundary`` marks the
+    instance's points within ``boundary_width`` pixels of an occluding pixel
+    or of the image border (when the mask touches it). The instance is
+    ``occluded`` when at least ``min_boundary_fraction`` of its outline (the
+    contour of its mask with the holes of dropped readings filled) borders an
+    occluding pixel (directly, or across pixels without depth: sensor shadow)
+    or lies on the image border: an object whose outline is only grazed by a
+    neighbour keeps ``occluded=False`` (its few boundary points stay marked).
+    The default 0.2 was chosen on synthetic scenes
+    (:func:`~skslice.datasets.make_cluttered_scenes`, seeds 0 and 1, 90
+    scenes), where it agrees best with "more than 10 % of the object hidden"
+    (about 95 % of objects). Comparing with the kept pixels and counting
+    the outline without holes make the flag hold on frames through
+    :class:`~skslice.SensorModel`, whose eroded silhouettes give an
+    instance a rim of its neighbour's depth and whose drop-outs punch holes
+    in its mask (objects 10-30 % hidden flagged: 0.00 before, 0.75 after;
+    40 scenes, seed 12; see :doc:`/method`).
 
     Parameters
     ----------
@@ -376,7 +390,7 @@ def _instance_cloud(frame: _Frame, iid: int, *, min_points: int, **opts) -> Obje
         return None
     near = ndimage.binary_dilation(m_lab, structure=struct) & ~m_lab & vc
     cand = near & is_object[r0:r1, c0:c1] & (lc != iid)
-    occluding = _occluders(zc, lc, m, cand, opts["occlusion_margin"])
+    occluding = _occluders(zc, lc, keep, cand, opts["occlusion_margin"])
     boundary_px, occluded = _occlusion(
         m_lab,
         m,
