@@ -296,10 +296,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     Prediction for a sample: the candidate view sets come from the area of the
     face the camera views compared with the other two faces
-    (:func:`candidate_view_sets`, tolerance ``area_tolerance``); the slice count
-    is the observed one for an occluded sample and ``K`` otherwise
-    (``slice_rule``), at most ``K``; among the models consulted, the answer of
-    highest calibrated probability wins. :meth:`explain` shows every model
+    (:func:`candidate_view_sets`, tolerance ``area_tolerance``); the slice
+    counts are, for an occluded sample, every count from the observed one
+    (at most ``K``) to ``K``, and ``K`` otherwise (``slice_rule``); among the
+    models consulted, the answer of highest calibrated probability wins. :meth:`explain` shows every model
     consulted with its probabilities.
 
     Knowing when it does not know. The models are fitted on most of the
@@ -334,12 +334,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         list: those sets.
     area_tolerance : float, default=0.2
         Relative tolerance for equal face areas in the view-set rule.
-    slice_rule : {"occlusion", "upward", "observed", "full"}, default="occlusion"
-        Slice count of the model consulted: observed slices for occluded
-        samples and ``K`` for the others (the published rule); "upward": every
-        count from the observed one to ``K`` for occluded samples (the most
-        confident answer wins), ``K`` for the others; always the observed
-        count; or always ``K`` (a single model per view set).
+    slice_rule : {"upward", "occlusion", "observed", "full"}, default="upward"
+        Slice counts of the models consulted. "upward": for an occluded
+        sample every count from the observed one to ``K`` (the most confident
+        answer wins), ``K`` for the others; "occlusion" (the published rule):
+        the observed count for an occluded sample, ``K`` for the others;
+        "observed": always the observed count; "full": always ``K`` (a single
+        model per view set). See Notes for the measurement.
     slice_size : int, default=None
         For plain 2-D feature arrays only: features per slice (None: the whole
         row is one slice).
@@ -493,10 +494,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     ==========================================  =====  ========  =========
 
     So the defaults are: :func:`default_estimator` on ``slice_components=16``,
-    a single view set, and the published slice-count rule. The published
-    view-set split did not help (it hurt by 4 points clean and occluded) and is
-    kept as ``view_sets="auto"``; the observed-slice models help a little under
-    occlusion (0.921 against 0.912). Training on occluded copies of the
+    a single view set, and models of the observed slice count for occluded
+    samples. The published view-set split did not help (it hurt by 4 points
+    clean and occluded) and is kept as ``view_sets="auto"``; the
+    observed-slice models help a little under occlusion (0.921 against
+    0.912). Training on occluded copies of the
     training views is what lifts occluded accuracy most.
 
     Calibration, measured on 10 objects (default training views; 1,440
@@ -524,6 +526,31 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     configuration. With a tolerance of 0.1 instead of 0.2 it rejected the true class of 4 of the 22
     real instances of the cuboid dev sequence (thin boxes, whose real masks
     stop short of the table); with 0.2, none.
+
+    Slice counts for occluded objects of cluttered scenes, measured with the
+    25 bundled objects (default training views) on the objects of 300
+    synthetic scenes (``benchmarks/bench_training_views.py``'s, seed 11),
+    by hidden fraction (:doc:`/method` has the whole table and the analysis
+    of the errors):
+
+    ===================  ============  ===========  ===========  ===========
+    slice_rule           scenes        10-30 %      30-50 %      50-100 %
+    ===================  ============  ===========  ===========  ===========
+    "occlusion"          DepthNoise    96/176       19/39        13/38
+    "upward" (default)   DepthNoise    108/176      22/39        15/38
+    "occlusion"          SensorModel   79/176       17/39        5/31
+    "upward" (default)   SensorModel   85/176       20/39        8/31
+    ===================  ============  ===========  ===========  ===========
+
+    An occluded object's observed slices are fewer than a whole view's, but
+    its principal axes, and with them the slicing direction, often change
+    with the cut, so the model of its observed count is not always the one
+    whose training slices it matches: among the models from that count to
+    ``K`` the most confident is more often right. Whole objects are
+    unaffected (they consult ``K`` either way): the held-out views (1772 of
+    1800) and the 32 real dev instances (20/22 and 9/10 with a library per
+    sequence, 16/22 and 7/10 with one library) are answered alike
+    (``benchmarks/bench_occlusion.py`` runs the comparison).
 
     Models of a view set that holds a single class always answer that class.
     Samples whose view set the library does not hold, or with no view
@@ -573,7 +600,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         estimator=None,
         view_sets=None,
         area_tolerance: float = 0.2,
-        slice_rule: str = "occlusion",
+        slice_rule: str = "upward",
         slice_size: int | None = None,
         pad_value: float = 1.0,
         slice_components: int | None = 16,

@@ -67,7 +67,9 @@ def test_one_model_per_view_set_and_slice_count():
 
 def test_slice_count_rule_follows_occlusion():
     X, y = make_batch()
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, slice_rule="occlusion"
+    ).fit(X, y)
     occ = [True, False, True, None]
     Xt, _ = make_batch(
         n_per_class=2, seed=1, occluded=occ + [False, False], observed=[1, 1, 5, 2, 3, 3]
@@ -81,9 +83,10 @@ def test_slice_count_rule_follows_occlusion():
         LogisticRegression(), slice_components=None, slice_rule="observed"
     )
     assert [e[0]["n_slices"] for e in observed.fit(X, y).explain(Xt)] == [1, 1, 3, 2, 3, 3]
-    # "upward": an occluded sample consults every model from its observed count to K and
-    # takes the most confident; the others consult K alone
-    upward = clone(lib).set_params(slice_rule="upward").fit(X, y)
+    # "upward" (the default): an occluded sample consults every model from its observed
+    # count to K and takes the most confident; the others consult K alone
+    upward = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    assert upward.slice_rule == "upward"
     consulted = upward.explain(Xt)
     assert [[e["n_slices"] for e in ex] for ex in consulted[:4]] == [
         list(range(1, K + 1)),

@@ -138,3 +138,23 @@ def test_the_ablation_benchmark_compares_its_configurations(monkeypatch):
     for clean, occ, _ in results.values():
         assert 0 <= clean <= 1
         assert 0 <= occ <= 1
+
+
+def test_an_occluded_view_is_answered_from_its_observed_count_up(small_views):
+    # (that its occluded end is turned last: test_normalize)
+    meshes, X, y = small_views
+    pipe = slicing_pipeline(n_jobs=1).fit(X, y)
+    Xt, _ = held_out(meshes, 90, 20)
+    cut = occlude_views(Xt, hidden=(0.4, 0.5), random_state=0)
+    described = pipe[:-1].transform(cut)
+    lib = pipe[-1]
+    K = lib.n_slices_
+    for observed, entries in zip(described.n_observed_slices, lib.explain(described)):
+        k0 = min(max(int(observed), 1), K)
+        assert [e["n_slices"] for e in entries] == list(range(k0, K + 1))
+        chosen = [e for e in entries if e["chosen"]]
+        assert len(chosen) == 1
+        assert chosen[0]["probability"] == max(e["probability"] for e in entries)
+    # the published rule consults the observed count alone
+    lib.set_params(slice_rule="occlusion")
+    assert all(len(e) == 1 for e in lib.explain(described))
