@@ -299,8 +299,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     (:func:`candidate_view_sets`, tolerance ``area_tolerance``); the slice
     counts are, for an occluded sample, every count from the observed one
     (at most ``K``) to ``K``, and ``K`` otherwise (``slice_rule``); among the
-    models consulted, the answer of highest calibrated probability wins. :meth:`explain` shows every model
-    consulted with its probabilities.
+    models consulted, the answer of highest calibrated probability wins.
+    :meth:`explain` shows every model consulted with its probabilities.
 
     Knowing when it does not know. The models are fitted on most of the
     viewpoints of every object; on the others, held out, the library answers
