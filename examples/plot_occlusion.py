@@ -15,12 +15,14 @@ training: :func:`skslice.datasets.occlude_views` hides part of each training
 view behind a straight occluding edge and marks the cut as occlusion boundary,
 as :func:`skslice.scene.extract_objects` marks the points next to a closer
 object. This example hides a growing fraction of held-out views and compares
-three recognisers, all with the library's defaults:
+recognisers, all with the library's defaults otherwise:
 
-- trained on the views and their occluded copies, choosing the slice count
-  from the occlusion (``slice_rule="occlusion"``, the default);
-- the same fitted library, always consulting its ``K``-slice model
-  (``slice_rule="full"``): only the choice at prediction time differs;
+- trained on the views and their occluded copies, consulting for an occluded
+  view every model from its observed slice count to ``K``
+  (``slice_rule="upward"``, the default);
+- the same fitted library with the published rule, the model of the observed
+  slice count alone (``slice_rule="occlusion"``), and always its ``K``-slice
+  model (``slice_rule="full"``): only the choice at prediction time differs;
 - trained on the whole views only.
 """
 
@@ -66,9 +68,10 @@ labels = np.repeat(names, len(held_out))
 
 fractions = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6]
 curves = {
+    'occluded copies, slice_rule="upward"': (augmented, "upward"),
     'occluded copies, slice_rule="occlusion"': (augmented, "occlusion"),
     'occluded copies, slice_rule="full"': (augmented, "full"),
-    "whole views only": (whole_only, "occlusion"),
+    "whole views only": (whole_only, "upward"),
 }
 accuracy = {label: [] for label in curves}
 for i, f in enumerate(fractions):
@@ -82,7 +85,7 @@ for i, f in enumerate(fractions):
         f"hidden {f:.0%}: "
         + ", ".join(f"{label} {acc[-1]:.3f}" for label, acc in accuracy.items())
     )
-augmented.set_params(library__slice_rule="occlusion")
+augmented.set_params(library__slice_rule="upward")
 
 # %%
 # What the cut views look like
@@ -103,7 +106,7 @@ fig.tight_layout()
 # Accuracy against the hidden fraction
 # ------------------------------------
 fig, ax = plt.subplots(figsize=(6, 4))
-for (label, acc), style in zip(accuracy.items(), ["o-", "s--", "^:"]):
+for (label, acc), style in zip(accuracy.items(), ["o-", "d-.", "s--", "^:"]):
     ax.plot(np.multiply(fractions, 100), acc, style, label=label)
 ax.axhline(1 / len(names), c="gray", lw=0.8, ls=":", label="chance")
 ax.set_xlabel("hidden fraction of the view (%)")
@@ -117,7 +120,7 @@ plt.show()
 # %%
 # Reading the curves
 # ------------------
-# On whole views the three recognisers score about the same (0.983 and 0.975
+# On whole views the recognisers score about the same (0.983 and 0.967
 # on these held-out viewpoints). Trained on whole views only, the library loses
 # accuracy fast as more of each view is hidden: about half the views are named
 # right with 40 % hidden. Trained with an occluded copy of every view, the same defaults keep
@@ -126,9 +129,12 @@ plt.show()
 # first slices need not line up with the first slices of a whole view; the
 # occluded copies show the classifiers what cut views look like.
 #
-# The choice of slice count adds nothing on this small run: the ``K``-slice
-# model, trained on occluded copies too, does as well or a little better than
-# the models for the observed slice count. On a larger measurement (six
-# objects, a 15° training grid; see the Notes of
-# :class:`~skslice.ObjectUnityLibrary`) the observed-slice models helped a
-# little (0.921 against 0.912 with 30–50 % hidden); the default keeps them.
+# The choice of slice count adds little on this small run (120 views per
+# fraction): the three rules stay within a few views of each other, and the
+# ``K``-slice model, trained on occluded copies too, does about as well as
+# the others. On a larger measurement (six objects, a 15° training grid) the
+# observed-slice models helped a little (0.921 against 0.912 with 30–50 %
+# hidden), and on the objects of cluttered scenes, hidden by other objects
+# rather than a straight edge, consulting every model from the observed count
+# up was better, by 5-10 points (see the Notes of :class:`~skslice.ObjectUnityLibrary`
+# and :doc:`/method`): the default does that.
