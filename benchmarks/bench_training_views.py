@@ -96,6 +96,8 @@ CONFIGS = {
         "noise_fraction": 0.0,
         "n_views": 108,
     },
+    # measured at a58d1a2, where focal_jitter acted on the table views only (since c3e4ac4 it
+    # jitters the grid part too)
     "grid+table+occluders-model-54+focal": {
         "views": "grid+table+occluders",
         "noise": MODEL,
