@@ -376,6 +376,19 @@ def test_save_and_load_round_trip(pipe, saved, meshes):
     assert meta["format"] == LIBRARY_FORMAT
 
 
+def test_a_library_trained_through_the_sensor_model_loads_untrusted(meshes, tmp_path):
+    cfg = _union(mirror=False, view_sets=None)
+    pipe = train_library(meshes, cfg)
+    lib = load_library(save_library(pipe, tmp_path / "union.skops"))
+    assert lib.training["views"] == "grid+table"
+    assert lib.training["noise"] == "SensorModel()"
+    noise = lib.pipeline.training_config_.noise
+    assert isinstance(noise, skslice.SensorModel)
+    assert noise.get_params() == skslice.SensorModel().get_params()
+    X, _ = training_set(meshes, cfg)
+    assert np.array_equal(lib.pipeline.predict_proba(X), pipe.predict_proba(X))
+
+
 def test_the_version_lives_in_one_place():
     from importlib.metadata import version
 

@@ -44,6 +44,7 @@ LIBRARY_TYPES = (
     "skslice._open_set.KnownScore",
     "skslice._open_set.FeatureNovelty",
     "skslice._noise.DepthNoise",
+    "skslice._sensor.SensorModel",
     "skslice._normalize.ViewNormalizer",
     "skslice._persistence.SlicePersistence",
     "skslice._slicing.Slicer",
