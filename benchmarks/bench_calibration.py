@@ -17,6 +17,11 @@ with probability >= 0.9, and for unknown-object thresholds (fixed ones, and ``"a
 threshold that rejects 5 % of the library's own held-out views) the share of unknowns answered
 unknown and of known objects rejected.
 
+A method ``calibration:score[:inputs]`` (``temperature:learned:all``) fits a library with that
+``unknown_score`` and the learned score's inputs of ``INPUTS``; every known-object score a library
+can give (combined probability, learned, distance) is compared on it. ``--sensor-scenes N`` adds
+scenes through ``SensorModel()``.
+
 Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``
 (about 15 minutes on two cores: three methods on synthetic data, the default on the real frames;
 ``--real-methods`` adds others there). Output of the runs behind the

@@ -398,8 +398,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         is used), and fits the models once more per fold, each on about half
         the views of half the classes (1.5 times the fit time of 10 objects).
         Measured (see :doc:`/calibration`): it rejects more unknown objects
-        on synthetic scenes (48 % against 32 % of 103 at ``"auto"``) but more
-        known ones on the real dev frames (8 of 32 against 2), whose masks
+        on synthetic scenes (49 % against 23 % of 103 at ``"auto"``) but more
+        known ones on the real dev frames (10 of 32 against 3), whose masks
         cut the boxes short. "distance": ``1 / (1 + d)``, ``d`` the distance
         of the sample to the nearest training view of its answer in the
         projected features, relative to the class's typical distance between
