@@ -1,7 +1,9 @@
 r"""Slice rules for occluded objects: one library, the same objects, several ``slice_rule``.
 
 Fits one default library of the bundled objects (``train_library(meshes, TrainingConfig())``)
-and answers, with each slice rule (a prediction setting: nothing is refitted), the objects of
+and answers, with each slice rule and with ``slice_rule="upward"`` on both orientations of
+occluded clouds (``ViewNormalizer(occluded_end="both")``) (prediction settings: nothing is
+refitted), the objects of
 ``bench_training_views``' synthetic cluttered scenes (``DepthNoise()`` and ``SensorModel()``)
 by hidden fraction, its held-out views and the real dev frames (one library of all objects).
 
@@ -27,7 +29,16 @@ from benchmarks.bench_training_views import (
 from skslice.datasets import BUNDLED_MESHES, load_meshes
 from skslice.training import TrainingConfig, train_library
 
-RULES = ("occlusion", "upward", "full")
+#: Row label and the prediction settings of each row.
+RULES = (
+    ("occlusion", {"library__slice_rule": "occlusion", "normalize__occluded_end": "last"}),
+    ("upward", {"library__slice_rule": "upward", "normalize__occluded_end": "last"}),
+    ("full", {"library__slice_rule": "full", "normalize__occluded_end": "last"}),
+    (
+        "upward, both orientations",
+        {"library__slice_rule": "upward", "normalize__occluded_end": "both"},
+    ),
+)
 
 
 def _answers(pipe, X) -> np.ndarray:
@@ -55,11 +66,11 @@ def main(argv=None) -> None:
     Xh, yh = held_out(meshes)
     real = real_objects(set(meshes))
     bins = [f"{int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
-    head = ["slice_rule"] + [f"{k} {b}" for k in tests for b in bins] + ["held-out"]
+    head = ["rule"] + [f"{k} {b}" for k in tests for b in bins] + ["held-out"]
     head += [f"real {s.split('/')[-1]}, all objects" for s in real]
     print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
-    for rule in RULES:
-        pipe.set_params(library__slice_rule=rule)
+    for rule, params in RULES:
+        pipe.set_params(**params)
         cells = [rule]
         for X, y, hidden in tests.values():
             ok = _answers(pipe, X) == y

@@ -129,6 +129,13 @@ class ObjectCloud:
     diagrams : tuple of ndarray of shape (d_i, 2), default=None
         Set by :class:`~skslice.SlicePersistence`: one (birth, death)
         persistence diagram per slice.
+    turned : ObjectCloud, default=None
+        Set by :class:`~skslice.ViewNormalizer` with ``occluded_end="both"`` on
+        an occluded view: the same view normalised the other way round (its x
+        and y axes negated before the ``alpha`` rotation, so that the end that
+        came last comes first). :class:`~skslice.Slicer`,
+        :class:`~skslice.SlicePersistence` and :class:`~skslice.PersistenceImager`
+        process it with its view; the library consults both.
 
     Attributes
     ----------
@@ -164,6 +171,7 @@ class ObjectCloud:
     viewed_face: int | None = None
     slices: tuple | None = None
     diagrams: tuple | None = None
+    turned: ObjectCloud | None = None
 
     def __post_init__(self) -> None:
         pts = check_points(self.points)
@@ -217,6 +225,8 @@ class ObjectCloud:
             value = getattr(self, name)
             if value is not None:
                 object.__setattr__(self, name, _as_2col_tuple(value, name))
+        if self.turned is not None and not isinstance(self.turned, ObjectCloud):
+            raise TypeError(f"turned must be an ObjectCloud or None, got {self.turned!r}")
 
     # -- derived quantities -------------------------------------------------
     @property

@@ -55,6 +55,11 @@ class DescriptorBatch:
         View-box face areas (NaN when unknown).
     viewed_face : array-like of int of shape (n_samples,), default=None
         The face seen by the camera (-1 when unknown).
+    turned : tuple of (ndarray of int, DescriptorBatch), default=None
+        For the samples ``rows`` (the first element, increasing), the
+        descriptors of their views turned the other way round (the second, one
+        sample per row): what :class:`ViewNormalizer` with
+        ``occluded_end="both"`` adds for occluded views. None: none.
 
     Attributes
     ----------
@@ -83,6 +88,7 @@ class DescriptorBatch:
         view_sets: Sequence | None = None,
         face_areas=None,
         viewed_face=None,
+        turned: tuple | None = None,
     ):
         features = np.asarray(features, dtype=np.float64)
         if features.ndim != 2:
@@ -112,6 +118,19 @@ class DescriptorBatch:
             if viewed_face is None
             else np.asarray(viewed_face, dtype=np.int64).reshape(n)
         )
+        self.turned = None
+        if turned is not None:
+            rows, other = turned
+            rows = np.asarray(rows, dtype=np.int64).reshape(-1)
+            if not isinstance(other, DescriptorBatch) or len(other) != rows.size:
+                raise ValueError("turned must be (rows, a DescriptorBatch of one sample per row)")
+            if other.shape[1] != features.shape[1]:
+                raise ValueError(
+                    f"turned descriptors have {other.shape[1]} features, not {features.shape[1]}"
+                )
+            if rows.size and (rows.min() < 0 or rows.max() >= n or (np.diff(rows) <= 0).any()):
+                raise ValueError("turned rows must be increasing sample positions")
+            self.turned = (rows, other) if rows.size else None
 
     @classmethod
     def from_records(
@@ -212,6 +231,7 @@ class DescriptorBatch:
         new._features = self.features[idx]
         for name in ("n_observed_slices", "occluded", "view_sets", "face_areas", "viewed_face"):
             setattr(new, name, getattr(self, name)[idx])
+        new.turned = _take_turned(getattr(self, "turned", None), idx, len(self))
         return new
 
     def first_slices(self, k: int) -> np.ndarray:
@@ -269,6 +289,44 @@ class DescriptorBatch:
             f"DescriptorBatch(n_samples={len(self)}, n_slices={self.n_slices}, "
             f"image_shape={self.image_shape})"
         )
+
+
+def _take_turned(turned, idx: np.ndarray, n: int):
+    """Return the ``turned`` field of the samples ``idx`` of a batch of ``n`` samples."""
+    if turned is None:
+        return None
+    rows, other = turned
+    where = np.full(n, -1, dtype=np.int64)
+    where[rows] = np.arange(rows.size)
+    w = where[idx]
+    keep = np.flatnonzero(w >= 0)
+    if keep.size == 0:
+        return None
+    order = np.argsort(keep, kind="stable")  # keep is increasing already
+    return keep[order], other[w[keep][order]]
+
+
+def join_turned(parts: list):
+    """Return the ``turned`` field of the batches ``parts`` put one after another."""
+    rows, others, at = [], [], 0
+    for p in parts:
+        t = getattr(p, "turned", None)
+        if t is not None:
+            rows.append(t[0] + at)
+            others.append(t[1])
+        at += len(p)
+    if not rows:
+        return None
+    first = others[0]
+    return np.concatenate(rows), DescriptorBatch(
+        np.vstack([o.features for o in others]),
+        np.concatenate([o.n_observed_slices for o in others]),
+        first.image_shape,
+        occluded=np.concatenate([o.occluded for o in others]),
+        view_sets=[v for o in others for v in o.view_sets],
+        face_areas=np.vstack([o.face_areas for o in others]),
+        viewed_face=np.concatenate([o.viewed_face for o in others]),
+    )
 
 
 def _object_array(values) -> np.ndarray:
@@ -418,6 +476,7 @@ class DeferredDescriptorBatch(DescriptorBatch):
         self.view_sets = diagrams.view_sets
         self.face_areas = diagrams.face_areas
         self.viewed_face = diagrams.viewed_face
+        self.turned = None
 
     @property
     def shape(self) -> tuple:

@@ -333,14 +333,28 @@ class PersistenceImager(RecordTransformer):
                 X.viewed_face,
             )
         items = self._diagrams(X)
-        per_cloud = [d for _, d in items]
+        # the turned records of ViewNormalizer(occluded_end="both"), after the views
+        rows = [i for i, (rec, _) in enumerate(items) if getattr(rec, "turned", None) is not None]
+        turned = [items[i][0].turned for i in rows]
+        for i, t in zip(rows, turned):
+            if t.diagrams is None:
+                raise ValueError(f"X[{i}].turned has no diagrams; run SlicePersistence first")
+        per_cloud = [d for _, d in items] + [t.diagrams for t in turned]
         if parallel_workers(self.n_jobs) == 0:
             features = work.matrix(per_cloud)
         else:
             features = np.vstack(chunked_map(work, per_cloud, self.n_jobs))
-        return DescriptorBatch.from_records(
-            features, [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
+        n = len(items)
+        other = None
+        if rows:
+            other = np.array(rows), DescriptorBatch.from_records(
+                features[n:], turned, [len(t.diagrams) for t in turned], self.image_shape_
+            )
+        batch = DescriptorBatch.from_records(
+            features[:n], [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_
         )
+        batch.turned = other
+        return batch
 
     def _worker(self) -> _Images:
         b_edges, p_edges = self._grid()

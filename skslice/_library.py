@@ -300,6 +300,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     counts are, for an occluded sample, every count from the observed one
     (at most ``K``) to ``K``, and ``K`` otherwise (``slice_rule``); among the
     models consulted, the answer of highest calibrated probability wins.
+    A descriptor batch that carries the turned views of occluded samples
+    (``ViewNormalizer(occluded_end="both")``, the occluded end first instead
+    of last) has each such sample consult the same rule on both orientations,
+    each with its own observed slice count; the most confident of all these
+    answers wins (the view as normalised on a tie).
     :meth:`explain` shows every model consulted with its probabilities.
 
     Knowing when it does not know. The models are fitted on most of the
@@ -881,6 +886,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         """Return the answer features of the learned score (:func:`answer_features`)."""
         if d is None:
             d = self._answer(batch, features, width)
+        features = d["features"]  # the rows of the orientation that answered
         agreement = np.array([ps[b][t] for ps, b, t in zip(d["probs"], d["best"], d["top"])])
         keys = [plan[b] for plan, b in zip(d["plans"], d["best"])]
         lower = {}
@@ -1016,6 +1022,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         (``temperature_``) then scales every vector, which changes no
         model's answer.
         """
+        probs = self._consult_raw(features, width, plans)
+        best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
+        T = getattr(self, "temperature_", 1.0)
+        if T != 1.0:
+            probs = [list(_temper(np.array(ps), T)) for ps in probs]
+        return probs, best
+
+    def _consult_raw(self, features, width, plans) -> list:
+        """Return each sample's probabilities from every model in its plan (not tempered)."""
         c = self.classes_.size
         index = {label: j for j, label in enumerate(self.classes_)}
         results = {}
@@ -1029,12 +1044,44 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             full[:, [index[label] for label in est.classes_]] = p
             for r, i in enumerate(rows):
                 results[(i, key)] = full[r]
-        probs = [[results[(i, key)] for key in plan] for i, plan in enumerate(plans)]
-        best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
+        return [[results[(i, key)] for key in plan] for i, plan in enumerate(plans)]
+
+    def _consult_orientations(self, batch, features, width) -> dict:
+        """Consult the models for each sample, and for its turned view where the batch has one.
+
+        A sample with a turned descriptor (``batch.turned``, from
+        ``ViewNormalizer(occluded_end="both")``) consults its plan's models on
+        both orientations, each with its own plan (its own observed slice
+        count); the most confident answer wins, the view as normalised first
+        on a tie. Returns the plans, the (tempered) probabilities, the winner,
+        per consultation whether it was of the turned view, and the features
+        (rows of the winning orientation).
+        """
+        plans = self._plan(batch)
+        raw = self._consult_raw(features, width, plans)
+        turned = [[False] * len(plan) for plan in plans]
+        chosen = features
+        other = getattr(batch, "turned", None)
+        if other is not None:
+            rows, tb = other
+            t_features, _ = self._reduce(tb)
+            t_plans = self._plan(tb)
+            t_raw = self._consult_raw(t_features, width, t_plans)
+            for j, i in enumerate(rows.tolist()):
+                plans[i] = plans[i] + t_plans[j]
+                raw[i] = raw[i] + t_raw[j]
+                turned[i] = turned[i] + [True] * len(t_plans[j])
+        best = [int(np.argmax([p.max() for p in ps])) for ps in raw]
+        if other is not None:
+            won = [(i, j) for j, i in enumerate(rows.tolist()) if turned[i][best[i]]]
+            if won:
+                chosen = features.copy()
+                at = np.array(won)
+                chosen[at[:, 0]] = t_features[at[:, 1]]
         T = getattr(self, "temperature_", 1.0)
         if T != 1.0:
-            probs = [list(_temper(np.array(ps), T)) for ps in probs]
-        return probs, best
+            raw = [list(_temper(np.array(ps), T)) for ps in raw]
+        return {"plans": plans, "probs": raw, "best": best, "turned": turned, "features": chosen}
 
     def _decide(self, X) -> dict:
         """Consult the models, apply the size check, decide known or unknown."""
@@ -1054,6 +1101,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         learned = score == "learned" and getattr(self, "known_score_", None) is not None
         distance = score == "distance" and getattr(self, "novelty_", None) is not None
         d = self._answer(batch, features, width)
+        features = d["features"]  # the rows of the orientation that answered
         d["score"] = d["confidence"]
         if learned:
             F = self._answer_features(batch, features, width, d)
@@ -1071,8 +1119,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     def _answer(self, batch, features, width) -> dict:
         """Return the most confident model's answer with the size check (not yet unknown)."""
-        plans = self._plan(batch)
-        probs, best = self._consult_features(features, width, plans)
+        c = self._consult_orientations(batch, features, width)
+        plans, probs, best = c["plans"], c["probs"], c["best"]
         p = np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
         if self.size_model_ is not None and self.size_check is not None:
             size_p = self.size_model_.pvalues(
@@ -1096,6 +1144,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "confidence": confidence,
             "size_pvalues": size_p,
             "rejected_all": rejected_all,
+            "turned": c["turned"],
+            "features": c["features"],
         }
 
     @property
@@ -1226,7 +1276,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         -------
         consultations : list of list of dict
             Per sample, one dict per model consulted, with keys ``view_set``,
-            ``n_slices``, ``prediction``, ``probability`` (of that prediction),
+            ``n_slices``, ``turned`` (True for a model consulted on the view
+            turned the other way round, see ``ViewNormalizer(occluded_end="both")``),
+            ``prediction``, ``probability`` (of that prediction),
             ``probabilities`` (dict class -> probability) and ``chosen`` (True
             for the model whose answer was taken). Every dict of a sample also
             holds the decision: ``answer`` (a class or ``unknown_label``),
@@ -1256,6 +1308,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                         "probability": float(p[top]),
                         "probabilities": dict(zip(names, p.tolist())),
                         "chosen": j == b,
+                        "turned": d["turned"][i][j],
                         **decision,
                     }
                 )

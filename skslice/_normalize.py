@@ -462,6 +462,7 @@ def _records(clouds: list, seg: _Segments, points: np.ndarray, frame: tuple) -> 
                 viewed_face=int(viewed_face[i]),
                 slices=None,
                 diagrams=None,
+                turned=None,
             )
         )
     return out
@@ -563,6 +564,17 @@ class ViewNormalizer(RecordTransformer):
     occlusion_end : float, default=0.2
         Fraction of the x extent at each end in which occlusion-boundary points
         are counted to decide which end is occluded.
+    occluded_end : {"last", "both"}, default="last"
+        "last": each view in the frame of step 3 only. "both": an occluded
+        view (``occluded`` True) also carries, as its ``turned`` record, the
+        view turned the other way round: step 3's x and y negated (a half turn
+        about z, so the end that came last comes first), then steps 4 and 5 as
+        before. The later steps describe both and :class:`ObjectUnityLibrary`
+        consults the models for both orientations (the most confident answer
+        wins). Views not occluded are unchanged. Only :meth:`transform` adds
+        the turned records: :meth:`fit_transform` (a pipeline's training)
+        returns the views as with "last", whose mirrorings already hold both
+        orientations.
     n_jobs : int, default=None
         Number of joblib workers; clouds are handed over in chunks.
 
@@ -603,6 +615,7 @@ class ViewNormalizer(RecordTransformer):
         "bounding_box": [StrOptions({"pca", "minimal"})],
         "scale": [Interval(Real, 0, None, closed="neither")],
         "occlusion_end": [Interval(Real, 0, 0.5, closed="right")],
+        "occluded_end": [StrOptions({"last", "both"})],
         "n_jobs": [None, Integral],
     }
 
@@ -612,12 +625,14 @@ class ViewNormalizer(RecordTransformer):
         bounding_box: str = "pca",
         scale: float = 1.0,
         occlusion_end: float = 0.2,
+        occluded_end: str = "last",
         n_jobs: int | None = None,
     ):
         self.alpha = alpha
         self.bounding_box = bounding_box
         self.scale = scale
         self.occlusion_end = occlusion_end
+        self.occluded_end = occluded_end
         self.n_jobs = n_jobs
 
     def transform(self, X) -> list[ObjectCloud]:
@@ -633,6 +648,29 @@ class ViewNormalizer(RecordTransformer):
         clouds : list of ObjectCloud
             The normalised views, in input order.
         """
+        return self._normalize(X, turned=None)
+
+    def fit_transform(self, X, y=None, **fit_params) -> list[ObjectCloud]:
+        """Normalise each view, without the turned records of ``occluded_end="both"``.
+
+        Parameters
+        ----------
+        X : list of ObjectCloud or of array-like of shape (n_points, 3)
+            The views; plain arrays are taken as points in the camera frame.
+        y : None
+            Ignored.
+        **fit_params : dict
+            Ignored.
+
+        Returns
+        -------
+        clouds : list of ObjectCloud
+            The normalised views, in input order, as :meth:`transform` makes them
+            with ``occluded_end="last"``.
+        """
+        return self.fit(X, y)._normalize(X, turned=False)
+
+    def _normalize(self, X, turned: bool | None) -> list[ObjectCloud]:
         self._validate_params()
         clouds = [as_object_cloud(c, i) for i, c in enumerate(check_batch(X))]
         params = dict(
@@ -641,14 +679,34 @@ class ViewNormalizer(RecordTransformer):
             scale=float(self.scale),
             occlusion_end=float(self.occlusion_end),
         )
-        return chunked_map(_Normalize(params), clouds, self.n_jobs)
+        if turned is None:
+            turned = self.occluded_end == "both"
+        return chunked_map(_Normalize(params, turned), clouds, self.n_jobs)
+
+
+def _with_turned(clouds: list, out: list, params: dict) -> list[ObjectCloud]:
+    """Attach to each occluded view's record the view normalised the other way round.
+
+    The other way round is step 3's frame turned half a turn about z (x and y
+    negated), which is what the mirroring ``3`` does before the ``alpha``
+    rotation: normalising the view with its ``mirror`` xor 3 gives it.
+    """
+    at = [i for i, c in enumerate(clouds) if c.occluded is True]
+    if not at:
+        return out
+    other = normalize_clouds([clouds[i]._evolve(mirror=clouds[i].mirror ^ 3) for i in at], **params)
+    out = list(out)
+    for i, t in zip(at, other):
+        out[i] = out[i]._evolve(turned=t)
+    return out
 
 
 class _Normalize:
     """Picklable chunk worker."""
 
-    def __init__(self, params: dict):
-        self.params = params
+    def __init__(self, params: dict, turned: bool = False):
+        self.params, self.turned = params, turned
 
     def __call__(self, clouds: list) -> list:
-        return normalize_clouds(clouds, **self.params)
+        out = normalize_clouds(clouds, **self.params)
+        return _with_turned(clouds, out, self.params) if self.turned else out

@@ -118,7 +118,7 @@ class _Diagrams:
 
 
 def _concatenate(parts: list):
-    from ._descriptor import DescriptorBatch, DiagramBatch
+    from ._descriptor import DescriptorBatch, DiagramBatch, join_turned
 
     first = parts[0]
     if all(isinstance(p, DiagramBatch) for p in parts):
@@ -132,6 +132,7 @@ def _concatenate(parts: list):
             view_sets=[v for p in parts for v in p.view_sets],
             face_areas=np.vstack([p.face_areas for p in parts]),
             viewed_face=np.concatenate([p.viewed_face for p in parts]),
+            turned=join_turned(parts),
         )
     if all(isinstance(p, np.ndarray) for p in parts):
         return np.concatenate(parts)

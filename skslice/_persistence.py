@@ -386,13 +386,21 @@ class SlicePersistence(RecordTransformer):
                     raise ValueError(f"X[{i}] has no slices; a cloud needs at least one")
                 records.append(None)
                 slices.append(s)
+        # the turned records of ViewNormalizer(occluded_end="both"), after the views
+        turned = [i for i, r in enumerate(records) if r is not None and r.turned is not None]
+        for i in turned:
+            if records[i].turned.slices is None:
+                raise ValueError(f"X[{i}].turned has no slices; run a Slicer first")
+        extra = [records[i].turned.slices for i in turned]
         work = _Diagrams(float(self.column_width), self.method)
         try:
-            diagrams = chunked_map(work, slices, self.n_jobs)
+            diagrams = chunked_map(work, slices + extra, self.n_jobs)
         except ValueError:
             # the records' slices are checked for negative x only when the diagrams fail
             for i, (rec, s) in enumerate(zip(records, slices)):
                 _check_x(s, f"X[{i}].slices" if rec is not None else f"X[{i}]")
+            for i, s in zip(turned, extra):
+                _check_x(s, f"X[{i}].turned.slices")
             raise
         out = []
         for rec, s, d in zip(records, slices, diagrams):
@@ -400,6 +408,8 @@ class SlicePersistence(RecordTransformer):
                 out.append(SliceDiagrams(slices=tuple(s), diagrams=d))
             else:
                 out.append(rec._evolve(diagrams=d))
+        for i, d in zip(turned, diagrams[len(slices) :]):
+            out[i] = out[i]._evolve(turned=records[i].turned._evolve(diagrams=d))
         return out
 
 

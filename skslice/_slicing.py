@@ -207,11 +207,15 @@ class Slicer(RecordTransformer):
         """
         self._validate_params()
         clouds = [as_object_cloud(c, i) for i, c in enumerate(check_batch(X))]
-        # the workers get the points and send back only the slices, not whole records
-        slices = chunked_map(
-            _Slice(float(self.thickness), self.empty), [c.points for c in clouds], self.n_jobs
-        )
-        return [c._evolve(slices=s, diagrams=None) for c, s in zip(clouds, slices)]
+        # the workers get the points and send back only the slices, not whole records;
+        # a view's turned record (ViewNormalizer(occluded_end="both")) is sliced after them
+        turned = [i for i, c in enumerate(clouds) if c.turned is not None]
+        points = [c.points for c in clouds] + [clouds[i].turned.points for i in turned]
+        slices = chunked_map(_Slice(float(self.thickness), self.empty), points, self.n_jobs)
+        out = [c._evolve(slices=s, diagrams=None) for c, s in zip(clouds, slices)]
+        for i, s in zip(turned, slices[len(clouds) :]):
+            out[i] = out[i]._evolve(turned=clouds[i].turned._evolve(slices=s, diagrams=None))
+        return out
 
 
 class _Slice:
