@@ -347,8 +347,11 @@ class PersistenceImager(RecordTransformer):
         n = len(items)
         other = None
         if rows:
-            other = np.array(rows), DescriptorBatch.from_records(
-                features[n:], turned, [len(t.diagrams) for t in turned], self.image_shape_
+            other = (
+                np.array(rows),
+                DescriptorBatch.from_records(
+                    features[n:], turned, [len(t.diagrams) for t in turned], self.image_shape_
+                ),
             )
         batch = DescriptorBatch.from_records(
             features[:n], [rec for rec, _ in items], [len(d) for _, d in items], self.image_shape_

@@ -694,7 +694,9 @@ def _with_turned(clouds: list, out: list, params: dict) -> list[ObjectCloud]:
     at = [i for i, c in enumerate(clouds) if c.occluded is True]
     if not at:
         return out
-    other = normalize_clouds([clouds[i]._evolve(mirror=clouds[i].mirror ^ 3) for i in at], **params)
+    other = normalize_clouds(
+        [clouds[i]._evolve(mirror=clouds[i].mirror ^ 3) for i in at], **params
+    )
     out = list(out)
     for i, t in zip(at, other):
         out[i] = out[i]._evolve(turned=t)
