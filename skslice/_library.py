@@ -545,7 +545,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     "upward" (default)   DepthNoise    108/176      22/39        15/38
     "occlusion"          SensorModel   79/176       17/39        5/31
     "upward" (default)   SensorModel   85/176       20/39        8/31
+    "upward", both ends  DepthNoise    110/176      26/39        15/38
+    "upward", both ends  SensorModel   86/176       21/39        8/31
     ===================  ============  ===========  ===========  ===========
+
+    ("Both ends": with ``ViewNormalizer(occluded_end="both")``, each
+    occluded object also consulting the models on its view turned the other
+    way round; not the default, since it answered one of the 10 real seq A
+    instances wrong that was right, with one library of the 25 objects.)
 
     An occluded object's observed slices are fewer than a whole view's, but
     its principal axes, and with them the slicing direction, often change
