@@ -359,7 +359,13 @@ def main(argv=None) -> None:
         help="the first N bundled objects plus those of the real frames",
     )
     ap.add_argument("--scenes", type=int, default=300)
-    ap.add_argument("--configs", nargs="+", default=list(CONFIGS), choices=list(CONFIGS))
+    ap.add_argument(
+        "--configs",
+        nargs="*",
+        default=list(CONFIGS),
+        choices=list(CONFIGS),
+        help="the configurations to run (none: only tabulate the --previous rows)",
+    )
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument(
         "--step",
@@ -422,6 +428,8 @@ def main(argv=None) -> None:
             row["seeded"] = seed
             rows.append(row)
             _write(args, rows, tests, meshes, t_start)
+    if not args.configs:
+        _write(args, rows, tests, meshes, t_start)
     print(table(rows, tests))
     if any(r.get("seeded") is not None for r in rows):
         print(spread_table(rows, tests))
