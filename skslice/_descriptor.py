@@ -133,6 +133,33 @@ class DescriptorBatch:
             self.turned = (rows, other) if rows.size else None
 
     @classmethod
+    def concatenate(cls, parts: list) -> DescriptorBatch:
+        """Return one batch of the samples of ``parts``, in order.
+
+        Parameters
+        ----------
+        parts : list of DescriptorBatch
+            Batches of the same image shape and slice count.
+
+        Returns
+        -------
+        batch : DescriptorBatch
+            Their samples one after another, with their view information and
+            the descriptors of their turned views.
+        """
+        first = parts[0]
+        return cls(
+            np.vstack([p.features for p in parts]),
+            np.concatenate([p.n_observed_slices for p in parts]),
+            first.image_shape,
+            occluded=np.concatenate([p.occluded for p in parts]),
+            view_sets=[v for p in parts for v in p.view_sets],
+            face_areas=np.vstack([p.face_areas for p in parts]),
+            viewed_face=np.concatenate([p.viewed_face for p in parts]),
+            turned=_join_turned(parts),
+        )
+
+    @classmethod
     def from_records(
         cls, features: np.ndarray, records: list, n_observed: list, image_shape: tuple
     ) -> DescriptorBatch:
@@ -306,7 +333,7 @@ def _take_turned(turned, idx: np.ndarray, n: int):
     return keep[order], other[w[keep][order]]
 
 
-def join_turned(parts: list):
+def _join_turned(parts: list):
     """Return the ``turned`` field of the batches ``parts`` put one after another."""
     rows, others, at = [], [], 0
     for p in parts:
@@ -317,16 +344,7 @@ def join_turned(parts: list):
         at += len(p)
     if not rows:
         return None
-    first = others[0]
-    return np.concatenate(rows), DescriptorBatch(
-        np.vstack([o.features for o in others]),
-        np.concatenate([o.n_observed_slices for o in others]),
-        first.image_shape,
-        occluded=np.concatenate([o.occluded for o in others]),
-        view_sets=[v for o in others for v in o.view_sets],
-        face_areas=np.vstack([o.face_areas for o in others]),
-        viewed_face=np.concatenate([o.viewed_face for o in others]),
-    )
+    return np.concatenate(rows), DescriptorBatch.concatenate(others)
 
 
 def _object_array(values) -> np.ndarray:

@@ -118,22 +118,12 @@ class _Diagrams:
 
 
 def _concatenate(parts: list):
-    from ._descriptor import DescriptorBatch, DiagramBatch, join_turned
+    from ._descriptor import DescriptorBatch, DiagramBatch
 
-    first = parts[0]
     if all(isinstance(p, DiagramBatch) for p in parts):
         return DiagramBatch.concatenate(parts)
     if all(isinstance(p, DescriptorBatch) for p in parts):
-        return DescriptorBatch(
-            np.vstack([p.features for p in parts]),
-            np.concatenate([p.n_observed_slices for p in parts]),
-            first.image_shape,
-            occluded=np.concatenate([p.occluded for p in parts]),
-            view_sets=[v for p in parts for v in p.view_sets],
-            face_areas=np.vstack([p.face_areas for p in parts]),
-            viewed_face=np.concatenate([p.viewed_face for p in parts]),
-            turned=join_turned(parts),
-        )
+        return DescriptorBatch.concatenate(parts)
     if all(isinstance(p, np.ndarray) for p in parts):
         return np.concatenate(parts)
     return [r for part in parts for r in part]

@@ -121,6 +121,18 @@ def test_turned_descriptors_survive_chunks_workers_indexing_and_pickling():
     assert pickle.loads(pickle.dumps(norm)).occluded_end == "both"
 
 
+def test_concatenated_batches_keep_their_turned_descriptors():
+    clouds = [_cloud(s, occluded=s % 3 != 0) for s in range(7)]
+    feat = _featurizer("both").fit(clouds)
+    ref = feat.transform(clouds)
+    joined = DescriptorBatch.concatenate([ref[:3], ref[3:4], ref[4:]])
+    assert np.array_equal(joined.features, ref.features)
+    assert np.array_equal(joined.occluded, ref.occluded)
+    assert joined.turned[0].tolist() == ref.turned[0].tolist() == [1, 2, 4, 5]
+    assert np.array_equal(joined.turned[1].features, ref.turned[1].features)
+    assert DescriptorBatch.concatenate([ref[[0]], ref[[3]]]).turned is None
+
+
 def _library_data():
     rng = np.random.default_rng(0)
     y = np.repeat([0, 1, 2], 40)
