@@ -947,9 +947,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             return
         sub = _Rows(batch, rows)
         if self.calibration == "temperature":
-            plans = self._plan(sub)
-            probs, best = self._consult_features(features[rows], width, plans)
-            chosen = np.array([ps[b] for ps, b in zip(probs, best)])
+            c = self._consult_orientations(sub, features[rows], width)
+            chosen = np.array([ps[b] for ps, b in zip(c["probs"], c["best"])])
             index = np.searchsorted(self.classes_, y[rows])
             # at least 1: a held-out split answered all right would otherwise
             # drive the temperature to 0 and make every answer certain
@@ -1021,21 +1020,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         features, width = self._reduce(batch)
         return batch, features, width
 
-    def _consult_features(self, features, width, plans):
-        """Return each sample's probabilities from every model in its plan, and the winner.
-
-        The most confident model wins (first in plan order on a tie), judged
-        on the models' own probabilities; the answer's temperature
-        (``temperature_``) then scales every vector, which changes no
-        model's answer.
-        """
-        probs = self._consult_raw(features, width, plans)
-        best = [int(np.argmax([p.max() for p in ps])) for ps in probs]
-        T = getattr(self, "temperature_", 1.0)
-        if T != 1.0:
-            probs = [list(_temper(np.array(ps), T)) for ps in probs]
-        return probs, best
-
     def _consult_raw(self, features, width, plans) -> list:
         """Return each sample's probabilities from every model in its plan (not tempered)."""
         c = self.classes_.size
@@ -1059,10 +1043,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         A sample with a turned descriptor (``batch.turned``, from
         ``ViewNormalizer(occluded_end="both")``) consults its plan's models on
         both orientations, each with its own plan (its own observed slice
-        count); the most confident answer wins, the view as normalised first
-        on a tie. Returns the plans, the (tempered) probabilities, the winner,
-        per consultation whether it was of the turned view, and the features
-        (rows of the winning orientation).
+        count); the most confident answer wins (first in plan order, the view
+        as normalised first, on a tie), judged on the models' own
+        probabilities; the answer's temperature (``temperature_``) then scales
+        every vector, which changes no model's answer. Returns the plans, the
+        (tempered) probabilities, the winner, per consultation whether it was
+        of the turned view, and the features (rows of the winning orientation).
         """
         plans = self._plan(batch)
         raw = self._consult_raw(features, width, plans)
