@@ -165,6 +165,24 @@ class SensorModel(BaseEstimator):
         self.focal_baseline = focal_baseline
         self.depth_unit = depth_unit
 
+    def __eq__(self, other: object) -> bool:
+        """Return whether ``other`` is a model of the same class that applies the same values.
+
+        Two models are equal when their parameters (:meth:`get_params`) are, and
+        their fitted values ``params_`` (if any) too: what :meth:`apply_frame`
+        does to a frame. The statistics behind a fit do not count.
+        """
+        if type(other) is not type(self):
+            return NotImplemented
+        return self.get_params(deep=False) == other.get_params(deep=False) and getattr(
+            self, "params_", None
+        ) == getattr(other, "params_", None)
+
+    def __hash__(self) -> int:
+        # one value per class: equal models hash alike, and a hash never changes with
+        # set_params or fit (the model is mutable, as every scikit-learn estimator)
+        return hash(type(self).__qualname__)
+
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.requires_fit = False

@@ -390,3 +390,30 @@ def height_map(scene):
     z = scene.depth / 1000.0
     p = K.pixel_rays() * z[..., None]
     return np.where(z > 0, p @ scene.camera_pose[2, :3] + scene.camera_pose[2, 3], np.inf)
+
+
+def test_models_with_the_same_values_are_equal():
+    import pickle
+
+    a, b = SensorModel(), SensorModel()
+    assert a == b
+    assert hash(a) == hash(b)
+    assert a == clone(a)
+    assert a == pickle.loads(pickle.dumps(a))
+    assert SensorModel(erosion=2.0) != a
+    assert SensorModel(erosion=2.0) == SensorModel(erosion=2.0)
+    assert a != DepthNoise()
+    assert a != "SensorModel()"
+    # a fitted model applies its fitted values: equal only to one fitted alike
+    fitted = SensorModel()
+    fitted.params_ = {**{k: a.values()[k] for k in ("table_band", "erosion")}, "erosion": 1.5}
+    assert fitted != a
+    again = pickle.loads(pickle.dumps(fitted))
+    assert again == fitted
+    assert hash(again) == hash(fitted)
+    # the hash does not move when the parameters do
+    h = hash(b)
+    b.set_params(erosion=3.0)
+    assert hash(b) == h
+    assert b != a
+    assert len({SensorModel(), SensorModel(), SensorModel(erosion=2.0)}) == 2

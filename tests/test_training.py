@@ -385,6 +385,10 @@ def test_a_library_trained_through_the_sensor_model_loads_untrusted(meshes, tmp_
     noise = lib.pipeline.training_config_.noise
     assert isinstance(noise, skslice.SensorModel)
     assert noise.get_params() == skslice.SensorModel().get_params()
+    assert noise == skslice.SensorModel()
+    assert lib.pipeline.training_config_ == cfg
+    assert hash(lib.pipeline.training_config_) == hash(cfg)
+    assert lib.training == cfg.to_dict()
     X, _ = training_set(meshes, cfg)
     assert np.array_equal(lib.pipeline.predict_proba(X), pipe.predict_proba(X))
 
