@@ -35,6 +35,7 @@ from ._calibration import TemperatureScaling
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
 from ._open_set import DEFAULT_INPUTS, FEATURES, FeatureNovelty, KnownScore, answer_features
 from ._size import SizeModel
+from ._trees import stack_trees, unstack_trees
 from ._view_sets import candidate_view_sets
 
 __all__ = [
@@ -647,14 +648,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     def __getstate__(self):
         # the fitted models as [view_set, k, model] rows: a file format such as
-        # skops keeps dictionaries with string keys only
+        # skops keeps dictionaries with string keys only; their trees stacked
         state = super().__getstate__()
         if isinstance(state.get("estimators_"), dict):
             state = dict(state)
             state["estimators_"] = [[s, k, est] for (s, k), est in state["estimators_"].items()]
-        return state
+        return stack_trees(state)
 
     def __setstate__(self, state):
+        state = unstack_trees(state)
         if isinstance(state.get("estimators_"), list):
             state = dict(state)
             state["estimators_"] = {(s, int(k)): est for s, k, est in state["estimators_"]}
