@@ -1,6 +1,6 @@
 """Calibration of the library's probabilities, its size check and unknown objects.
 
-Libraries of the 10 objects of ``bench_library.py`` (default training views: 20° grid, ×4
+Libraries of the 10 ``skslice.datasets.BENCHMARK_OBJECTS`` (default training views: 20° grid, ×4
 mirrors, one occluded copy of each view), one per calibration method (none, i.e. the models fitted
 on all views; temperature scaling; sigmoid; isotonic, each on 20 % of the viewpoints of every
 object held out, a viewpoint with its mirrorings and occluded copies on one side), each with and
@@ -49,22 +49,16 @@ from skslice import (
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice.datasets import load_meshes, make_cluttered_scenes, occlude_views, read_ocid
+from skslice.datasets import (
+    BENCHMARK_OBJECTS,
+    load_meshes,
+    make_cluttered_scenes,
+    occlude_views,
+    read_ocid,
+)
 from skslice.scene import extract_objects
 from skslice.training import TrainingConfig, training_groups, training_set
 
-OBJECTS = [
-    "003_cracker_box",
-    "004_sugar_box",
-    "005_tomato_soup_can",
-    "006_mustard_bottle",
-    "008_pudding_box",
-    "009_gelatin_box",
-    "025_mug",
-    "036_wood_block",
-    "071_nine_hole_peg_test",
-    "077_rubiks_cube",
-]
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
 METHODS = [None, "model-temperature", "temperature"]
 THRESHOLDS = [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9]
@@ -324,7 +318,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--step", type=float, default=20.0)
     ap.add_argument("--scenes", type=int, default=60)
-    ap.add_argument("--objects", type=int, default=len(OBJECTS))
+    ap.add_argument("--objects", type=int, default=len(BENCHMARK_OBJECTS))
     ap.add_argument(
         "--sensor-scenes",
         type=int,
@@ -352,7 +346,7 @@ def main() -> None:
     real_methods = [None if m == "None" else m for m in args.real_methods]
     warnings.filterwarnings("ignore")
     t_start = time.perf_counter()
-    names = OBJECTS[: args.objects]
+    names = BENCHMARK_OBJECTS[: args.objects]
     meshes = load_meshes(names)
     print(f"library of {len(names)} objects, {args.step:g} deg grid", flush=True)
     rows = []

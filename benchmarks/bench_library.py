@@ -1,10 +1,11 @@
 """Training and prediction time of the library, against accuracy, for two classifiers.
 
-A library of 10 bundled objects trained on the default training views of
-``skslice train`` (20° grid, ×4 mirrors, one occluded copy of each view), with
-skslice's default classifier and with the authors' calibrated SVM; accuracy on
-held-out viewpoints (30° grid offset by 10°), clean and with 30-50 % hidden;
-and the time to recognise a batch of 10 objects from their clouds.
+A library of the 10 bundled objects of ``skslice.datasets.BENCHMARK_OBJECTS``
+trained on the default training views of ``skslice train`` (20° grid, ×4
+mirrors, one occluded copy of each view), with skslice's default classifier
+and with the authors' calibrated SVM; accuracy on held-out viewpoints (30°
+grid offset by 10°), clean and with 30-50 % hidden; and the time to recognise
+a batch of 10 objects from their clouds.
 
 Run: ``python benchmarks/bench_library.py [--step 20] [--skip-published]``.
 """
@@ -24,21 +25,8 @@ from skslice import (
     slicing_pipeline,
     viewpoint_grid,
 )
-from skslice.datasets import load_meshes, occlude_views
+from skslice.datasets import BENCHMARK_OBJECTS, load_meshes, occlude_views
 from skslice.training import TrainingConfig, training_set
-
-OBJECTS = [
-    "003_cracker_box",
-    "004_sugar_box",
-    "005_tomato_soup_can",
-    "006_mustard_bottle",
-    "008_pudding_box",
-    "009_gelatin_box",
-    "025_mug",
-    "036_wood_block",
-    "071_nine_hole_peg_test",
-    "077_rubiks_cube",
-]
 
 
 def main() -> None:
@@ -48,7 +36,7 @@ def main() -> None:
     ap.add_argument("--n-jobs", type=int, default=2)
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
-    meshes = load_meshes(OBJECTS)
+    meshes = load_meshes(BENCHMARK_OBJECTS)
     t0 = time.perf_counter()
     # skslice train's views: the grid x 4 mirrors, plus one occluded copy of each
     cfg = TrainingConfig(azimuth_step=args.step, elevation_step=args.step)
@@ -68,7 +56,7 @@ def main() -> None:
     t_desc = time.perf_counter() - t0
     Ft, Fo = features.transform(Xt), features.transform(Xo)
     print(
-        f"{len(OBJECTS)} objects, {args.step:g} deg grid: {len(Xa)} training samples "
+        f"{len(BENCHMARK_OBJECTS)} objects, {args.step:g} deg grid: {len(Xa)} training samples "
         f"({F.shape[1]} features); rendering {t_render:.1f} s, descriptors {t_desc:.1f} s "
         f"({t_desc / len(Xa) * 1e3:.2f} ms/cloud, {args.n_jobs} jobs)"
     )

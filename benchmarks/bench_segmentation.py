@@ -32,7 +32,13 @@ from pathlib import Path
 import numpy as np
 
 from skslice import DepthNoise
-from skslice.datasets import BUNDLED_MESHES, load_meshes, make_cluttered_scenes, read_ocid
+from skslice.datasets import (
+    BENCHMARK_OBJECTS,
+    BUNDLED_MESHES,
+    load_meshes,
+    make_cluttered_scenes,
+    read_ocid,
+)
 from skslice.evaluation import (
     frame_clouds,
     recognise_clouds,
@@ -53,18 +59,6 @@ DATA = Path(
         ROOT.parent / "shared" / "data",
     )
 )
-OBJECTS = [
-    "003_cracker_box",
-    "004_sugar_box",
-    "005_tomato_soup_can",
-    "006_mustard_bottle",
-    "008_pudding_box",
-    "009_gelatin_box",
-    "025_mug",
-    "036_wood_block",
-    "071_nine_hole_peg_test",
-    "077_rubiks_cube",
-]
 BINS = [(0.0, 0.1), (0.1, 0.3), (0.3, 0.5), (0.5, 1.01)]
 SWEEP = {
     "crease_depth": [None, 0.001, 0.0015, 0.002, 0.003],
@@ -270,7 +264,7 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
                 for line in compare_clouds(pipe, f, names):
                     print(line)
     t0 = time.perf_counter()
-    pipe = train_library(load_meshes(OBJECTS), config)
+    pipe = train_library(load_meshes(BENCHMARK_OBJECTS), config)
     res = []
     for sc in scenes:
         names = {o.label_id: o.name for o in sc.objects if o.hidden_fraction <= 0.7}
@@ -279,7 +273,8 @@ def recognition(frames: list, scenes: list, step: float | None = None) -> None:
             (*r, hidden[r[0]]) for r in end_to_end(pipe, sc.depth, sc.labels, names, sc.intrinsics)
         ]
     print(
-        f"synthetic: library of {len(OBJECTS)} objects ({time.perf_counter() - t0:.0f} s), "
+        f"synthetic: library of {len(BENCHMARK_OBJECTS)} objects "
+        f"({time.perf_counter() - t0:.0f} s), "
         f"{len(res)} objects at least 30 % visible"
     )
     for lo, hi in [(0.0, 0.71)] + BINS[:3] + [(0.5, 0.71)]:
@@ -308,9 +303,11 @@ def main() -> None:
     ap.add_argument("--methods", nargs="+", default=["components", "dbscan"])
     args = ap.parse_args()
     t0 = time.perf_counter()
-    scenes = make_cluttered_scenes(load_meshes(OBJECTS), args.scenes, random_state=args.seed)
+    scenes = make_cluttered_scenes(
+        load_meshes(BENCHMARK_OBJECTS), args.scenes, random_state=args.seed
+    )
     touching = make_cluttered_scenes(
-        load_meshes(OBJECTS),
+        load_meshes(BENCHMARK_OBJECTS),
         args.touching,
         random_state=args.seed + 1,
         noise=DepthNoise(),

@@ -10,7 +10,7 @@ from _shared import DATA, YCB
 from scipy.spatial import cKDTree
 
 from skslice import render_view, viewpoint_grid
-from skslice.datasets import BUNDLED_MESHES, load_meshes
+from skslice.datasets import BENCHMARK_OBJECTS, BUNDLED_MESHES, load_meshes
 
 
 def shared_data() -> Path:
@@ -35,6 +35,24 @@ def test_bundled_set():
         assert 0.02 < extent.max() < 0.3, name  # metres
         # no holes: every edge is shared by two triangles (rays would leak through a hole)
         assert len(mesh.get_non_manifold_edges(allow_boundary_edges=False)) == 0, name
+
+
+def test_the_benchmark_objects_are_ten_bundled_meshes():
+    # the objects behind the library benchmarks' published figures
+    assert BENCHMARK_OBJECTS == (
+        "003_cracker_box",
+        "004_sugar_box",
+        "005_tomato_soup_can",
+        "006_mustard_bottle",
+        "008_pudding_box",
+        "009_gelatin_box",
+        "025_mug",
+        "036_wood_block",
+        "071_nine_hole_peg_test",
+        "077_rubiks_cube",
+    )
+    assert set(BENCHMARK_OBJECTS) <= set(BUNDLED_MESHES)
+    assert list(load_meshes(BENCHMARK_OBJECTS)) == list(BENCHMARK_OBJECTS)
 
 
 def test_bundled_data_size_and_credit():

@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..bench_library import OBJECTS  # the ten objects of bench_library
+from skslice.datasets import BENCHMARK_OBJECTS  # the ten objects of the library benchmarks
 
 # Epochs per network: at the full preset each network gets about the same wall-clock
 # training budget on two idle cores (~15 min on the synthetic training views: per batch of
@@ -220,7 +220,7 @@ def synthetic_tests(cfg, results):
 
     from .data import held_out_views
 
-    names = OBJECTS[: cfg["objects"]]
+    names = BENCHMARK_OBJECTS[: cfg["objects"]]
     meshes = load_meshes(names)
     _log(f"synthetic: {len(names)} objects, training grid {cfg['step']:g} deg")
     fitted, n_train, render_s, tcfg = train_all(meshes, cfg, cfg["step"])
@@ -543,8 +543,8 @@ def main(argv=None) -> int:
     ]
     if args.epochs is not None:
         cfg["epochs"] = {m: args.epochs for m in cfg["epochs"]}
-    if not 2 <= cfg["objects"] <= len(OBJECTS):
-        ap.error(f"--objects must be between 2 and {len(OBJECTS)}")
+    if not 2 <= cfg["objects"] <= len(BENCHMARK_OBJECTS):
+        ap.error(f"--objects must be between 2 and {len(BENCHMARK_OBJECTS)}")
     cfg.update(n_points=cfg.pop("points"), seed=0, lr=1e-3, batch_size=32, threads=args.threads)
     repo = Path(__file__).resolve().parents[2]
     shared = Path(os.environ.get("SKSLICE_SHARED_DATA") or repo.parent / "shared" / "data")

@@ -9,7 +9,7 @@ from pathlib import Path
 
 from .._mesh import mesh_arrays
 
-__all__ = ["BUNDLED_MESHES", "load_meshes", "mesh_names"]
+__all__ = ["BENCHMARK_OBJECTS", "BUNDLED_MESHES", "load_meshes", "mesh_names"]
 
 #: File formats read (by suffix, case-insensitive).
 MESH_SUFFIXES = (".ply", ".obj", ".stl", ".off")
@@ -39,6 +39,23 @@ BUNDLED_MESHES = (
     "057_racquetball",
     "058_golf_ball",
     "061_foam_brick",
+    "071_nine_hole_peg_test",
+    "077_rubiks_cube",
+)
+
+
+#: The 10 bundled objects of the library benchmarks (``bench_library``,
+#: ``bench_segmentation``, ``bench_calibration``, the deep baselines): boxes, cans, a
+#: bottle, a mug, a wooden block and a peg board, several of them alike in size and shape.
+BENCHMARK_OBJECTS = (
+    "003_cracker_box",
+    "004_sugar_box",
+    "005_tomato_soup_can",
+    "006_mustard_bottle",
+    "008_pudding_box",
+    "009_gelatin_box",
+    "025_mug",
+    "036_wood_block",
     "071_nine_hole_peg_test",
     "077_rubiks_cube",
 )
