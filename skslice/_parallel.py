@@ -212,6 +212,19 @@ def _single_threaded(estimator):
     return single.set_params(**dict.fromkeys(keys, 1))
 
 
+def _describer(featurizer):
+    """Return the single-threaded copy of a pipeline's diagram steps that describes views.
+
+    The steps (normalise, slice, diagrams) learn nothing; their parameters are validated here,
+    so that a bad one fails before any view is rendered or described. ``featurizer`` itself is
+    left as it is: :func:`fit_on_diagrams` sets the pipeline's steps as fitted.
+    """
+    single = _single_threaded(featurizer)
+    for _, step in single.steps:
+        step._validate_params()
+    return single
+
+
 def drained(items: list):
     """Return the items of ``items`` in order, each removed from the list as it is handed out.
 
@@ -238,7 +251,7 @@ def _chunks(items: Iterable, size: int):
 
 def _diagrams_in_chunks(featurizer, X: Iterable, n_jobs, chunk_size: int):
     """Return the DiagramBatch of ``X``, chunk by chunk, in this process or on workers."""
-    func = _Diagrams(_single_threaded(featurizer))
+    func = _Diagrams(_describer(featurizer))
     if parallel_workers(n_jobs) == 0:
         parts = [func(chunk) for chunk in _chunks(X, chunk_size)]
     else:
@@ -324,11 +337,8 @@ def fit_in_chunks(
             f"fit_in_chunks needs a slicing_pipeline (normalize, slice, persistence, image, "
             f"library), got steps {names}"
         )
-    featurizer = pipeline[:3]
-    for _, step in featurizer.steps:
-        step.fit(None)
     t0 = time.perf_counter()
-    diagrams = _diagrams_in_chunks(featurizer, X, n_jobs, chunk_size)
+    diagrams = _diagrams_in_chunks(pipeline[:3], X, n_jobs, chunk_size)
     if verbose:
         print(
             f"[fit_in_chunks] diagrams of {len(diagrams)} views: {time.perf_counter() - t0:.1f} s",
@@ -342,7 +352,8 @@ def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, verbose: bool = False
 
     The second half of :func:`fit_in_chunks`: the images are made when the
     library reads them, chunk by chunk. The diagram steps are set as fitted
-    (they have no fitted state).
+    here, the one place that does it for :func:`fit_in_chunks` and
+    :func:`~skslice.training.train_library` (they have no fitted state).
 
     Parameters
     ----------

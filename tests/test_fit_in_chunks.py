@@ -9,8 +9,16 @@ import numpy as np
 import pytest
 from scipy.spatial.transform import Rotation
 from sklearn.linear_model import LogisticRegression
+from sklearn.utils._param_validation import InvalidParameterError
 
-from skslice import ObjectCloud, PersistenceImager, _descriptor, fit_in_chunks, slicing_pipeline
+from skslice import (
+    ObjectCloud,
+    PersistenceImager,
+    _base,
+    _descriptor,
+    fit_in_chunks,
+    slicing_pipeline,
+)
 from skslice._descriptor import DeferredDescriptorBatch
 from skslice.datasets import load_meshes, make_training_views, occlude_views
 
@@ -52,6 +60,37 @@ def test_equals_fit_on_workers(views, reference):
     with joblib.parallel_config(backend="threading"):
         got = fit_in_chunks(slicing_pipeline(), X, y, n_jobs=2, chunk_size=16)
     _same_fit(got, ref, X[::5])
+
+
+def count_fits(monkeypatch) -> list:
+    """Record the diagram steps' ``fit`` calls (every one is RecordTransformer.fit)."""
+    calls, fit = [], _base.RecordTransformer.fit
+
+    def counted(self, X, y=None):
+        calls.append(self)
+        return fit(self, X, y)
+
+    monkeypatch.setattr(_base.RecordTransformer, "fit", counted)
+    return calls
+
+
+def test_the_diagram_steps_are_fitted_once_as_by_fit(views, reference, monkeypatch):
+    X, y = views
+    calls = count_fits(monkeypatch)
+    got = fit_in_chunks(slicing_pipeline(), X, y, chunk_size=64)
+    steps = [step for _, step in got.steps[:3]]
+    assert [id(c) for c in calls] == [id(s) for s in steps]  # each once, none other
+    for step, ref in zip(steps, [step for _, step in reference.steps[:3]]):
+        assert vars(step) == vars(ref)
+
+
+def test_a_bad_diagram_parameter_fails_before_any_view_is_read(views):
+    def unread():
+        raise AssertionError("a view was read")
+        yield
+
+    with pytest.raises(InvalidParameterError, match="thickness"):
+        fit_in_chunks(slicing_pipeline(slice__thickness=-1.0), unread(), views[1])
 
 
 def test_deferred_batch_is_the_dense_batch(views):

@@ -309,6 +309,34 @@ def test_streamed_diagrams_are_those_of_the_training_set(meshes, n_jobs, monkeyp
     assert not got.occluded[: len(X) // 3].any()
 
 
+def test_train_library_fits_the_diagram_steps_once(meshes, pipe, monkeypatch):
+    from test_fit_in_chunks import count_fits
+
+    X, y = training_set(meshes, TINY)
+    reference = skslice.slicing_pipeline()[:3].fit(X, y)  # as Pipeline.fit leaves them
+    calls = count_fits(monkeypatch)
+    got = train_library(meshes, TINY)
+    steps = [step for _, step in got.steps[:3]]
+    assert [id(c) for c in calls] == [id(s) for s in steps]  # each once, none other
+    for step, ref in zip(steps, [step for _, step in reference.steps]):
+        assert vars(step) == vars(ref)
+    assert np.array_equal(got.predict_proba(X), pipe.predict_proba(X))
+
+
+def test_a_bad_diagram_parameter_fails_before_any_view_is_rendered(meshes, monkeypatch):
+    from sklearn.utils._param_validation import InvalidParameterError
+
+    import skslice.datasets._training
+
+    def unrendered(*args, **kwargs):
+        raise AssertionError("views were rendered")
+
+    monkeypatch.setattr(skslice.datasets._training, "view_chunks", unrendered)
+    head = skslice.slicing_pipeline(slice__thickness=-1.0)[:3]
+    with pytest.raises(InvalidParameterError, match="thickness"):
+        training_diagrams(meshes, TINY, head)
+
+
 def test_streamed_training_memory_grows_by_the_diagrams_only(meshes):
     """Peak traced memory of making the diagrams of N and 2N views: the increase is bounded."""
     import tracemalloc

@@ -10,8 +10,8 @@ import numpy as np
 
 from .._parallel import (
     _Chunk,
+    _describer,
     _diagrams_in_chunks,
-    _single_threaded,
     drained,
     fit_on_diagrams,
 )
@@ -243,8 +243,6 @@ def _part_diagrams(meshes, config: TrainingConfig, featurizer, n_jobs, verbose: 
         diagrams, y = training_diagrams(meshes, config, featurizer, n_jobs=n_jobs)
     else:
         X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
-        for _, step in featurizer.steps:
-            step.fit(None)
         # each view is dropped once turned into diagrams
         diagrams = _diagrams_in_chunks(featurizer, drained(X), n_jobs, 256)
     if verbose:
@@ -286,10 +284,11 @@ def training_diagrams(meshes: Mapping, config: TrainingConfig, featurizer, *, n_
 
     For a grid configuration (``config.views == "grid"``): each task renders
     a chunk of viewpoints of one mesh (:class:`~skslice.datasets._training.ViewChunk`),
-    makes their occluded copies and turns all of them into diagrams with
-    ``featurizer`` (``slicing_pipeline()[:3]``, set as fitted here: it has no
-    fitted state), in this process or
-    on joblib/Dask workers; only the diagrams come back. The result is
+    makes their occluded copies and turns all of them into diagrams with a
+    single-threaded copy of ``featurizer`` (``slicing_pipeline()[:3]``, its
+    parameters validated before any view is rendered; ``featurizer`` is left
+    as it is), in this process or on joblib/Dask workers; only the diagrams
+    come back. The result is
     ``DiagramBatch.from_records(featurizer.transform(training_set(...)[0]))``,
     bit for bit, in memory that grows with the views' diagrams, not their clouds.
 
@@ -313,13 +312,10 @@ def training_diagrams(meshes: Mapping, config: TrainingConfig, featurizer, *, n_
     from .._parallel import parallel_workers
     from ..datasets._training import view_chunks
 
-    for _, step in featurizer.steps:
-        step.fit(None)
+    describer = _describer(featurizer)
     chunks, names = view_chunks(meshes, **config.view_options(), n_jobs=n_jobs, intrinsics=None)
     base_seed = 0 if config.random_state is None else config.random_state
-    task = _DescribedChunk(
-        _single_threaded(featurizer), base_seed, config.occluded_copies, config.occluded_hidden
-    )
+    task = _DescribedChunk(describer, base_seed, config.occluded_copies, config.occluded_hidden)
     firsts = np.concatenate(([0], np.cumsum([c.n_views for c in chunks])))[:-1].tolist()
     if parallel_workers(n_jobs) == 0:
         parts = [task(c, f) for c, f in zip(chunks, firsts)]
