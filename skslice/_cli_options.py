@@ -62,7 +62,10 @@ def _add_training(p) -> None:
     _opt(g, "--views", views_help, choices=list(VIEWS), default=d.views)
     n_views_help = "table views per mesh (default: as many as the viewpoint grid has viewpoints)"
     _opt(g, "--n-views", n_views_help, type=int, default=d.n_views, metavar="N")
-    jitter_help = "grid and table views: the focal length of each render scaled by up to exp(+-F)"
+    jitter_help = (
+        "grid and table views (both parts of a grid+table union): the focal length of each "
+        "render scaled by up to exp(+-F)"
+    )
     _opt(g, "--focal-jitter", jitter_help, type=float, default=d.focal_jitter, metavar="F")
     band_help = "table views: object pixels less than M metres above the table are labelled table"
     _opt(g, "--label-band", band_help, default=d.label_band, **M)
