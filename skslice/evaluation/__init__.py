@@ -12,6 +12,7 @@ known (:func:`score_scenes`, :func:`scene_instances`,
 from ._demo import DEMO_OBJECTS, DemoResult, run_demo
 from ._figures import scene_figure
 from ._frames import InputFrame, format_record, read_frames
+from ._occlusion import ConsultationTable, consultation_table
 from ._ocid import UNMESHED_OBJECTS, OCIDReport, evaluate_ocid, ocid_sequences
 from ._recognise import frame_clouds, frame_intrinsics, recognise_clouds, recognise_frame
 from ._report import accuracy, percent, write_tsv
@@ -28,11 +29,13 @@ from ._segmented import recognise_segmented, segmentation_summary
 __all__: list[str] = [
     "DEMO_OBJECTS",
     "UNMESHED_OBJECTS",
+    "ConsultationTable",
     "DemoResult",
     "InputFrame",
     "OCIDReport",
     "SceneInstance",
     "accuracy",
+    "consultation_table",
     "evaluate_ocid",
     "extraction_scores",
     "format_record",
