@@ -1,21 +1,29 @@
-r"""Slice rules for occluded objects: one library, the same objects, several ``slice_rule``.
+r"""Prediction rules for occluded objects: one library, the same objects, many rules.
 
-Fits one default library of the bundled objects (``train_library(meshes, TrainingConfig())``)
-and answers, with each slice rule and with ``slice_rule="upward"`` on both orientations of
-occluded clouds (``ViewNormalizer(occluded_end="both")``) (prediction settings: nothing is
-refitted), the objects of
-``bench_training_views``' synthetic cluttered scenes (``DepthNoise()`` and ``SensorModel()``)
-by hidden fraction, its held-out views and the real dev frames (one library of all objects).
+Fits one library of the bundled objects (``train_library(meshes, TrainingConfig())``, or
+reads one written by ``skslice train`` with ``--library``) and describes, once, the objects
+of ``bench_training_views``' synthetic cluttered scenes (``DepthNoise()`` and
+``SensorModel()``), its held-out views and the real dev frames (one library of all
+objects). :func:`skslice.evaluation.consultation_table` answers every cloud with every
+slice-count model, as normalised and turned half a turn; each rule of ``RULES`` is then
+replayed from the table (:meth:`~skslice.evaluation.ConsultationTable.decide`, which for the
+library's own rules gives the library's answers) and tabulated by hidden fraction.
+``--table FILE`` writes the per-instance table (hidden fraction, observed slices, answer,
+probability, which slice counts and orientations would have been right) of the scenes.
 
-Run (heavy: about 4 minutes with the 25 bundled objects on two cores)::
+Run (heavy: about 4 minutes with the 25 bundled objects on two cores, most of it training;
+``--scenes 600 --seed 21`` describes 4,000 more objects per noise model)::
 
-    flock /tmp/skslice-heavy.lock python -m benchmarks.bench_occlusion --n-jobs 2
+    flock /tmp/skslice-heavy.lock python -m benchmarks.bench_occlusion --n-jobs 2 \
+        --table occluded.tsv
 """
 
 from __future__ import annotations
 
 import argparse
+import pickle
 import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -27,58 +35,134 @@ from benchmarks.bench_training_views import (
     scene_objects,
 )
 from skslice.datasets import BUNDLED_MESHES, load_meshes
-from skslice.training import TrainingConfig, train_library
+from skslice.evaluation import consultation_table, write_tsv
+from skslice.training import TrainingConfig, load_library, train_library
 
-#: Row label and the prediction settings of each row.
-RULES = (
-    ("occlusion", {"library__slice_rule": "occlusion", "normalize__occluded_end": "last"}),
-    ("upward", {"library__slice_rule": "upward", "normalize__occluded_end": "last"}),
-    ("full", {"library__slice_rule": "full", "normalize__occluded_end": "last"}),
-    (
-        "upward, both orientations",
-        {"library__slice_rule": "upward", "normalize__occluded_end": "both"},
-    ),
-)
-
-
-def _answers(pipe, X) -> np.ndarray:
-    keep = [i for i, c in enumerate(X) if c is not None]
-    out = np.full(len(X), None, dtype=object)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        out[keep] = pipe.predict([X[i] for i in keep])
-    return out
+#: Row label and the rule (``ConsultationTable.decide`` arguments) of each row; the first
+#: rows are the library's own settings (``slice_rule`` and ``ViewNormalizer(occluded_end)``).
+RULES = {
+    "occlusion": {"slice_rule": "occlusion"},
+    "upward (default)": {"slice_rule": "upward"},
+    "full": {"slice_rule": "full"},
+    "upward, both orientations": {"slice_rule": "upward", "orientations": "both"},
+    "upward, max-kept": {"slice_rule": "upward", "combine": "max-kept"},
+    "upward, mean": {"slice_rule": "upward", "combine": "mean"},
+    "upward, log-mean": {"slice_rule": "upward", "combine": "log-mean"},
+    "all counts, mean": {"slice_rule": "all", "combine": "mean"},
+    "all counts, log-mean": {"slice_rule": "all", "combine": "log-mean"},
+    "upward, both, max-kept": {
+        "slice_rule": "upward",
+        "orientations": "both",
+        "combine": "max-kept",
+    },
+    "upward, both, mean": {"slice_rule": "upward", "orientations": "both", "combine": "mean"},
+    "upward, both, log-mean": {
+        "slice_rule": "upward",
+        "orientations": "both",
+        "combine": "log-mean",
+    },
+    "upward, both below 0.5": {"slice_rule": "upward", "orientations": "both", "turn_below": 0.5},
+    "upward, both below 0.7": {"slice_rule": "upward", "orientations": "both", "turn_below": 0.7},
+    "upward, both at <= 2 slices": {
+        "slice_rule": "upward",
+        "orientations": "both",
+        "turn_max_observed": 2,
+    },
+}
 
 
 def _cell(ok) -> str:
     return f"{100 * np.mean(ok):.1f} % ({int(np.sum(ok))}/{len(ok)})" if len(ok) else "-"
 
 
+def _library(args, meshes):
+    if args.library:
+        lib = load_library(args.library)
+        return lib.pipeline, f"{args.library} (training: {lib.training})"
+    return train_library(meshes, TrainingConfig(), n_jobs=args.n_jobs), "TrainingConfig()"
+
+
+def _cached(path: Path | None, make):
+    if path is not None and path.is_file():
+        return pickle.loads(path.read_bytes())
+    value = make()
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(pickle.dumps(value))
+    return value
+
+
+def tables(pipe, meshes, args) -> dict:
+    """Return the consultation tables of the scenes, the held-out views and the real frames."""
+    cache = Path(args.cache) if args.cache else None
+    out = {}
+    for key, noise in SCENE_NOISE.items():
+        name = f"{key}_{len(meshes)}_{args.scenes}_{args.seed}.pkl"
+        X, y, hidden = _cached(
+            cache and cache / name,
+            lambda n=noise: scene_objects(meshes, args.scenes, seed=args.seed, noise=n),
+        )
+        out[key] = consultation_table(pipe, X, y, hidden)
+    out["held-out"] = consultation_table(pipe, *held_out(meshes))
+    for seq, (X, y) in real_objects(set(meshes)).items():
+        keep = [i for i, c in enumerate(X) if c is not None]
+        t = consultation_table(pipe, [X[i] for i in keep], y[keep])
+        t.extra["n_total"] = len(X)  # clouds not extracted count wrong
+        out[f"real {seq.split('/')[-1]}"] = t
+    return out
+
+
+def _right(t, rule) -> np.ndarray:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return t.decide(**rule)[0] == t.y
+
+
+def rule_table(tabs: dict, rules: dict) -> str:
+    """Return the markdown table: per rule, correct answers by test set and hidden fraction."""
+    bins = [f"{int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
+    scenes = [k for k in tabs if k in SCENE_NOISE]
+    others = [k for k in tabs if k not in SCENE_NOISE]
+    head = ["rule"] + [f"{k} {b}" for k in scenes for b in bins] + others
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for label, rule in rules.items():
+        cells = [label]
+        for k in scenes:
+            t = tabs[k]
+            ok = _right(t, rule)
+            b = np.searchsorted([h[1] for h in HIDDEN_BINS[:-1]], t.hidden, side="right")
+            cells += [_cell(ok[b == j]) for j in range(len(HIDDEN_BINS))]
+        for k in others:
+            ok = _right(tabs[k], rule)
+            n = tabs[k].extra.get("n_total", len(ok))
+            cells.append(_cell(np.concatenate([ok, np.zeros(n - len(ok), dtype=bool)])))
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
 def main(argv=None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--objects", type=int, default=len(BUNDLED_MESHES))
     ap.add_argument("--scenes", type=int, default=300)
+    ap.add_argument("--seed", type=int, default=11, help="scenes' seed (default: 11)")
+    ap.add_argument("--library", help="a library file to read instead of training one")
+    ap.add_argument("--table", help="write the scenes' per-instance table (TSV) here")
+    ap.add_argument("--cache", help="folder keeping the scenes' clouds between runs")
     ap.add_argument("--n-jobs", type=int, default=2)
     args = ap.parse_args(argv)
     meshes = load_meshes(list(BUNDLED_MESHES)[: args.objects])
-    pipe = train_library(meshes, TrainingConfig(), n_jobs=args.n_jobs)
-    tests = {key: scene_objects(meshes, args.scenes, noise=n) for key, n in SCENE_NOISE.items()}
-    Xh, yh = held_out(meshes)
-    real = real_objects(set(meshes))
-    bins = [f"{int(a * 100)}-{int(b * 100)} %" for a, b in HIDDEN_BINS]
-    head = ["rule"] + [f"{k} {b}" for k in tests for b in bins] + ["held-out"]
-    head += [f"real {s.split('/')[-1]}, all objects" for s in real]
-    print("| " + " | ".join(head) + " |\n|" + "---|" * len(head))
-    for rule, params in RULES:
-        pipe.set_params(**params)
-        cells = [rule]
-        for X, y, hidden in tests.values():
-            ok = _answers(pipe, X) == y
-            b = np.searchsorted([h[1] for h in HIDDEN_BINS[:-1]], hidden, side="right")
-            cells += [_cell(ok[b == j]) for j in range(len(HIDDEN_BINS))]
-        cells.append(_cell(_answers(pipe, Xh) == yh))
-        cells += [_cell(_answers(pipe, X) == y) for X, y in real.values()]
-        print("| " + " | ".join(cells) + " |", flush=True)
+    pipe, which = _library(args, meshes)
+    tabs = tables(pipe, meshes, args)
+    print(f"library: {which}; scenes: {args.scenes}, seed {args.seed}\n")
+    print(rule_table(tabs, RULES), flush=True)
+    if args.table:
+        rows = [
+            {"set": key, **r}
+            for key in SCENE_NOISE
+            for r in tabs[key].rows()
+            if r["hidden"] >= 0.1
+        ]
+        print(f"\nper-instance table (objects >= 10 % hidden): {write_tsv(rows, args.table)}")
 
 
 if __name__ == "__main__":

@@ -71,7 +71,8 @@ def test_table_holds_every_model_and_the_pipeline_is_restored(fitted):
     assert np.array_equal(table.occluded, occluded)
     # a turned view exactly where the cloud is flagged occluded
     assert np.array_equal(np.isfinite(table.probabilities[:, 1]).all(axis=(1, 2)), occluded)
-    assert (table.observed[occluded] >= 1).all() and (table.observed[~occluded, 1] == 0).all()
+    assert (table.observed[occluded] >= 1).all()
+    assert (table.observed[~occluded, 1] == 0).all()
     np.testing.assert_allclose(table.probabilities[:, 0].sum(axis=2), 1.0)
     assert np.array_equal(table.answer, pipe.predict(X))
     # the model of K slices as normalised is what an unoccluded cloud consults

@@ -50,6 +50,23 @@ class ConsultationTable:
         True labels, when given.
     hidden : ndarray of shape (n_samples,) or None
         Hidden fractions, when given.
+    extra : dict
+        Anything else to keep with the table (e.g. the count of clouds not extracted).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice.evaluation import ConsultationTable
+    >>> P = np.full((1, 2, 2, 2), np.nan)
+    >>> P[0, 0] = [[0.6, 0.4], [0.3, 0.7]]  # as normalised: 1 and 2 slices
+    >>> P[0, 1] = [[0.8, 0.2], [0.9, 0.1]]  # turned
+    >>> t = ConsultationTable(np.array(["a", "b"]), P, np.array([[1, 1]]), np.array([True]),
+    ...                       np.ones((1, 2)), 0.01, 1.0, np.array(["b"]), np.array([0.7]),
+    ...                       y=np.array(["a"]))
+    >>> t.decide("upward")[0].tolist(), t.decide("upward", "both")[0].tolist()
+    (['b'], ['a'])
+    >>> t.rows()[0]["right_slices"], t.rows()[0]["right_slices_turned"]
+    ('1', '1 2')
     """
 
     classes: np.ndarray
@@ -217,7 +234,9 @@ class ConsultationTable:
         out = []
         for i in range(len(self)):
             truth = None if self.y is None else _plain(self.y[i])
-            ks = [[k + 1 for k in range(self.n_slices) if models[i, o, k] == truth] for o in (0, 1)]
+            ks = [
+                [k + 1 for k in range(self.n_slices) if models[i, o, k] == truth] for o in (0, 1)
+            ]
             if truth is None:
                 ks = [[], []]
             obs = int(self.observed[i, 0])
