@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 
 from ._labels import TABLE_IGNORE
+from ._sensor import SensorModel
 from .evaluation._demo import DEMO_OBJECTS, DEMO_SCENES, DEMO_SEED, DEMO_STEP
 from .training import TrainingConfig
 from .training._config import VIEWS
@@ -54,13 +55,17 @@ def _add_training(p) -> None:
     d, yes_no, M = DEFAULTS, argparse.BooleanOptionalAction, {"type": float, "metavar": "M"}
     g = p.add_argument_group("training views and descriptor (skslice.training.TrainingConfig)")
     views_help = (
-        "grid: the viewpoint sphere (the paper's protocol); table: table-top frames cut out as "
-        "real frames are; table+occluders: a share of them with another mesh in front; "
-        "grid+table(+occluders): the grid's views and the table's (e.g. --sensor-model "
-        "--noise-fraction 0 --n-views 54: exact grid views, modelled table views)"
+        "grid: the viewpoint sphere alone (the paper's protocol; exact views unless "
+        "--noise-fraction); table: table-top frames cut out as real frames are; "
+        "table+occluders: a share of them with another mesh in front; "
+        "grid+table(+occluders): the grid's views and the table's (the default: the exact "
+        "grid and 108 table views per mesh through the sensor model)"
     )
     _opt(g, "--views", views_help, choices=list(VIEWS), default=d.views)
-    n_views_help = "table views per mesh (default: as many as the viewpoint grid has viewpoints)"
+    n_views_help = (
+        "table views per mesh (default: as many as the viewpoint grid has viewpoints, two "
+        "thirds of that besides the grid: 108 at 20 degrees)"
+    )
     _opt(g, "--n-views", n_views_help, type=int, default=d.n_views, metavar="N")
     jitter_help = (
         "grid and table views (both parts of a grid+table union): the focal length of each "
@@ -73,13 +78,17 @@ def _add_training(p) -> None:
         step = getattr(d, f"{axis}_step")
         _opt(g, f"--{axis}-step", f"viewpoint grid step in {axis}", type=float, default=step)
     _opt(g, "--mirror", "four mirrorings of every training view", action=yes_no, default=d.mirror)
-    noise_help = "depth-sensor noise on the training views (DepthNoise())"
+    noise_help = (
+        "depth-sensor noise on the table views and the --noise-fraction of the grid views "
+        "(the sensor model, or DepthNoise() with --no-sensor-model)"
+    )
     _opt(g, "--noise", noise_help, action=yes_no, default=d.noise is not None)
     sensor_help = (
-        "train through SensorModel(), the sensor and annotation model fitted to the real dev"
-        " frames, instead of DepthNoise() (implies --noise)"
+        "the noise is SensorModel(), the sensor and annotation model fitted to the real dev "
+        "frames (implies --noise); --no-sensor-model: DepthNoise() (default: "
+        f"{'on' if isinstance(d.noise, SensorModel) else 'off'})"
     )
-    _opt(g, "--sensor-model", sensor_help, action=yes_no, default=False)
+    _opt(g, "--sensor-model", sensor_help, action=yes_no, default=None)
     choices = ["viewpoint", "geometric", "none"]
     _opt(
         g,
@@ -89,7 +98,8 @@ def _add_training(p) -> None:
         default=d.view_sets or "none",
     )
     fraction_help = (
-        "grid views: the share of the viewpoints rendered with the noise, the rest exact"
+        "grid views: the share of the viewpoints rendered with the noise, the rest exact "
+        "(0: the noise on the table views only; 1: on every grid view)"
     )
     _opt(g, "--noise-fraction", fraction_help, type=float, default=d.noise_fraction, metavar="F")
     copies = d.occluded_copies
@@ -196,8 +206,8 @@ def _add_demo(sub, command) -> None:
     _opt(p, "--scenes", "scenes", type=int, default=DEMO_SCENES, metavar="N")
     _opt(p, "--seed", "scene seed", type=int, default=DEMO_SEED)
     step_help = (
-        "viewpoint grid step of the training views (table views: as many views per object as "
-        "that grid has viewpoints)"
+        "viewpoint grid step of the training views (and two thirds as many table views per "
+        "object as that grid has viewpoints)"
     )
     _opt(p, "--step", step_help, type=float, default=DEMO_STEP, metavar="DEG")
     _add_common(p)

@@ -44,14 +44,24 @@ def _pipeline_params(args) -> dict:
     )
 
 
-def _config(args) -> TrainingConfig:
-    """Return the training configuration of the command line's options."""
+def _noise(args):
+    """Return the noise of ``--noise`` and ``--sensor-model`` (the latter None when not given)."""
     from . import DepthNoise, SensorModel
 
-    noise = (DEFAULTS.noise or DepthNoise()) if args.noise else None
+    if args.sensor_model:  # --sensor-model implies --noise
+        return SensorModel()
+    if not args.noise:
+        return None
+    if args.sensor_model is False:
+        return DepthNoise()
+    return TrainingConfig().noise or DepthNoise()  # a fresh instance of the default's
+
+
+def _config(args) -> TrainingConfig:
+    """Return the training configuration of the command line's options."""
     return DEFAULTS.replace(
         **{name: getattr(args, name) for name in _cli_options.CONFIG_OPTIONS},
-        noise=SensorModel() if args.sensor_model else noise,
+        noise=_noise(args),
         view_sets=None if args.view_sets == "none" else args.view_sets,
         pipeline_params=_pipeline_params(args),
     )

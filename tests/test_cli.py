@@ -14,15 +14,16 @@ from _trees import check_schema, synthetic_ocid
 from PIL import Image
 
 import skslice
+from skslice import SensorModel
 from skslice.cli import build_parser, main
 from skslice.datasets import load_meshes, make_cluttered_scenes, read_ocid, write_ocid
 from skslice.evaluation import recognise_clouds
 from skslice.scene import extract_objects, segment_tabletop
-from skslice.training import load_library
+from skslice.training import TrainingConfig, load_library
 
 #: Three bundled meshes of clearly different shapes, and a tiny viewpoint grid.
 OBJECTS = ["003_cracker_box", "058_golf_ball", "077_rubiks_cube"]
-GRID = ["--azimuth-step", "90", "--elevation-step", "80"]
+GRID = ["--views", "grid", "--azimuth-step", "90", "--elevation-step", "80"]
 
 
 def run(capsys, *argv):
@@ -93,8 +94,19 @@ def test_training_options_set_the_config_fields():
     assert (union.views, union.n_views, union.noise_fraction) == ("grid+table", 54, 0.0)
     assert [p.views for p in union.parts()] == ["grid", "table"]
     plain = _config(build_parser().parse_args(["train", "--meshes", "x", "--out", "lib.skops"]))
-    assert (plain.noise_fraction, plain.occluded_hidden) == (1.0, (0.2, 0.6))
-    assert plain.noise is None
+    assert plain == TrainingConfig()
+    assert (plain.views, plain.noise_fraction, plain.occluded_hidden) == (
+        "grid+table",
+        0.0,
+        (0.2, 0.6),
+    )
+    assert plain.noise == SensorModel()
+    assert plain.table_options()["n_views"] == 108
+    grid = _config(
+        build_parser().parse_args(["train", "--meshes", "x", "--views", "grid", "--out", "x"])
+    )
+    assert grid == TrainingConfig(views="grid")
+    assert grid.view_options()["noise_fraction"] == 0.0  # the paper's exact grid
 
 
 def test_train_sensor_model_option():
@@ -114,9 +126,13 @@ def test_train_sensor_model_option():
     assert isinstance(mixed.noise, SensorModel)
     assert mixed.noise.get_params() == SensorModel().get_params()
     assert mixed.noise_fraction == 0.5
-    assert isinstance(noise_of("--noise", "--sensor-model"), SensorModel)
-    assert isinstance(noise_of("--noise"), DepthNoise)
-    assert noise_of("--no-sensor-model") is None
+    assert noise_of("--noise", "--sensor-model") == SensorModel()
+    assert noise_of() == SensorModel()  # the default
+    assert noise_of("--noise") == SensorModel()
+    assert noise_of("--no-sensor-model") == DepthNoise()
+    assert noise_of("--noise", "--no-sensor-model") == DepthNoise()
+    assert noise_of("--no-noise") is None
+    assert noise_of("--no-noise", "--sensor-model") == SensorModel()
 
 
 def test_no_command_is_a_usage_error(capsys):

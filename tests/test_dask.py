@@ -198,7 +198,7 @@ def test_streamed_training_diagrams(client, meshes):
     from skslice.training import TrainingConfig, training_set
     from skslice.training._train import training_diagrams
 
-    cfg = TrainingConfig(**GRID)
+    cfg = TrainingConfig(views="grid", **GRID)
     X, y = training_set(meshes, cfg)
     ref = DiagramBatch.from_records(slicing_pipeline()[:3].fit_transform(X))
     (got, yd), workers = on_cluster(

@@ -194,7 +194,15 @@ def test_training_config_selects_the_views():
     assert TrainingConfig(views="table+occluders").table_options()["occluders"] == 0.5
     # as many table views as the grid has viewpoints, unless given
     assert TrainingConfig(views="table").table_options()["n_views"] == 162
-    assert TrainingConfig(azimuth_step=90, elevation_step=80).table_options()["n_views"] == 12
+    coarse = TrainingConfig(views="table", azimuth_step=90, elevation_step=80)
+    assert coarse.table_options()["n_views"] == 12
+    # besides the grid (the default union), two thirds as many
+    assert TrainingConfig().table_options()["n_views"] == 108
+    assert coarse.replace(views="grid+table").table_options()["n_views"] == 8
+    # table views are all through the noise: a share of them is not available
+    assert TrainingConfig(views="table", noise_fraction=0).parts()[0].noise_fraction == 0
+    with pytest.raises(ValueError, match="only available with grid views"):
+        TrainingConfig(views="table", noise_fraction=0.5)
 
 
 @pytest.mark.parametrize(

@@ -27,7 +27,9 @@ from skslice.training import (
 from skslice.training._train import training_diagrams
 
 OBJECTS = ["058_golf_ball", "077_rubiks_cube"]
-TINY = TrainingConfig(azimuth_step=120, elevation_step=80, mirror=False, view_sets=None)
+TINY = TrainingConfig(
+    views="grid", azimuth_step=120, elevation_step=80, mirror=False, view_sets=None
+)
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +58,10 @@ def test_config_defaults_and_conversions():
         True,
         1,
     )
-    assert cfg.noise is None
+    # the exact grid and 108 table views per mesh through the bundled sensor model
+    assert (cfg.views, cfg.noise_fraction, cfg.n_views) == ("grid+table", 0.0, None)
+    assert cfg.noise == skslice.SensorModel()
+    assert cfg.noise is not TrainingConfig().noise  # a fresh model each time
     assert cfg.view_sets == "viewpoint"
     assert cfg.random_state == 0
     assert TrainingConfig(noise=True).noise == DepthNoise()
@@ -141,6 +146,40 @@ def test_a_union_of_views_is_its_grid_part_and_its_table_part():
         assert TrainingConfig(views=views).parts() == (TrainingConfig(views=views),)
 
 
+def test_the_default_is_the_exact_grid_and_two_thirds_as_many_modelled_table_views():
+    cfg = TrainingConfig()
+    grid, table = cfg.parts()
+    measured = TrainingConfig(
+        views="grid+table", noise=skslice.SensorModel(), noise_fraction=0, n_views=108
+    )
+    assert measured.parts()[1] == table
+    assert measured.parts()[0].view_options() == grid.view_options()
+    assert table == TrainingConfig(views="table", n_views=108, noise_fraction=1.0)
+    assert grid.view_options()["noise_fraction"] == 0.0
+    assert table.table_options()["noise"] == skslice.SensorModel()
+    # per mesh: 162 grid viewpoints and 108 table views, 4 mirrorings, 2 copies of each
+    per_mesh = (162 + 108) * 4 * 2
+    groups = training_groups(25 * per_mesh, cfg)
+    assert len(set(groups.tolist())) == 25 * (162 + 108)
+    with pytest.raises(ValueError, match="162 grid and 108 table views per mesh"):
+        training_groups(2 * 162 * 4 * 2, cfg)  # the grid views alone
+    # a coarser grid gives fewer table views: two thirds of its viewpoints
+    for step, viewpoints, n in [(30, 72, 48), (40, 45, 30), (90, 8, 5)]:
+        coarse = cfg.replace(azimuth_step=step, elevation_step=step)
+        assert coarse.table_options()["n_views"] == n
+        assert coarse.replace(views="table").table_options()["n_views"] == viewpoints
+
+
+def test_the_grid_alone_is_the_earlier_default(meshes):
+    old = dict(views="grid", noise=None, noise_fraction=1.0)
+    kw = dict(azimuth_step=120, elevation_step=80)
+    grid = TrainingConfig(views="grid", **kw)
+    X, y = training_set(meshes, grid)
+    X_old, y_old = training_set(meshes, TrainingConfig(**old, **kw))
+    assert list(y) == list(y_old)
+    assert all(_same(a, b) for a, b in zip(X, X_old, strict=True))
+
+
 def _union(**changes):
     return TrainingConfig(
         views="grid+table",
@@ -201,7 +240,9 @@ def test_train_library_on_a_union_fits_as_pipeline_fit_does(meshes):
 
 
 def test_training_set_is_the_views_and_their_occluded_copies(meshes):
-    cfg = TrainingConfig(azimuth_step=180, elevation_step=160, mirror=False, occluded_copies=2)
+    cfg = TrainingConfig(
+        views="grid", azimuth_step=180, elevation_step=160, mirror=False, occluded_copies=2
+    )
     X, y = training_set(meshes, cfg)
     views, names = make_training_views(meshes, **cfg.view_options(), progress=False)
     assert len(X) == 3 * len(views)
@@ -218,7 +259,13 @@ def _same(a, b) -> bool:
 def test_noise_fraction_mixes_the_noisy_and_the_exact_views(meshes, fraction):
     model = skslice.SensorModel()
     cfg = TrainingConfig(
-        azimuth_step=90, elevation_step=40, mirror=False, noise=model, occluded_copies=0
+        views="grid",
+        azimuth_step=90,
+        elevation_step=40,
+        mirror=False,
+        noise=model,
+        noise_fraction=1.0,
+        occluded_copies=0,
     )
     noisy, _ = training_set(meshes, cfg)
     exact, _ = training_set(meshes, cfg.replace(noise=None))
@@ -241,7 +288,14 @@ def test_noise_fraction_mixes_the_noisy_and_the_exact_views(meshes, fraction):
 
 
 def test_noise_fraction_ends_are_the_exact_and_the_noisy_sets(meshes):
-    cfg = TrainingConfig(azimuth_step=180, elevation_step=80, mirror=False, noise=DepthNoise())
+    cfg = TrainingConfig(
+        views="grid",
+        azimuth_step=180,
+        elevation_step=80,
+        mirror=False,
+        noise=DepthNoise(),
+        noise_fraction=1.0,
+    )
     full, _ = training_set(meshes, cfg)
     none, _ = training_set(meshes, cfg.replace(noise=None))
     assert all(
@@ -253,7 +307,9 @@ def test_noise_fraction_ends_are_the_exact_and_the_noisy_sets(meshes):
 
 
 def test_occluded_hidden_sets_the_share_each_copy_hides(meshes):
-    cfg = TrainingConfig(azimuth_step=90, elevation_step=40, mirror=False, occluded_copies=1)
+    cfg = TrainingConfig(
+        views="grid", azimuth_step=90, elevation_step=40, mirror=False, occluded_copies=1
+    )
     for lo, hi in [(0.2, 0.6), (0.5, 0.8)]:
         X, _ = training_set(meshes, cfg.replace(occluded_hidden=(lo, hi)))
         views, copies = X[: len(X) // 2], X[len(X) // 2 :]
@@ -292,6 +348,7 @@ def test_streamed_diagrams_are_those_of_the_training_set(meshes, n_jobs, monkeyp
 
     monkeypatch.setattr(views_module, "CHUNK_SIZE", 5)  # several chunks per mesh
     cfg = TrainingConfig(
+        views="grid",
         azimuth_step=90,
         elevation_step=80,
         occluded_copies=2,
@@ -342,7 +399,7 @@ def test_streamed_training_memory_grows_by_the_diagrams_only(meshes):
     import tracemalloc
 
     def peak(step):
-        cfg = TrainingConfig(azimuth_step=step, elevation_step=20)
+        cfg = TrainingConfig(views="grid", azimuth_step=step, elevation_step=20)
         head = skslice.slicing_pipeline()[:3]
         tracemalloc.start()
         got, _ = training_diagrams(meshes, cfg, head)
@@ -530,7 +587,9 @@ def test_save_library_needs_a_fitted_pipeline(tmp_path):
 
 @pytest.mark.parametrize("n_jobs", [None, 2])
 def test_focal_jitter_reaches_the_grid_views_and_the_streamed_training(meshes, n_jobs):
-    cfg = TrainingConfig(azimuth_step=90, elevation_step=80, mirror=False, random_state=4)
+    cfg = TrainingConfig(
+        views="grid", azimuth_step=90, elevation_step=80, mirror=False, random_state=4
+    )
     jittered = cfg.replace(focal_jitter=0.04)
     assert jittered.view_options()["focal_jitter"] == 0.04
     X, y = training_set(meshes, jittered, n_jobs=n_jobs)

@@ -123,8 +123,9 @@ def run_demo(
     seed : int, default=0
         Seed of the scenes.
     step : float, default=30.0
-        Viewpoint grid step of the training views, in degrees (table views: as many views
-        per object as that grid has viewpoints).
+        Viewpoint grid step of the training views, in degrees; the default configuration
+        adds two thirds as many table views per object as that grid has viewpoints (48 at
+        30 degrees).
     out : path, default="."
         Output folder.
     n_jobs : int, default=-1
@@ -161,7 +162,12 @@ def run_demo(
     config = TrainingConfig().replace(azimuth_step=step, elevation_step=step)
     views = f"{step:g} degree viewpoint grid"
     if config.views != "grid":
-        views = f"{config.views} views, as many per object as the {views} has viewpoints"
+        n_table = config.table_options()["n_views"]
+        views = (
+            f"the {views} and {n_table} table views per object"
+            if config.views.startswith("grid+")
+            else f"{n_table} table views per object"
+        )
     say(f"1/3 training a library of {len(meshes)} objects ({views})")
     pipe = train_library(meshes, config, n_jobs=n_jobs, verbose=verbose)
     t_train = time.perf_counter() - t0

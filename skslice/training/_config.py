@@ -42,11 +42,20 @@ def _hidden_range(value: Any) -> tuple[float, float]:
 class TrainingConfig:
     """How :func:`train_library` makes the training views, and the pipeline it fits.
 
-    The defaults are skslice's: a 20 degree viewpoint grid (162 viewpoints per
-    mesh) with the four mirrorings, clean depth, the authors' viewpoint rule
-    for view sets, and one copy of every view with part of it hidden by
+    The defaults are skslice's ("grid+table"): the exact 20 degree viewpoint
+    grid of the paper's protocol (162 viewpoints per mesh) and, besides it,
+    108 table-top views per mesh rendered through the bundled
+    :class:`~skslice.SensorModel` (the sensor and the annotation fitted to
+    real frames) and cut out by the real frames' extraction; every view with
+    the four mirrorings and the authors' viewpoint rule for view sets, and one
+    copy of every view with part of it hidden by
     :func:`skslice.datasets.occlude_views` (what makes occluded objects
     recognisable: see the Notes of :class:`skslice.ObjectUnityLibrary`).
+    Against the grid alone it is better on synthetic cluttered scenes and on
+    real frames, and trains in about 2.5 times as long (the table "Training
+    views" of the documentation). ``views="grid"`` is the grid alone, exactly
+    as the paper trains (the grid views are exact unless ``noise_fraction`` >
+    0).
 
     Parameters
     ----------
@@ -58,8 +67,9 @@ class TrainingConfig:
         (:func:`skslice.datasets.make_training_views`).
     mirror : bool, default=True
         Each view four times, once per mirroring.
-    noise : DepthNoise or SensorModel, default=None
-        Depth-sensor noise of the training views (a :class:`~skslice.SensorModel`:
+    noise : DepthNoise, SensorModel or None, default=SensorModel()
+        Depth-sensor noise of the table views, and of the share
+        ``noise_fraction`` of the grid views (a :class:`~skslice.SensorModel`:
         the sensor and the annotation fitted to real frames); None: exact depth.
     view_sets : {"viewpoint", "geometric"} or None, default="viewpoint"
         The view set of each training view; None: one view-independent set.
@@ -67,7 +77,7 @@ class TrainingConfig:
         Camera distance from each mesh, metres.
     random_state : int or None, default=0
         Seed of the noise and of the occluded copies.
-    views : str, default="grid"
+    views : str, default="grid+table"
         How the training views are made: "grid", the viewpoint sphere of the
         paper's protocol (:func:`skslice.datasets.make_training_views` with the
         grid steps and ``distance`` above); "table", whole synthetic table-top
@@ -80,9 +90,11 @@ class TrainingConfig:
         viewpoints (0: all exact), the table views all through ``noise``,
         ``n_views`` table views per mesh besides the grid's.
     n_views : int, default=None
-        Table views per mesh; None: as many as the viewpoint grid of
-        ``azimuth_step`` x ``elevation_step`` has viewpoints (162 at 20
-        degrees), so that a coarser grid gives fewer table views too.
+        Table views per mesh; None: for "table" and "table+occluders" as many
+        as the viewpoint grid of ``azimuth_step`` x ``elevation_step`` has
+        viewpoints (162 at 20 degrees), for the unions two thirds of that
+        (rounded down: 108 at 20 degrees, 48 at 30), so that a coarser grid
+        gives fewer table views too.
     occluders : float, default=0.5
         Share of the table views with an occluder, for the views ending in
         "+occluders".
@@ -94,12 +106,17 @@ class TrainingConfig:
     label_band : float, default=0.0
         Table views: object pixels less than this many metres above the table
         are labelled table, as real annotations stop short of it.
-    noise_fraction : float, default=1.0
+    noise_fraction : float, default=0.0
         Grid views (also those of "grid+table"): the share of the
         viewpoints of each mesh rendered through ``noise``, drawn from
         ``random_state``; the others are exact (each
         view is the one ``noise`` or no noise gives alone, so a mixed set
-        keeps the exact views' accuracy and learns the noise's look).
+        keeps the exact views' accuracy and learns the noise's look). 0: the
+        grid exact, the noise on the table views only; 1 for a grid all
+        through ``noise`` (``views="grid", noise=DepthNoise(),
+        noise_fraction=1``). Table views are all through ``noise``: with
+        "table" and "table+occluders" only 0 and 1 are accepted (both mean
+        that).
     occluded_hidden : tuple of float, default=(0.2, 0.6)
         Range of the fraction of points each occluded copy hides
         (``hidden`` of :func:`skslice.datasets.occlude_views`).
@@ -115,8 +132,13 @@ class TrainingConfig:
     (30.0, 20.0, True)
     >>> cfg.replace(mirror=False).mirror
     False
-    >>> TrainingConfig().to_dict()["noise"] is None
-    True
+    >>> cfg = TrainingConfig()
+    >>> cfg.views, cfg.noise, cfg.noise_fraction, cfg.table_options()["n_views"]
+    ('grid+table', SensorModel(), 0.0, 108)
+    >>> cfg.to_dict()["noise"]
+    'SensorModel()'
+    >>> TrainingConfig(views="grid").to_dict()["views"]  # the grid alone, exact views
+    'grid'
     >>> TrainingConfig(noise_fraction=0.5, occluded_hidden=[0.2, 0.8]).occluded_hidden
     (0.2, 0.8)
     >>> [p.views for p in TrainingConfig(views="grid+table", n_views=54).parts()]
@@ -127,16 +149,16 @@ class TrainingConfig:
     azimuth_step: float = 20.0
     elevation_step: float = 20.0
     mirror: bool = True
-    noise: DepthNoise | SensorModel | None = None
+    noise: DepthNoise | SensorModel | None = field(default_factory=SensorModel)
     view_sets: str | None = "viewpoint"
     distance: float = 1.0
     random_state: int | None = 0
-    views: str = "grid"
+    views: str = "grid+table"
     n_views: int | None = None
     occluders: float = 0.5
     focal_jitter: float = 0.0
     label_band: float = 0.0
-    noise_fraction: float = 1.0
+    noise_fraction: float = 0.0
     occluded_hidden: tuple[float, float] = (0.2, 0.6)
     pipeline_params: Mapping[str, Any] = field(default_factory=dict)
 
@@ -203,10 +225,10 @@ class TrainingConfig:
                     f"TrainingConfig.{name} must be a number in [0, {hi:g}], got {v!r}"
                 )
             put(name, float(v))
-        if self.noise_fraction < 1 and not self.views.startswith("grid"):
+        if 0 < self.noise_fraction < 1 and not self.views.startswith("grid"):
             raise ValueError(
-                "TrainingConfig.noise_fraction < 1 is only available with grid views, got "
-                f"views={self.views!r}"
+                "TrainingConfig.noise_fraction between 0 and 1 is only available with grid "
+                f"views (table views are all through the noise), got views={self.views!r}"
             )
         put("occluded_hidden", _hidden_range(self.occluded_hidden))
         if not isinstance(self.pipeline_params, Mapping):
@@ -242,14 +264,18 @@ class TrainingConfig:
         parts : tuple of TrainingConfig
             ``(self,)`` for "grid", "table" and "table+occluders"; for "grid+table" (and
             "grid+table+occluders") the grid's configuration (``views="grid"``) and the
-            table's (``views="table"`` or "table+occluders", ``noise_fraction=1``), every
-            other field unchanged: :func:`~skslice.training.training_set` of the union is
-            the grid's training set followed by the table's.
+            table's (``views="table"`` or "table+occluders", ``noise_fraction=1``,
+            ``n_views`` the union's table views per mesh), every other field unchanged:
+            :func:`~skslice.training.training_set` of the union is the grid's training set
+            followed by the table's.
         """
         if not self.views.startswith("grid+"):
             return (self,)
         table = self.views.removeprefix("grid+")
-        return self.replace(views="grid"), self.replace(views=table, noise_fraction=1.0)
+        n_views = self.table_options()["n_views"]
+        return self.replace(views="grid"), self.replace(
+            views=table, noise_fraction=1.0, n_views=n_views
+        )
 
     def view_options(self) -> dict[str, Any]:
         """Return the options of :func:`skslice.datasets.make_training_views` this sets.
@@ -280,7 +306,8 @@ class TrainingConfig:
         -------
         options : dict
             Keyword arguments of :func:`~skslice.datasets.make_table_views`: ``n_views``
-            (``n_views``, or the number of viewpoints of the grid when None),
+            (``n_views``; when None the number of viewpoints of the grid, two thirds of
+            it for a union with the grid),
             ``occluders`` (0 unless ``views="table+occluders"``), ``focal_jitter``,
             ``label_band``, ``noise``, ``mirror``, ``view_sets`` and ``random_state``.
         """
@@ -289,6 +316,8 @@ class TrainingConfig:
         n_views = self.n_views
         if n_views is None:
             n_views = len(viewpoint_grid(self.azimuth_step, self.elevation_step))
+            if self.views.startswith("grid+"):
+                n_views = max(1, 2 * n_views // 3)
         return {
             "n_views": n_views,
             "occluders": self.occluders if self.views.endswith("+occluders") else 0.0,

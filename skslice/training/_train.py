@@ -74,7 +74,7 @@ def training_set(
     >>> from skslice.datasets import load_meshes
     >>> from skslice.training import TrainingConfig, training_set
     >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
-    >>> cfg = TrainingConfig(azimuth_step=180, elevation_step=160, mirror=False)
+    >>> cfg = TrainingConfig(views="grid", azimuth_step=180, elevation_step=160, mirror=False)
     >>> X, y = training_set(meshes, cfg)
     >>> len(X), sum(c.occluded is True for c in X)
     (16, 8)
@@ -125,7 +125,7 @@ def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.nd
     Examples
     --------
     >>> from skslice.training import TrainingConfig, training_groups
-    >>> training_groups(16, TrainingConfig(occluded_copies=1, mirror=True)).tolist()
+    >>> training_groups(16, TrainingConfig(views="grid", mirror=True)).tolist()
     [0, 0, 0, 0, 1, 1, 1, 1, 0, 0, 0, 0, 1, 1, 1, 1]
     """
     config = _check_config(config)
@@ -300,7 +300,7 @@ def training_diagrams(meshes: Mapping, config: TrainingConfig, featurizer, *, n_
     >>> from skslice.training import TrainingConfig, training_set
     >>> from skslice.training._train import training_diagrams
     >>> meshes = load_meshes(["058_golf_ball", "077_rubiks_cube"])
-    >>> cfg = TrainingConfig(azimuth_step=180, elevation_step=80, mirror=False)
+    >>> cfg = TrainingConfig(views="grid", azimuth_step=180, elevation_step=80, mirror=False)
     >>> D, y = training_diagrams(meshes, cfg, slicing_pipeline()[:3])
     >>> X, y_all = training_set(meshes, cfg)
     >>> len(D), bool((y == y_all).all())
@@ -312,6 +312,10 @@ def training_diagrams(meshes: Mapping, config: TrainingConfig, featurizer, *, n_
     from .._parallel import parallel_workers
     from ..datasets._training import view_chunks
 
+    if config.views != "grid":
+        raise ValueError(
+            f"training_diagrams makes grid views (views='grid'), got views={config.views!r}"
+        )
     describer = _describer(featurizer)
     chunks, names = view_chunks(meshes, **config.view_options(), n_jobs=n_jobs, intrinsics=None)
     base_seed = 0 if config.random_state is None else config.random_state
