@@ -394,6 +394,29 @@ def test_a_bad_diagram_parameter_fails_before_any_view_is_rendered(meshes, monke
         training_diagrams(meshes, TINY, head)
 
 
+@pytest.mark.parametrize("n_jobs", [None, 2])
+def test_streamed_table_diagrams_are_those_of_the_training_set(meshes, n_jobs):
+    from skslice.training._train import table_diagrams
+
+    cfg = TrainingConfig(views="table", n_views=3, occluded_copies=2, random_state=3)
+    X, y = training_set(meshes, cfg)
+    ref = DiagramBatch.from_records(skslice.slicing_pipeline()[:3].fit_transform(X))
+    got, y_got = table_diagrams(meshes, cfg, skslice.slicing_pipeline()[:3], n_jobs=n_jobs)
+    # 2 meshes x 3 views x 4 mirrorings, then two occluded copies of each
+    assert len(y_got) == len(X) == 2 * 3 * 4 * 3
+    assert list(y_got) == list(y)
+    assert _same_diagrams(got, ref)
+    # the union's table part goes this way in train_library: the same fit as Pipeline.fit
+    union = cfg.replace(views="grid+table", azimuth_step=180, elevation_step=160, mirror=False)
+    pipe = train_library(meshes, union)
+    Xu, yu = training_set(meshes, union)
+    groups = training_groups(len(Xu), union)
+    reference = skslice.slicing_pipeline().fit(Xu, yu, library__groups=groups)
+    assert np.array_equal(reference.predict_proba(Xu), pipe.predict_proba(Xu))
+    with pytest.raises(ValueError, match="table views"):
+        table_diagrams(meshes, union, skslice.slicing_pipeline()[:3])
+
+
 def test_streamed_training_memory_grows_by_the_diagrams_only(meshes):
     """Peak traced memory of making the diagrams of N and 2N views: the increase is bounded."""
     import tracemalloc

@@ -195,7 +195,10 @@ def train_library(
     The pipeline is fitted with :func:`~skslice.fit_in_chunks`: the same fit
     as ``Pipeline.fit``, in memory that holds the views' diagrams rather than
     their clouds, slices and images (the 25 bundled objects: see
-    ``benchmarks/bench_descriptor.py``).
+    ``benchmarks/bench_descriptor.py``). Grid views are rendered and described
+    chunk by chunk, table views (without occluders) mesh by mesh, so that the
+    clouds of only a part of the training set are held at a time; table views
+    with occluders are rendered all at once (an occluder is another mesh).
 
     Examples
     --------
@@ -241,7 +244,10 @@ def _part_diagrams(meshes, config: TrainingConfig, featurizer, n_jobs, verbose: 
     if config.views == "grid":
         # rendered and described chunk by chunk: only the diagrams are kept
         diagrams, y = training_diagrams(meshes, config, featurizer, n_jobs=n_jobs)
-    else:
+    elif config.views == "table":
+        # rendered and described mesh by mesh
+        diagrams, y = table_diagrams(meshes, config, featurizer, n_jobs=n_jobs, verbose=verbose)
+    else:  # the occluders are drawn from the other meshes: rendered all at once
         X, y = training_set(meshes, config, n_jobs=n_jobs, verbose=verbose)
         # each view is dropped once turned into diagrams
         diagrams = _diagrams_in_chunks(featurizer, drained(X), n_jobs, 256)
@@ -252,6 +258,51 @@ def _part_diagrams(meshes, config: TrainingConfig, featurizer, n_jobs, verbose: 
             file=sys.stderr,
         )
     return diagrams, np.asarray(y)
+
+
+def table_diagrams(
+    meshes: Mapping, config: TrainingConfig, featurizer, *, n_jobs=None, verbose: bool = False
+):
+    """Return the diagrams of :func:`training_set`'s table views, made mesh by mesh, and labels.
+
+    For ``config.views == "table"``: each mesh's table views
+    (:func:`~skslice.datasets.make_table_views` of that mesh alone: a view's
+    random stream depends on the seed, the mesh's name and the view's index
+    only) and their occluded copies (cut as in :func:`training_set`, by the
+    view's index in the whole set) are turned into diagrams with ``featurizer``
+    before the next mesh is rendered. The result is
+    ``DiagramBatch.from_records(featurizer.transform(training_set(...)[0]))``,
+    in memory that holds one mesh's clouds at a time.
+    """
+    from .._descriptor import DiagramBatch
+    from ..datasets import make_table_views
+    from ..datasets._occlusion import occluded_copies
+
+    if config.views != "table":
+        raise ValueError(
+            f"table_diagrams makes table views (views='table'), got views={config.views!r}"
+        )
+    base_seed = 0 if config.random_state is None else config.random_state
+    parts, names, first = [], [], 0
+    for name, mesh in meshes.items():
+        views, y = make_table_views(
+            {name: mesh}, **config.table_options(), n_jobs=n_jobs, progress=verbose
+        )
+        batches = [views] + [
+            occluded_copies(views, base_seed + 1 + c, first, hidden=config.occluded_hidden)
+            for c in range(config.occluded_copies)
+        ]
+        first += len(views)
+        names.append(np.asarray(y))
+        parts.append([_diagrams_in_chunks(featurizer, drained(b), n_jobs, 256) for b in batches])
+        del views, batches
+    if not parts:
+        raise ValueError("no training views")
+    # the training set's order: all views, then all first copies, and so on
+    ordered = [p[k] for k in range(1 + config.occluded_copies) for p in parts]
+    return DiagramBatch.concatenate(ordered), np.tile(
+        np.concatenate(names), 1 + config.occluded_copies
+    )
 
 
 class _DescribedChunk:
