@@ -38,36 +38,22 @@ from skslice.datasets import BUNDLED_MESHES, load_meshes
 from skslice.evaluation import consultation_table, write_tsv
 from skslice.training import TrainingConfig, load_library, train_library
 
-#: Row label and the rule (``ConsultationTable.decide`` arguments) of each row; the first
-#: rows are the library's own settings (``slice_rule`` and ``ViewNormalizer(occluded_end)``).
+#: Row label and the rule (``ConsultationTable.decide`` arguments) of each row. The library's
+#: own settings: ``slice_rule``, ``orientations`` as ``ViewNormalizer(occluded_end=...)`` and
+#: ``combine`` as ``ObjectUnityLibrary(combine=...)``; the others are replayed from the table.
 RULES = {
-    "occlusion": {"slice_rule": "occlusion"},
-    "upward (default)": {"slice_rule": "upward"},
-    "full": {"slice_rule": "full"},
-    "upward, both orientations": {"slice_rule": "upward", "orientations": "both"},
-    "upward, max-kept": {"slice_rule": "upward", "combine": "max-kept"},
-    "upward, mean": {"slice_rule": "upward", "combine": "mean"},
-    "upward, log-mean": {"slice_rule": "upward", "combine": "log-mean"},
-    "all counts, mean": {"slice_rule": "all", "combine": "mean"},
-    "all counts, log-mean": {"slice_rule": "all", "combine": "log-mean"},
-    "upward, both, max-kept": {
-        "slice_rule": "upward",
-        "orientations": "both",
-        "combine": "max-kept",
-    },
-    "upward, both, mean": {"slice_rule": "upward", "orientations": "both", "combine": "mean"},
-    "upward, both, log-mean": {
-        "slice_rule": "upward",
-        "orientations": "both",
-        "combine": "log-mean",
-    },
-    "upward, both below 0.5": {"slice_rule": "upward", "orientations": "both", "turn_below": 0.5},
-    "upward, both below 0.7": {"slice_rule": "upward", "orientations": "both", "turn_below": 0.7},
-    "upward, both at <= 2 slices": {
-        "slice_rule": "upward",
-        "orientations": "both",
-        "turn_max_observed": 2,
-    },
+    "occlusion (published)": {"slice_rule": "occlusion", "orientations": "last", "combine": "max"},
+    "full": {"slice_rule": "full", "orientations": "last", "combine": "max"},
+    "upward, most confident": {"slice_rule": "upward", "orientations": "last", "combine": "max"},
+    "upward, both, most confident": {"orientations": "both", "combine": "max"},
+    "upward, mean": {"orientations": "last", "combine": "mean"},
+    "upward, both, mean (default)": {"orientations": "both", "combine": "mean"},
+    "all counts, both, mean": {"slice_rule": "all", "orientations": "both", "combine": "mean"},
+    "upward, both, log-mean": {"orientations": "both", "combine": "log-mean"},
+    "upward, most confident kept class": {"orientations": "last", "combine": "max-kept"},
+    "upward, both below 0.7, most confident": {"combine": "max", "turn_below": 0.7},
+    "upward, both below 0.5, mean": {"combine": "mean", "turn_below": 0.5},
+    "upward, both at <= 3 slices, mean": {"combine": "mean", "turn_max_observed": 3},
 }
 
 

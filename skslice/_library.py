@@ -299,18 +299,21 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     face the camera views compared with the other two faces
     (:func:`candidate_view_sets`, tolerance ``area_tolerance``); the slice
     counts are, for an occluded sample, every count from the observed one
-    (at most ``K``) to ``K``, and ``K`` otherwise (``slice_rule``); among the
-    models consulted, the answer of highest calibrated probability wins.
-    A descriptor batch that carries the turned views of occluded samples
-    (``ViewNormalizer(occluded_end="both")``, the occluded end first instead
-    of last) has each such sample consult the same rule on both orientations,
-    each with its own observed slice count; the most confident of all these
-    answers wins (the view as normalised on a tie).
+    (at most ``K``) to ``K``, and ``K`` otherwise (``slice_rule``). A
+    descriptor batch that carries the turned views of occluded samples
+    (``ViewNormalizer(occluded_end="both")``, the default: the occluded end
+    first instead of last) has each such sample consult the same rule on
+    both orientations, each with its own observed slice count. An occluded
+    sample's answer is the mean of the probability vectors of all the models
+    it consulted (``combine="mean"``), or the vector of the most confident
+    of them (``combine="max"``, the view as normalised and the fewer slices
+    first on a tie); any other sample consults one model per view set, and
+    the most confident answers.
     :meth:`explain` shows every model consulted with its probabilities.
 
     Knowing when it does not know. The models are fitted on most of the
     viewpoints of every object; on the others, held out, the library answers
-    as at prediction (the most confident model wins, on its own
+    as at prediction (see ``combine``, on the models' own
     probabilities) and one temperature is fitted to the probability vectors
     of those answers (``calibration``), so calibration changes neither an
     answer nor, in effect, how answers rank by probability. The library
@@ -347,6 +350,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         the observed count for an occluded sample, ``K`` for the others;
         "observed": always the observed count; "full": always ``K`` (a single
         model per view set). See Notes for the measurement.
+    combine : {"mean", "max"}, default="mean"
+        How an occluded sample's answer is made from the models it consulted
+        (its slice counts, both orientations): the mean of their probability
+        vectors, or the vector of the most confident model. The temperature
+        then scales the answer's vector. Other samples consult one model per
+        view set and always take the most confident. See Notes for the
+        measurement.
     slice_size : int, default=None
         For plain 2-D feature arrays only: features per slice (None: the whole
         row is one slice).
@@ -550,10 +560,30 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     "upward", both ends  SensorModel   86/176       21/39        8/31
     ===================  ============  ===========  ===========  ===========
 
-    ("Both ends": with ``ViewNormalizer(occluded_end="both")``, each
+    (The most confident model, ``combine="max"``, on the grid library of
+    then. "Both ends": with ``ViewNormalizer(occluded_end="both")``, each
     occluded object also consulting the models on its view turned the other
-    way round; not the default, since it answered one of the 10 real seq A
-    instances wrong that was right, with one library of the 25 objects.)
+    way round.)
+
+    How an occluded object's answer is made from its models (``combine``),
+    chosen on 600 other scenes (seed 21) and confirmed on these 300, with one
+    library of the 25 objects trained on the grid and 108 modelled table
+    views per mesh; right answers among the objects at least 10 % hidden, and
+    the real dev frames with that one library ("as before": the view as
+    normalised only; "both": also its turned view; :doc:`/method` has every
+    rule compared):
+
+    ==========================  =======  =======  =======  =======  ===========
+    occluded object's answer    seed 21  seed 21  seed 11  seed 11  real C, A
+    (objects >= 10 % hidden)    clean    model    clean    model
+    ==========================  =======  =======  =======  =======  ===========
+    most confident, as before   290/552  237/548  138/253  110/246  13/22, 7/10
+    most confident, both        296/552  236/548  131/253  117/246  12/22, 7/10
+    mean, both (default)        331/552  256/548  147/253  125/246  16/22, 8/10
+    ==========================  =======  =======  =======  =======  ===========
+
+    Whole objects are answered alike by every rule (the held-out views:
+    1723/1800 with this library).
 
     An occluded object's observed slices are fewer than a whole view's, but
     its principal axes, and with them the slicing direction, often change
@@ -590,6 +620,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "view_sets": [StrOptions({"auto"}), None, list, tuple],
         "area_tolerance": [Interval(Real, 0, 1, closed="both")],
         "slice_rule": [StrOptions({"occlusion", "upward", "observed", "full"})],
+        "combine": [StrOptions({"max", "mean"})],
         "slice_size": [None, Interval(Integral, 1, None, closed="left")],
         "pad_value": [Real],
         "slice_components": [None, Interval(Integral, 1, None, closed="left")],
@@ -614,6 +645,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         view_sets=None,
         area_tolerance: float = 0.2,
         slice_rule: str = "upward",
+        combine: str = "mean",
         slice_size: int | None = None,
         pad_value: float = 1.0,
         slice_components: int | None = 16,
@@ -632,6 +664,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.view_sets = view_sets
         self.area_tolerance = area_tolerance
         self.slice_rule = slice_rule
+        self.combine = combine
         self.slice_size = slice_size
         self.pad_value = pad_value
         self.slice_components = slice_components
@@ -920,8 +953,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if self.size_model_ is not None and self.size_check is not None:
             every = np.ones(len(occluded), dtype=bool).tolist()
             upper = self.size_model_.pvalues(batch.face_areas, every, self.size_tolerance)
+        # the entropy is that of the answer's vector (with combine="mean", the models' mean)
+        answer = {**d, "probs": [[a] for a in d["answer"]], "best": [0] * len(d["answer"])}
+        distances = self._distances(features, d)
         return answer_features(
-            d, agreement, occluded, observed / self.n_slices_, self._distances(features, d), upper
+            answer, agreement, occluded, observed / self.n_slices_, distances, upper
         )
 
     def _distances(self, features, d) -> np.ndarray | None:
@@ -949,8 +985,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             return
         sub = _Rows(batch, rows)
         if self.calibration == "temperature":
-            c = self._consult_orientations(sub, features[rows], width)
-            chosen = np.array([ps[b] for ps, b in zip(c["probs"], c["best"])])
+            chosen = self._consult_orientations(sub, features[rows], width)["answer"]
             index = np.searchsorted(self.classes_, y[rows])
             # at least 1: a held-out split answered all right would otherwise
             # drive the temperature to 0 and make every answer certain
@@ -1066,7 +1101,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 plans[i] = plans[i] + t_plans[j]
                 raw[i] = raw[i] + t_raw[j]
                 turned[i] = turned[i] + [True] * len(t_plans[j])
-        best = [int(np.argmax([p.max() for p in ps])) for ps in raw]
+        best, answer = [], []
+        for i, ps in enumerate(raw):
+            if self.combine == "mean" and batch.occluded[i] is True:
+                a = np.mean(ps, axis=0)
+                # reported as chosen: the consulted model most confident in the answer
+                best.append(int(np.argmax([p[int(np.argmax(a))] for p in ps])))
+            else:
+                best.append(int(np.argmax([p.max() for p in ps])))
+                a = ps[best[-1]]
+            answer.append(a)
+        answer = np.array(answer)
         if other is not None:
             won = [(i, j) for j, i in enumerate(rows.tolist()) if turned[i][best[i]]]
             if won:
@@ -1076,7 +1121,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         T = getattr(self, "temperature_", 1.0)
         if T != 1.0:
             raw = [list(_temper(np.array(ps), T)) for ps in raw]
-        return {"plans": plans, "probs": raw, "best": best, "turned": turned, "features": chosen}
+            answer = _temper(answer, T)
+        return {
+            "plans": plans,
+            "probs": raw,
+            "best": best,
+            "answer": answer.reshape(len(raw), -1),
+            "turned": turned,
+            "features": chosen,
+        }
 
     def _decide(self, X) -> dict:
         """Consult the models, apply the size check, decide known or unknown."""
@@ -1116,7 +1169,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         """Return the most confident model's answer with the size check (not yet unknown)."""
         c = self._consult_orientations(batch, features, width)
         plans, probs, best = c["plans"], c["probs"], c["best"]
-        p = np.array([ps[b] for ps, b in zip(probs, best)]).reshape(len(probs), -1)
+        p = c["answer"]
         if self.size_model_ is not None and self.size_check is not None:
             size_p = self.size_model_.pvalues(
                 batch.face_areas, batch.occluded, self.size_tolerance
@@ -1139,6 +1192,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "confidence": confidence,
             "size_pvalues": size_p,
             "rejected_all": rejected_all,
+            "answer": p,
             "turned": c["turned"],
             "features": c["features"],
         }
@@ -1291,7 +1345,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         names = self.classes_.tolist()
         out = []
         for i, (plan, ps, b) in enumerate(zip(d["plans"], d["probs"], d["best"])):
-            decision = self._decision(d, i, ps[b], names)
+            decision = self._decision(d, i, d["answer"][i], names)
             entries = []
             for j, (key, p) in enumerate(zip(plan, ps)):
                 top = int(np.argmax(p))

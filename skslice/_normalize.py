@@ -564,14 +564,15 @@ class ViewNormalizer(RecordTransformer):
     occlusion_end : float, default=0.2
         Fraction of the x extent at each end in which occlusion-boundary points
         are counted to decide which end is occluded.
-    occluded_end : {"last", "both"}, default="last"
+    occluded_end : {"both", "last"}, default="both"
         "last": each view in the frame of step 3 only. "both": an occluded
         view (``occluded`` True) also carries, as its ``turned`` record, the
         view turned the other way round: step 3's x and y negated (a half turn
         about z, so the end that came last comes first), then steps 4 and 5 as
         before. The later steps describe both and :class:`ObjectUnityLibrary`
-        consults the models for both orientations (the most confident answer
-        wins). Views not occluded are unchanged. Only :meth:`transform` adds
+        consults the models for both orientations (and, by default, averages
+        their answers; measured in :doc:`/method`, "Occluded objects of
+        cluttered scenes"). Views not occluded are unchanged. Only :meth:`transform` adds
         the turned records: :meth:`fit_transform` (a pipeline's training)
         returns the views as with "last", whose mirrorings already hold both
         orientations.
@@ -625,7 +626,7 @@ class ViewNormalizer(RecordTransformer):
         bounding_box: str = "pca",
         scale: float = 1.0,
         occlusion_end: float = 0.2,
-        occluded_end: str = "last",
+        occluded_end: str = "both",
         n_jobs: int | None = None,
     ):
         self.alpha = alpha

@@ -84,8 +84,9 @@ def test_slice_count_rule_follows_occlusion():
     )
     assert [e[0]["n_slices"] for e in observed.fit(X, y).explain(Xt)] == [1, 1, 3, 2, 3, 3]
     # "upward" (the default): an occluded sample consults every model from its observed
-    # count to K and takes the most confident; the others consult K alone
-    upward = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    # count to K (with combine="max", the most confident answers); the others consult K alone
+    upward = ObjectUnityLibrary(LogisticRegression(), slice_components=None, combine="max")
+    upward.fit(X, y)
     assert upward.slice_rule == "upward"
     consulted = upward.explain(Xt)
     assert [[e["n_slices"] for e in ex] for ex in consulted[:4]] == [
@@ -100,6 +101,44 @@ def test_slice_count_rule_follows_occlusion():
     np.testing.assert_allclose(
         upward.predict_proba(Xt)[0], list(first[best]["probabilities"].values())
     )
+
+
+def test_combine_mean_averages_the_models_of_an_occluded_sample():
+    X, y = make_batch()
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_check=None)
+    assert lib.combine == "mean"  # the default
+    lib.fit(X, y)
+    T = lib.temperature_
+    Xt, _ = make_batch(
+        n_per_class=2,
+        seed=1,
+        occluded=[True, False, True, None, True, False],
+        observed=[1, 1, 2, 2, 3, 3],
+    )
+    consulted = lib.explain(Xt)
+    proba = lib.predict_proba(Xt)
+    raw = {
+        k: lib.estimators_[("all", k)].predict_proba(Xt.features[:, : k * Xt.slice_size])
+        for k in range(1, K + 1)
+    }
+    for i, (occ, obs) in enumerate(zip(Xt.occluded, Xt.n_observed_slices)):
+        ks = list(range(obs, K + 1)) if occ is True else [K]
+        assert [e["n_slices"] for e in consulted[i]] == ks
+        # the mean of the models' own probabilities, then the answer's temperature
+        mean = np.mean([raw[k][i] for k in ks], axis=0)
+        want = mean ** (1 / T) / (mean ** (1 / T)).sum()
+        np.testing.assert_allclose(proba[i], want, rtol=1e-10)
+        # reported as chosen: the model most confident in the answer
+        top = int(np.argmax(want))
+        chosen = [e["chosen"] for e in consulted[i]]
+        assert chosen == [
+            j == int(np.argmax([raw[k][i][top] for k in ks])) for j in range(len(ks))
+        ]
+    # an unoccluded sample is answered as with combine="max", to the bit
+    other = lib.set_params(combine="max").predict_proba(Xt)
+    whole = np.array([o is not True for o in Xt.occluded])
+    assert np.array_equal(other[whole], proba[whole])
+    assert not np.allclose(other[~whole], proba[~whole])
 
 
 def test_explain_matches_predict_proba():

@@ -44,27 +44,37 @@ def fitted():
 
 @pytest.mark.parametrize("slice_rule", ["upward", "occlusion", "full"])
 @pytest.mark.parametrize("end", ["last", "both"])
-def test_replay_answers_as_the_library(fitted, slice_rule, end):
+@pytest.mark.parametrize("combine", ["max", "mean"])
+def test_replay_answers_as_the_library(fitted, slice_rule, end, combine):
     pipe, X, y = fitted
     table = consultation_table(pipe, X, y)
-    pipe.set_params(library__slice_rule=slice_rule, normalize__occluded_end=end)
+    params = {"library__slice_rule": slice_rule, "library__combine": combine}
+    pipe.set_params(**params, normalize__occluded_end=end)
     try:
         want = pipe.predict(X)
         conf = pipe[-1].predict_confidence(pipe[:-1].transform(X))
     finally:
-        pipe.set_params(library__slice_rule="upward", normalize__occluded_end="last")
-    got, got_conf = table.decide(slice_rule, end)
+        pipe.set_params(
+            library__slice_rule="upward", library__combine="mean", normalize__occluded_end="both"
+        )
+    got, got_conf = table.decide(slice_rule, end, combine)
     assert np.array_equal(got, want)
+    np.testing.assert_allclose(got_conf, conf, rtol=0, atol=1e-12)
     assert table.temperature > 1.0  # the replay tempers as the library does
     # the rules differ on these clouds, so the replay is tested on each
     assert not np.array_equal(table.decide("upward")[0], table.decide("occlusion")[0])
-    np.testing.assert_allclose(got_conf, conf, rtol=0, atol=1e-12)
+    assert not np.array_equal(table.decide("upward")[0], table.decide("upward", "both", "max")[0])
 
 
 def test_table_holds_every_model_and_the_pipeline_is_restored(fitted):
     pipe, X, y = fitted
-    table = consultation_table(pipe, X, y, hidden=np.linspace(0, 1, len(X)))
-    assert pipe.named_steps["normalize"].occluded_end == "last"
+    pipe.set_params(normalize__occluded_end="last")
+    try:
+        table = consultation_table(pipe, X, y, hidden=np.linspace(0, 1, len(X)))
+        assert pipe.named_steps["normalize"].occluded_end == "last"
+        assert np.array_equal(table.answer, pipe.predict(X))  # the pipeline's own answers
+    finally:
+        pipe.set_params(normalize__occluded_end="both")
     K = pipe[-1].n_slices_
     assert table.probabilities.shape == (len(X), 2, K, 3)
     occluded = np.array([c.occluded for c in X])
@@ -74,7 +84,6 @@ def test_table_holds_every_model_and_the_pipeline_is_restored(fitted):
     assert (table.observed[occluded] >= 1).all()
     assert (table.observed[~occluded, 1] == 0).all()
     np.testing.assert_allclose(table.probabilities[:, 0].sum(axis=2), 1.0)
-    assert np.array_equal(table.answer, pipe.predict(X))
     # the model of K slices as normalised is what an unoccluded cloud consults
     lib = pipe[-1]
     batch = pipe[:-1].transform(X)
@@ -107,22 +116,23 @@ def test_rows_say_which_models_are_right():
     assert (r1["right_slices"], r1["right_slices_turned"], r1["none_right"]) == ("-", "-", True)
     # upward from 2 slices: the 3-slice model is the most confident ("b"); the mean of the
     # 2- and 3-slice models still favours "b", the mean of all three "a"
-    assert table.decide("upward")[0].tolist() == ["b", "a"]
-    assert table.decide("upward", combine="mean")[0].tolist() == ["b", "a"]
-    assert table.decide("all", combine="mean")[0].tolist() == ["a", "a"]
-    assert table.decide("occlusion")[0].tolist() == ["a", "a"]
+    assert table.decide("upward", "last", "max")[0].tolist() == ["b", "a"]
+    assert table.decide("upward", "last", "mean")[0].tolist() == ["b", "a"]
+    assert table.decide("all", "last", "mean")[0].tolist() == ["a", "a"]
+    assert table.decide("occlusion", "last", "max")[0].tolist() == ["a", "a"]
     # the turned view (every model "a" at 0.8) is consulted only below its threshold
-    assert table.decide("upward", "both")[0].tolist() == ["b", "a"]
-    assert table.decide("upward", "both", combine="mean")[0].tolist() == ["a", "a"]
+    assert table.decide("upward", "both", "max")[0].tolist() == ["b", "a"]
+    assert table.decide("upward", "both", "mean")[0].tolist() == ["a", "a"]
+    assert table.decide()[0].tolist() == ["a", "a"]  # the library's defaults
     assert table.decide("upward", "both", "mean", turn_below=0.5)[0].tolist() == ["b", "a"]
     assert table.decide("upward", "both", "mean", turn_max_observed=2)[0].tolist() == ["a", "a"]
     # the size check keeps only "a" for cloud 0: "max" takes the 3-slice model and keeps its
     # 0.1 for "a"; "max-kept" takes the model most confident about a kept class
     table.size_pvalues = np.array([[1.0, 0.0], [1.0, 1.0]])
-    answer, confidence = table.decide("upward")
+    answer, confidence = table.decide("upward", "last", "max")
     assert answer.tolist() == ["a", "a"]
     np.testing.assert_allclose(confidence, [0.1, 0.8])
-    answer, confidence = table.decide("upward", combine="max-kept")
+    answer, confidence = table.decide("upward", "last", "max-kept")
     assert answer.tolist() == ["a", "a"]
     np.testing.assert_allclose(confidence, [0.8, 0.8])
     with pytest.raises(ValueError, match="slice_rule"):

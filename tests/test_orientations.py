@@ -139,7 +139,7 @@ def _library_data():
     feats = rng.normal(size=(120, 6)) + 2.5 * np.eye(3).repeat(2, axis=1)[y]
     batch = DescriptorBatch(feats, [2] * 120, image_shape=(3,))
     lib = ObjectUnityLibrary(
-        LogisticRegression(), slice_rule="full", calibration=None, size_check=None
+        LogisticRegression(), slice_rule="full", combine="max", calibration=None, size_check=None
     )
     return lib.fit(batch, y, groups=np.arange(120)), rng
 
@@ -167,6 +167,20 @@ def test_the_answer_is_the_more_confident_orientation():
     assert [len(e) for e in ex] == [2 if o else 1 for o in occluded]
     chosen = [next(c["turned"] for c in e if c["chosen"]) for e in ex]
     assert np.flatnonzero(chosen).tolist() == rows[wins].tolist()
+
+
+def test_combine_mean_averages_both_orientations():
+    lib, rng = _library_data()
+    lib.set_params(combine="mean")
+    main = rng.normal(size=(12, 6)) * 2.0
+    rows = np.arange(0, 12, 3)
+    occluded = np.isin(np.arange(12), rows)
+    tb = DescriptorBatch(rng.normal(size=(4, 6)) * 2.0, [2] * 4, (3,), occluded=[True] * 4)
+    alone = DescriptorBatch(main, [2] * 12, (3,), occluded=occluded.tolist())
+    both = DescriptorBatch(main, [2] * 12, (3,), occluded=occluded.tolist(), turned=(rows, tb))
+    expect = lib.predict_proba(alone)
+    expect[rows] = (expect[rows] + lib.predict_proba(tb)) / 2
+    np.testing.assert_allclose(lib.predict_proba(both), expect, rtol=1e-12)
 
 
 def test_a_tie_keeps_the_view_as_normalised():

@@ -149,12 +149,16 @@ def test_an_occluded_view_is_answered_from_its_observed_count_up(small_views):
     described = pipe[:-1].transform(cut)
     lib = pipe[-1]
     K = lib.n_slices_
+    lib.set_params(combine="max")  # the most confident model answers
+    assert described.turned is not None  # ViewNormalizer(occluded_end="both"), the default
     for observed, entries in zip(described.n_observed_slices, lib.explain(described)):
         k0 = min(max(int(observed), 1), K)
-        assert [e["n_slices"] for e in entries] == list(range(k0, K + 1))
+        as_normalised = [e["n_slices"] for e in entries if not e["turned"]]
+        assert as_normalised == list(range(k0, K + 1))
         chosen = [e for e in entries if e["chosen"]]
         assert len(chosen) == 1
         assert chosen[0]["probability"] == max(e["probability"] for e in entries)
+    lib.set_params(combine="mean")
     # the published rule consults the observed count alone
     lib.set_params(slice_rule="occlusion")
-    assert all(len(e) == 1 for e in lib.explain(described))
+    assert all(len([c for c in e if not c["turned"]]) == 1 for e in lib.explain(described))

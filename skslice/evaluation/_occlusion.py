@@ -63,8 +63,10 @@ class ConsultationTable:
     >>> t = ConsultationTable(np.array(["a", "b"]), P, np.array([[1, 1]]), np.array([True]),
     ...                       np.ones((1, 2)), 0.01, 1.0, np.array(["b"]), np.array([0.7]),
     ...                       y=np.array(["a"]))
-    >>> t.decide("upward")[0].tolist(), t.decide("upward", "both")[0].tolist()
-    (['b'], ['a'])
+    >>> [t.decide("upward", "last", c)[0].item() for c in ("max", "mean")]
+    ['b', 'b']
+    >>> t.decide()[0].item()  # the defaults: both orientations, the mean of the models
+    'a'
     >>> t.rows()[0]["right_slices"], t.rows()[0]["right_slices_turned"]
     ('1', '1 2')
     """
@@ -116,8 +118,8 @@ class ConsultationTable:
     def decide(
         self,
         slice_rule: str = "upward",
-        orientations: str = "last",
-        combine: str = "max",
+        orientations: str = "both",
+        combine: str = "mean",
         turn_below: float | None = None,
         turn_max_observed: int | None = None,
     ) -> tuple[np.ndarray, np.ndarray]:
@@ -130,8 +132,9 @@ class ConsultationTable:
         them, which is tempered and size-checked as the library does.
         With the library's own settings (``slice_rule`` "upward", "occlusion"
         or "full", ``orientations`` "last" or "both" as
-        ``ViewNormalizer(occluded_end=...)``, ``combine="max"``) the answers
-        are the library's.
+        ``ViewNormalizer(occluded_end=...)``, ``combine`` "max" or "mean" as
+        ``ObjectUnityLibrary(combine=...)``) the answers are the library's;
+        the defaults are the library's defaults.
 
         Parameters
         ----------
@@ -139,18 +142,19 @@ class ConsultationTable:
             Slice counts consulted for an occluded cloud, per orientation:
             from the observed count to ``K``; the observed count; ``K``; or
             every count.
-        orientations : {"last", "both"}, default="last"
+        orientations : {"last", "both"}, default="both"
             Only the view as normalised, or also its turned view.
-        combine : {"max", "max-kept", "mean", "log-mean"}, default="max"
+        combine : {"max", "max-kept", "mean", "log-mean"}, default="mean"
             "max": the vector of the model whose largest probability is
             highest (the first on a tie); "max-kept": the same with each
             model's largest probability among the classes the size check
-            keeps; "mean": the mean of the vectors; "log-mean": their
+            keeps (all where it keeps none); "mean": the mean of the vectors; "log-mean": their
             geometric mean, renormalised.
         turn_below : float, default=None
             With ``orientations="both"``: consult the turned view only when
-            the answer from the view as normalised alone has a largest model
-            probability below this.
+            the answer from the view as normalised alone scores below this
+            (the choosing model's largest probability, as ``combine`` judges
+            it).
         turn_max_observed : int, default=None
             With ``orientations="both"``: consult the turned view only when
             the view as normalised shows at most this many slices.
@@ -183,10 +187,9 @@ class ConsultationTable:
             if turn_below is not None:
                 only = M.copy()
                 only[:, 1] = False
-                v = self._combine(P, only, kept, combine)
-                allow &= v.max(axis=1) < turn_below
+                allow &= self._combine(P, only, kept, combine)[1] < turn_below
             M[:, 1] &= allow[:, None]
-        v = self._combine(P, M, kept, combine)
+        v = self._combine(P, M, kept, combine)[0]
         if self.temperature != 1.0:
             v = _temper(v, self.temperature)
         c = v * kept
@@ -195,24 +198,34 @@ class ConsultationTable:
         return self.classes[np.argmax(proba, axis=1)], np.where(total > 0, c.max(axis=1), 0.0)
 
     @staticmethod
-    def _combine(P, M, kept, combine: str) -> np.ndarray:
-        """Return one probability vector per cloud from its consulted models ``M``."""
+    def _combine(P, M, kept, combine: str) -> tuple[np.ndarray, np.ndarray]:
+        """Return one probability vector per cloud from its consulted models ``M``, and its score.
+
+        The score is what ``turn_below`` compares: the chosen model's largest
+        probability (among the kept classes for "max-kept", all classes where
+        none is kept), or the combined vector's largest.
+        """
         n, C = P.shape[0], P.shape[3]
         flat, mask = P.reshape(n, -1, C), M.reshape(n, -1)
         if combine in ("max", "max-kept"):
-            q = np.where(kept[:, None, :], flat, 0.0) if combine == "max-kept" else flat
+            q = flat
+            if combine == "max-kept":
+                k = kept | ~kept.any(axis=1, keepdims=True)
+                q = np.where(k[:, None, :], flat, 0.0)
             score = np.where(mask, np.nan_to_num(q, nan=-1.0).max(axis=2), -np.inf)
-            return flat[np.arange(n), np.argmax(score, axis=1)]
+            best = np.argmax(score, axis=1)
+            return flat[np.arange(n), best], score[np.arange(n), best]
         w = mask[:, :, None].astype(np.float64)
         if combine == "mean":
-            return (np.nan_to_num(flat) * w).sum(axis=1) / w.sum(axis=1)
-        if combine == "log-mean":
-            with np.errstate(divide="ignore"):
-                z = (np.log(np.clip(np.nan_to_num(flat), 1e-12, 1)) * w).sum(axis=1)
+            v = (np.nan_to_num(flat) * w).sum(axis=1) / w.sum(axis=1)
+        elif combine == "log-mean":
+            z = (np.log(np.clip(np.nan_to_num(flat), 1e-12, 1)) * w).sum(axis=1)
             z = z / w.sum(axis=1)
             e = np.exp(z - z.max(axis=1, keepdims=True))
-            return e / e.sum(axis=1, keepdims=True)
-        raise ValueError(f"combine must be max, max-kept, mean or log-mean, got {combine!r}")
+            v = e / e.sum(axis=1, keepdims=True)
+        else:
+            raise ValueError(f"combine must be max, max-kept, mean or log-mean, got {combine!r}")
+        return v, v.max(axis=1)
 
     def rows(self) -> list[dict[str, Any]]:
         """Return one record per cloud: its answer and which models would have been right.
