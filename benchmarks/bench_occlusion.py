@@ -8,8 +8,9 @@ objects). :func:`skslice.evaluation.consultation_table` answers every cloud with
 slice-count model, as normalised and turned half a turn; each rule of ``RULES`` is then
 replayed from the table (:meth:`~skslice.evaluation.ConsultationTable.decide`, which for the
 library's own rules gives the library's answers) and tabulated by hidden fraction.
-``--table FILE`` writes the per-instance table (hidden fraction, observed slices, answer,
-probability, which slice counts and orientations would have been right) of the scenes.
+``--table FILE`` writes the per-instance table of the scenes' objects at least 10 % hidden
+(hidden fraction, observed slices, the default rule's answer and probability, which slice
+counts and orientations would have been right).
 
 Run (heavy: about 4 minutes with the 25 bundled objects on two cores, most of it training;
 ``--scenes 600 --seed 21`` describes 4,000 more objects per noise model)::
@@ -142,6 +143,8 @@ def main(argv=None) -> None:
     print(f"library: {which}; scenes: {args.scenes}, seed {args.seed}\n")
     print(rule_table(tabs, RULES), flush=True)
     if args.table:
+        for key in SCENE_NOISE:  # the answers of the default rule (a library file may be older)
+            tabs[key].answer, tabs[key].confidence = tabs[key].decide()
         rows = [
             {"set": key, **r}
             for key in SCENE_NOISE

@@ -693,6 +693,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if isinstance(state.get("estimators_"), list):
             state = dict(state)
             state["estimators_"] = {(s, int(k)): est for s, k, est in state["estimators_"]}
+        if "combine" not in state:
+            # written before ``combine`` existed: answer as then, by the most confident model
+            state = {**state, "combine": "max"}
         super().__setstate__(state)
 
     def __sklearn_tags__(self):

@@ -226,6 +226,20 @@ def test_clone_pickle_joblib(tmp_path):
     np.testing.assert_array_equal(joblib.load(tmp_path / "lib.joblib").predict(X), lib.predict(X))
 
 
+def test_a_library_written_before_combine_answers_as_then():
+    X, y = make_batch()
+    lib = ObjectUnityLibrary(LogisticRegression()).fit(X, y)
+    state = lib.__getstate__()
+    del state["combine"]  # as a file written before the parameter existed
+    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
+    old.__setstate__(state)
+    assert old.combine == "max"
+    Xt, _ = make_batch(n_per_class=2, seed=1, occluded=[True, False] * 3, observed=[1] * 6)
+    np.testing.assert_array_equal(
+        old.predict_proba(Xt), lib.set_params(combine="max").predict_proba(Xt)
+    )
+
+
 def test_n_jobs_gives_identical_models():
     X, y = make_batch()
     a = ObjectUnityLibrary(n_jobs=None).fit(X, y).predict_proba(X)
