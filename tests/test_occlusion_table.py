@@ -137,3 +137,29 @@ def test_rows_say_which_models_are_right():
     np.testing.assert_allclose(confidence, [0.8, 0.8])
     with pytest.raises(ValueError, match="slice_rule"):
         table.decide("observed")
+
+
+def test_default_rule_is_the_same_in_chunks_with_workers_and_after_pickling(fitted):
+    import pickle
+
+    pipe, X, _ = fitted
+    assert pipe.named_steps["normalize"].occluded_end == "both"
+    assert pipe[-1].combine == "mean"
+    whole = pipe.predict_proba(X)
+    halves = np.vstack([pipe.predict_proba(X[:10]), pipe.predict_proba(X[10:])])
+    # (a logistic regression's products round by batch: equal to ulps, not to the bit)
+    np.testing.assert_allclose(halves, whole, rtol=0, atol=1e-12)
+    again = pickle.loads(pickle.dumps(pipe))
+    again.set_params(normalize__n_jobs=2, slice__n_jobs=2, persistence__n_jobs=2, image__n_jobs=2)
+    np.testing.assert_allclose(again.predict_proba(X), whole, rtol=0, atol=1e-12)
+    # the occluded clouds are answered by the mean of both orientations' models, others not
+    occluded = np.array([c.occluded for c in X])
+    last = pipe[-1].predict_proba(pipe[:-1].transform(X))
+    pipe.set_params(normalize__occluded_end="last")
+    try:
+        alone = pipe.predict_proba(X)
+    finally:
+        pipe.set_params(normalize__occluded_end="both")
+    np.testing.assert_array_equal(last, whole)
+    np.testing.assert_allclose(alone[~occluded], whole[~occluded], rtol=0, atol=1e-12)
+    assert not np.allclose(alone[occluded], whole[occluded])
