@@ -57,7 +57,7 @@ from skslice.datasets import (
     read_ocid,
 )
 from skslice.scene import extract_objects
-from skslice.training import TrainingConfig, training_groups, training_set
+from skslice.training import TrainingConfig, training_groups, training_set, training_view_kinds
 
 UNKNOWN = ["007_tuna_fish_can", "021_bleach_cleanser", "055_baseball", "061_foam_brick"]
 METHODS = [None, "model-temperature", "temperature"]
@@ -91,25 +91,49 @@ DATA = Path(
 )
 
 
-def fit_libraries(meshes, step, n_jobs, methods=METHODS):
-    """Return the feature steps (fitted) and one library per calibration method."""
-    cfg = TrainingConfig(azimuth_step=step, elevation_step=step)
+def training_config(views: str, step: float) -> TrainingConfig:
+    """Return the training configuration of ``--views``: the grid alone or with table views."""
+    if views == "grid":
+        return TrainingConfig(views="grid", noise=None, azimuth_step=step, elevation_step=step)
+    # 108 table views per mesh through the sensor model, the grid's exact
+    return TrainingConfig(
+        views=views,
+        noise=SensorModel(),
+        noise_fraction=0.0,
+        n_views=108,
+        azimuth_step=step,
+        elevation_step=step,
+    )
+
+
+def fit_libraries(meshes, step, n_jobs, methods=METHODS, views="grid", pooled=False):
+    """Return the feature steps (fitted) and one library per calibration method.
+
+    With ``pooled``, a union's libraries are fitted once more with no view kinds (the
+    automatic thresholds on all held-out views together), keyed ``"<method> pooled"``.
+    """
+    cfg = training_config(views, step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
     groups = training_groups(len(X), cfg)
+    kinds = training_view_kinds(len(X), cfg)
     features = slicing_pipeline(n_jobs=n_jobs)[:-1]
     F = features.fit_transform(X)
     libs = {}
-    for m in methods:
+    variants = [(m, False) for m in methods]
+    if pooled and np.unique(kinds).size > 1:
+        variants += [(m, True) for m in methods if m is not None]
+    for m, pool in variants:
         t0 = time.perf_counter()
         calibration, _, score = (m or "").partition(":")
         score, _, inputs = score.partition(":")
-        libs[m] = ObjectUnityLibrary(
+        key = f"{m} pooled" if pool else m
+        libs[key] = ObjectUnityLibrary(
             calibration=calibration or None,
             unknown_score=score or "probability",
             known_score_inputs=INPUTS[inputs] if inputs else None,
             n_jobs=n_jobs,
-        ).fit(F, y, groups=groups)
-        lib = libs[m]
+        ).fit(F, y, groups=groups, view_kinds=None if pool else kinds)
+        lib = libs[key]
         fit_time = time.perf_counter() - t0
         # every analysis but unknown_scores() is of the combined probability
         lib.set_params(unknown_score="probability")
@@ -118,10 +142,11 @@ def fit_libraries(meshes, step, n_jobs, methods=METHODS):
             for _, e in sorted(lib.estimators_.items())
             if hasattr(e, "temperature_")
         ]
+        by_kind = {k: round(v, 3) for k, v in lib.auto_thresholds_.items()}
         print(
-            f"  fit {m}: {fit_time:.0f} s ({len(X)} views); temperature "
+            f"  fit {key}: {fit_time:.0f} s ({len(X)} views); temperature "
             f"{lib.temperature_:.3f}, per model {per_model}, auto threshold "
-            f"{lib.auto_threshold_:.3f}"
+            f"{lib.auto_threshold_:.3f} (by kind {by_kind})"
             + (
                 f", learned score's auto threshold {lib.auto_known_threshold_:.3f}"
                 if lib.known_score_ is not None
@@ -325,6 +350,20 @@ def main() -> None:
         default=0,
         help="also this many scenes through SensorModel() (the fit to the real frames)",
     )
+    ap.add_argument(
+        "--views",
+        default="grid",
+        choices=["grid", "grid+table"],
+        help="training views: the 20 deg grid alone, or with 108 table views per mesh "
+        "through SensorModel() (view kinds: the automatic thresholds on each kind)",
+    )
+    ap.add_argument(
+        "--pooled",
+        action="store_true",
+        help="with --views grid+table, also each library with its thresholds on all "
+        "held-out views together (no view kinds)",
+    )
+    ap.add_argument("--no-size-sweep", action="store_true")
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--no-real", action="store_true")
     ap.add_argument("--no-synthetic", action="store_true")
@@ -352,7 +391,9 @@ def main() -> None:
     rows = []
     libs, tests = {}, {}
     if not args.no_synthetic:
-        features, libs = fit_libraries(meshes, args.step, args.n_jobs, methods)
+        features, libs = fit_libraries(
+            meshes, args.step, args.n_jobs, methods, args.views, args.pooled
+        )
         Xv, yv = held_out_views(meshes)
         every = {**meshes, **load_meshes(UNKNOWN)}
         Xs, ys = scene_clouds(every, args.scenes, seed=5)
@@ -376,16 +417,18 @@ def main() -> None:
                 for tname, (F, y) in tests.items()
                 for r in unknown_scores(lib, F, y, tname)
             ]
-    if "temperature" in libs:
+    if "temperature" in libs and not args.no_size_sweep:
         for tname, (F, y) in tests.items():
             sweeps += size_sweep(libs["temperature"], F, y, tname)
     if not args.no_real and (DATA / "ocid").is_dir():
         for seq, seq_names, X, y in real_sets():
             smeshes = load_meshes(seq_names, path=DATA / "ycb")
             print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
-            f_seq, l_seq = fit_libraries(smeshes, args.step, args.n_jobs, real_methods)
+            f_seq, l_seq = fit_libraries(
+                smeshes, args.step, args.n_jobs, real_methods, args.views, args.pooled
+            )
             F = f_seq.transform(X)
-            if "temperature" in l_seq:
+            if "temperature" in l_seq and not args.no_size_sweep:
                 sweeps += size_sweep(l_seq["temperature"], F, y, f"real {seq}")
             for m, lib in l_seq.items():
                 for size in (False, True):

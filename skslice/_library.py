@@ -99,8 +99,11 @@ def published_estimator():
 #: ``auto_threshold_`` existed (see :doc:`/calibration`).
 UNKNOWN_THRESHOLD = 0.6
 
-#: ``unknown_threshold="auto"`` rejects this share of the held-out views.
+#: ``unknown_threshold="auto"`` rejects this share of the held-out views (of every kind).
 AUTO_FALSE_REJECTS = 0.05
+
+#: A kind of training view with fewer held-out views than this does not set a threshold alone.
+MIN_KIND_VIEWS = 20
 
 #: ``unknown_score="learned"`` deals the classes into this many folds, each held out once.
 KNOWN_SCORE_FOLDS = 2
@@ -269,6 +272,33 @@ def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.n
     return held
 
 
+def lowest_quantile(scores, kinds) -> float:
+    """Return the lowest, over the kinds of views, of each kind's ``AUTO_FALSE_REJECTS`` quantile.
+
+    The threshold below which at most ``AUTO_FALSE_REJECTS`` of the views of
+    every kind fall. A kind with fewer than ``MIN_KIND_VIEWS`` views does not
+    count on its own; when no kind has that many, the quantile of all views.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._library import lowest_quantile
+    >>> scores = np.r_[np.linspace(0.5, 1, 40), np.linspace(0.2, 1, 40)]
+    >>> kinds = np.repeat(["grid", "table"], 40)
+    >>> round(lowest_quantile(scores, kinds), 3), round(lowest_quantile(scores, None), 3)
+    (0.24, 0.281)
+    """
+    scores = np.asarray(scores, dtype=float)
+    if kinds is None:
+        return float(np.quantile(scores, AUTO_FALSE_REJECTS))
+    kinds = np.asarray(kinds)
+    names, counts = np.unique(kinds, return_counts=True)
+    big = names[counts >= MIN_KIND_VIEWS]
+    if big.size == 0:
+        return float(np.quantile(scores, AUTO_FALSE_REJECTS))
+    return float(min(np.quantile(scores[kinds == k], AUTO_FALSE_REJECTS) for k in big))
+
+
 def default_groups(batch: DescriptorBatch, y) -> np.ndarray:
     """Calibration groups when none are given: one label and one measured box per group.
 
@@ -328,7 +358,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     ``unknown_threshold``, :meth:`predict` answers ``unknown_label`` when the
     combined probability is below it or the size check keeps no class;
     ``"auto"`` takes the threshold that rejects 5 % of the held-out views
-    (``auto_threshold_``).
+    (``auto_threshold_``), of every kind of view when :meth:`fit` is told
+    their kinds (the table views of a "grid+table" training set, through the
+    sensor model, set it where they score lower than the clean grid's).
 
     Parameters
     ----------
@@ -396,7 +428,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         When set, :meth:`predict` answers ``unknown_label`` for a sample whose
         best candidate's combined probability is below it, or whose every
         candidate the size check rejects. "auto": ``auto_threshold_``, chosen
-        at fit on the held-out views. None: always one of the classes.
+        at fit on the held-out views (of every kind, see :meth:`fit`). None:
+        always one of the classes.
     unknown_label : str, int or None, default=None
         The answer for unknown objects; None: ``"unknown"`` for string
         classes, ``-1`` for numeric ones.
@@ -467,8 +500,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The threshold of ``unknown_threshold="auto"``: the 5 %
         (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
         held-out views' answers (with the size check as fitted), so that 5 %
-        of them would be answered unknown; :data:`UNKNOWN_THRESHOLD` when no
-        view was held out.
+        of them would be answered unknown; with ``view_kinds`` at fit, the
+        lowest of the kinds' quantiles (at most 5 % of the held-out views of
+        every kind answered unknown); :data:`UNKNOWN_THRESHOLD` when no view
+        was held out.
+    auto_thresholds_ : dict
+        With ``view_kinds`` at fit: each kind's 5 % quantile of the combined
+        probabilities of its held-out views, by kind (``str``); else empty.
     size_model_ : SizeModel or None
         The size distributions of the classes' unoccluded training views.
     known_score_ : KnownScore or None
@@ -477,7 +515,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     auto_known_threshold_ : float
         With ``known_score_``: the threshold of ``unknown_threshold="auto"``
         for the learned score, its 5 % quantile on the held-out views'
-        answers.
+        answers (the lowest over the kinds, as ``auto_threshold_``).
     novelty_ : FeatureNovelty or None
         The projected features of the fitting views (float32, exact
         duplicates once per class: 7,800 of the 12,960 training views of 10
@@ -486,8 +524,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         learned score; else None.
     auto_distance_threshold_ : float
         The threshold of ``unknown_threshold="auto"`` for "distance" (its 5 %
-        quantile on the held-out views), :data:`UNKNOWN_THRESHOLD` without
-        ``novelty_``.
+        quantile on the held-out views, the lowest over the kinds),
+        :data:`UNKNOWN_THRESHOLD` without ``novelty_``.
 
     Notes
     -----
@@ -749,7 +787,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
 
     # -- fit --------------------------------------------------------------------
     @_fit_context(prefer_skip_nested_validation=False)
-    def fit(self, X, y, groups=None):
+    def fit(self, X, y, groups=None, view_kinds=None):
         """Fit one model per view set and slice count, calibrate them, learn the sizes.
 
         Parameters
@@ -763,6 +801,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             mirrorings, its occluded copies) share a group and stay on one
             side of the calibration split. None: samples of one label with
             the same measured box form a group (mirrorings share their box).
+        view_kinds : array-like of shape (n_samples,), default=None
+            The kind of each training view (e.g. ``"grid"`` for clean views of
+            the viewpoint sphere, ``"table"`` for table-top frames through a
+            sensor model: :func:`skslice.training.training_view_kinds`). The
+            automatic unknown thresholds reject at most ``AUTO_FALSE_REJECTS``
+            of the held-out views of every kind (the lowest of the kinds'
+            quantiles; a kind of fewer than ``MIN_KIND_VIEWS`` held-out views
+            does not count alone), so that the views most like a sensor's set
+            them. None: one kind.
 
         Returns
         -------
@@ -782,6 +829,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         groups = np.asarray(groups)
         if groups.shape != (len(batch),):
             raise ValueError(f"groups must have shape ({len(batch)},), got {groups.shape}")
+        kinds = None if view_kinds is None else np.asarray(view_kinds).astype(str)
+        if kinds is not None and kinds.shape != (len(batch),):
+            raise ValueError(f"view_kinds must have shape ({len(batch)},), got {kinds.shape}")
         held = (
             np.zeros(len(batch), dtype=bool)
             if self.calibration is None
@@ -815,7 +865,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 batch.face_areas, batch.occluded, y, self.classes_
             )
         )
-        self._calibrate_answers(batch, features, width, y, held)
+        self._calibrate_answers(batch, features, width, y, held, kinds)
         self.known_score_ = None
         self.novelty_ = None
         inputs = self._known_score_columns()
@@ -824,10 +874,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         ):
             self.novelty_ = self._fit_novelty(features, width, y, groups, ~held, self.classes_)
         self.auto_distance_threshold_ = self._auto_threshold(
-            batch, features, width, held, "distance"
+            batch, features, width, held, kinds, "distance"
         )
         if self.unknown_score == "learned":
-            self._fit_known_score(estimator, batch, features, width, y, groups, held)
+            self._fit_known_score(estimator, batch, features, width, y, groups, held, kinds)
         return self
 
     def _known_score_columns(self) -> np.ndarray:
@@ -848,13 +898,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         index = np.searchsorted(classes, y[rows])
         return FeatureNovelty().fit(features[rows], index, groups[rows], classes.size, width)
 
-    def _auto_threshold(self, batch, features, width, held, score: str) -> float:
-        """Return the ``AUTO_FALSE_REJECTS`` quantile of a score on the held-out views."""
+    def _auto_threshold(self, batch, features, width, held, kinds, score: str) -> float:
+        """Return the threshold of a score on the held-out views (:func:`lowest_quantile`)."""
         rows = np.flatnonzero(held)
         if rows.size == 0 or (score == "distance" and self.novelty_ is None):
             return UNKNOWN_THRESHOLD
         d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score=score)
-        return float(np.quantile(d["score"], AUTO_FALSE_REJECTS))
+        return lowest_quantile(d["score"], None if kinds is None else kinds[rows])
 
     def _fit_models(self, estimator, batch, features, width, y, rows):
         """Fit a model per view set and slice count on the samples ``rows`` (a mask).
@@ -883,7 +933,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             fitted[j] = est
         return jobs, fitted, members
 
-    def _fit_known_score(self, estimator, batch, features, width, y, groups, held) -> None:
+    def _fit_known_score(self, estimator, batch, features, width, y, groups, held, kinds) -> None:
         """Learn the known-object score by holding classes out (``unknown_score="learned"``).
 
         The classes are dealt into ``KNOWN_SCORE_FOLDS`` folds; for each, models
@@ -891,8 +941,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         answer temperature and size model) answer the held-out views of every
         class, and :class:`~skslice._open_set.KnownScore` learns to tell the
         answers about their own classes from those about the fold's.
-        ``auto_known_threshold_`` is the ``AUTO_FALSE_REJECTS`` quantile of
-        the score of the library's own answers to its held-out views.
+        ``auto_known_threshold_`` is the :func:`lowest_quantile` of the score
+        of the library's own answers to its held-out views.
         """
         import copy
 
@@ -914,7 +964,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 sub.size_model_ = SizeModel(self.size_tolerance).fit(
                     batch.face_areas, batch.occluded, y, sub.classes_
                 )
-            sub._calibrate_answers(batch, features, width, y, held & ~out)
+            sub._calibrate_answers(batch, features, width, y, held & ~out, kinds)
             if self.novelty_ is not None:
                 sub.novelty_ = self._fit_novelty(
                     features, width, y, groups, ~out & ~held, sub.classes_
@@ -925,7 +975,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.known_score_ = KnownScore().fit(
             np.vstack(known), np.vstack(unknown), self._known_score_columns()
         )
-        self.auto_known_threshold_ = self._auto_threshold(batch, features, width, held, "learned")
+        self.auto_known_threshold_ = self._auto_threshold(
+            batch, features, width, held, kinds, "learned"
+        )
 
     def _answer_features(self, batch, features, width, d=None) -> np.ndarray:
         """Return the answer features of the learned score (:func:`answer_features`)."""
@@ -971,18 +1023,19 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         k = [plan[b][1] for plan, b in zip(d["plans"], d["best"])]
         return novelty.distances(features, k, d["top"])
 
-    def _calibrate_answers(self, batch, features, width, y, held) -> None:
+    def _calibrate_answers(self, batch, features, width, y, held, kinds) -> None:
         """Fit the answer's temperature and the automatic unknown threshold on held-out views.
 
         The library answers the held-out views as at prediction (the most
         confident model, uncalibrated); with ``calibration="temperature"`` one
         temperature is fitted on the probability vectors of those answers.
-        ``auto_threshold_`` is then the ``AUTO_FALSE_REJECTS`` quantile of
-        their combined probabilities (:data:`UNKNOWN_THRESHOLD` when no view
-        is held out).
+        ``auto_threshold_`` is then the :func:`lowest_quantile` of their
+        combined probabilities over the kinds of views (:data:`UNKNOWN_THRESHOLD`
+        when no view is held out), ``auto_thresholds_`` each kind's quantile.
         """
         self.temperature_ = 1.0
         self.auto_threshold_ = UNKNOWN_THRESHOLD
+        self.auto_thresholds_ = {}
         rows = np.flatnonzero(held)
         if rows.size == 0 or np.unique(y[rows]).size < 2:
             return
@@ -996,7 +1049,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             self.temperature_ = scaling.temperature_
             self.calibrated_ = True
         conf = self._answer(sub, features[rows], width)["confidence"]
-        self.auto_threshold_ = float(np.quantile(conf, AUTO_FALSE_REJECTS))
+        if kinds is None:
+            self.auto_threshold_ = lowest_quantile(conf, None)
+            return
+        self.auto_threshold_ = lowest_quantile(conf, kinds[rows])
+        self.auto_thresholds_ = {
+            str(k): lowest_quantile(conf[kinds[rows] == k], None) for k in np.unique(kinds[rows])
+        }
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
         if self.slice_components is None:

@@ -271,6 +271,7 @@ def fit_in_chunks(
     chunk_size: int = 256,
     verbose: bool = False,
     groups=None,
+    view_kinds=None,
 ):
     """Fit a :func:`~skslice.slicing_pipeline` on many clouds without holding their descriptors.
 
@@ -305,6 +306,9 @@ def fit_in_chunks(
     groups : array-like of shape (n_samples,), default=None
         The library's calibration groups (:meth:`ObjectUnityLibrary.fit
         <skslice.ObjectUnityLibrary.fit>`).
+    view_kinds : array-like of shape (n_samples,), default=None
+        The kind of each view (:meth:`ObjectUnityLibrary.fit
+        <skslice.ObjectUnityLibrary.fit>`), for the automatic unknown thresholds.
 
     Returns
     -------
@@ -344,10 +348,12 @@ def fit_in_chunks(
             f"[fit_in_chunks] diagrams of {len(diagrams)} views: {time.perf_counter() - t0:.1f} s",
             file=sys.stderr,
         )
-    return fit_on_diagrams(pipeline, diagrams, y, groups=groups, verbose=verbose)
+    return fit_on_diagrams(
+        pipeline, diagrams, y, groups=groups, view_kinds=view_kinds, verbose=verbose
+    )
 
 
-def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, verbose: bool = False):
+def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, view_kinds=None, verbose: bool = False):
     """Fit the image and library steps of a slicing pipeline on the views' diagrams.
 
     The second half of :func:`fit_in_chunks`: the images are made when the
@@ -365,6 +371,8 @@ def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, verbose: bool = False
         Their labels.
     groups : array-like of shape (n_samples,), default=None
         The library's calibration groups.
+    view_kinds : array-like of shape (n_samples,), default=None
+        The kind of each view, for the library's automatic unknown thresholds.
     verbose : bool, default=False
         Report the time on stderr.
 
@@ -378,7 +386,7 @@ def fit_on_diagrams(pipeline, diagrams, y, *, groups=None, verbose: bool = False
     t0 = time.perf_counter()
     imager, library = pipeline.named_steps["image"], pipeline.named_steps["library"]
     imager.fit(diagrams)
-    library.fit(imager.transform_deferred(diagrams), y, groups=groups)
+    library.fit(imager.transform_deferred(diagrams), y, groups=groups, view_kinds=view_kinds)
     if verbose:
         print(
             f"[fit_in_chunks] images and library: {time.perf_counter() - t0:.1f} s",

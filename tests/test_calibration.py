@@ -21,7 +21,13 @@ from skslice import (
     reliability_bins,
 )
 from skslice._calibration import TemperatureScaling
-from skslice._library import AUTO_FALSE_REJECTS, calibration_split, default_groups
+from skslice._library import (
+    AUTO_FALSE_REJECTS,
+    MIN_KIND_VIEWS,
+    calibration_split,
+    default_groups,
+    lowest_quantile,
+)
 from skslice._size import SizeModel, sorted_extents
 
 
@@ -135,12 +141,12 @@ def test_sorted_extents_and_size_model():
     assert m2.log_extents_[0].shape == (200, 3)
 
 
-def _boxes(n_per_class=40, seed=0, scale=1.0, occluded=None):
+def _boxes(n_per_class=40, seed=0, scale=1.0, occluded=None, spread=0.8):
     """Two classes told apart by their features; boxes of sizes 0.1 and 0.2 m."""
     rng = np.random.default_rng(seed)
     y = np.repeat(np.array(["small", "large"]), n_per_class)
     code = (y == "large").astype(float)
-    feats = rng.normal(scale=0.8, size=(y.size, 8)) + 1.5 * code[:, None]
+    feats = rng.normal(scale=spread, size=(y.size, 8)) + 1.5 * code[:, None]
     size = (0.1 + 0.1 * code) * scale
     ext = (
         size[:, None]
@@ -248,6 +254,78 @@ def test_auto_threshold_rejects_five_percent_of_the_held_out_views():
     )
     assert f"{lib.auto_threshold_:.3g}" in next(
         e[0]["reason"] for e, u in zip(lib.explain(Xt), lib.predict(Xt)) if u == "unknown"
+    )
+
+
+def _clean_and_noisy(seed=2):
+    """Clean views and views twice as spread (a sensor's), with their kinds."""
+    Xc, yc = _boxes(200, seed=seed)
+    Xn, yn = _boxes(200, seed=seed + 100, spread=1.6)
+    X = DescriptorBatch.concatenate([Xc, Xn])
+    return X, np.r_[yc, yn], np.repeat(["grid", "table"], [yc.size, yn.size])
+
+
+def test_auto_threshold_is_taken_on_every_kind_of_held_out_view():
+    X, y, kinds = _clean_and_noisy()
+    groups = np.arange(y.size)
+    kw = {"slice_components": None, "unknown_threshold": "auto"}
+    lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups, view_kinds=kinds)
+    pooled = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
+    clean = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X[:400], y[:400], groups[:400])
+    # each kind's threshold is the quantile of its own held-out views (a direct reference)
+    held = calibration_split(y, groups, lib.calibration_fraction)
+    for kind in ("grid", "table"):
+        rows = np.flatnonzero(held & (kinds == kind))
+        conf = lib.predict_confidence(X[rows])
+        assert lib.auto_thresholds_[kind] == pytest.approx(np.quantile(conf, AUTO_FALSE_REJECTS))
+    assert lib.auto_threshold_ == min(lib.auto_thresholds_.values())
+    assert lib.auto_threshold_ == lib.auto_thresholds_["table"]
+    assert lib.auto_threshold_ < pooled.auto_threshold_ < clean.auto_threshold_
+    assert pooled.auto_thresholds_ == {}
+    # the same models and temperature: only the threshold differs
+    np.testing.assert_array_equal(lib.predict_proba(X), pooled.predict_proba(X))
+    # new noisy views of known objects: about 5 % rejected, fewer than by the clean threshold
+    Xt, _ = _boxes(500, seed=31, spread=1.6)
+    rejected = {
+        name: float(np.mean(m.predict(Xt) == "unknown"))
+        for name, m in (("kinds", lib), ("pooled", pooled), ("clean", clean))
+    }
+    assert rejected["kinds"] == pytest.approx(AUTO_FALSE_REJECTS, abs=0.03)
+    assert rejected["kinds"] < rejected["pooled"] < rejected["clean"]
+    assert rejected["clean"] > 0.15
+    # determinism, and the thresholds kept through pickling
+    again = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups, view_kinds=kinds)
+    assert again.auto_thresholds_ == lib.auto_thresholds_
+    back = pickle.loads(pickle.dumps(lib))
+    assert back.auto_thresholds_ == lib.auto_thresholds_
+    np.testing.assert_array_equal(back.predict(Xt), lib.predict(Xt))
+    with pytest.raises(ValueError, match="view_kinds must have shape"):
+        ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, view_kinds=kinds[:-1])
+
+
+def test_a_kind_of_too_few_held_out_views_does_not_set_the_threshold_alone():
+    scores = np.r_[np.linspace(0.5, 1.0, 200), np.full(MIN_KIND_VIEWS - 1, 0.1)]
+    kinds = np.repeat(["grid", "few"], [200, MIN_KIND_VIEWS - 1])
+    assert lowest_quantile(scores, kinds) == pytest.approx(np.quantile(scores[:200], 0.05))
+    assert lowest_quantile(scores[200:], kinds[200:]) == pytest.approx(0.1)
+    assert lowest_quantile(scores, None) == pytest.approx(np.quantile(scores, 0.05))
+
+
+@pytest.mark.parametrize("unknown_score", ["learned", "distance"])
+def test_the_other_scores_thresholds_are_taken_on_every_kind_too(unknown_score):
+    X, y, kinds = _clean_and_noisy()
+    y = np.where(np.arange(y.size) % 4 < 2, y, np.char.add(y, "-b"))  # four classes
+    kw = {"slice_components": None, "size_check": None, "unknown_score": unknown_score}
+    groups = np.arange(y.size)
+    lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups, view_kinds=kinds)
+    pooled = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
+    name = {"learned": "auto_known_threshold_", "distance": "auto_distance_threshold_"}
+    assert getattr(lib, name[unknown_score]) < getattr(pooled, name[unknown_score])
+    held = calibration_split(y, groups, lib.calibration_fraction)
+    rows = np.flatnonzero(held & (kinds == "table"))
+    score = lib.known_score(X[rows])
+    assert getattr(lib, name[unknown_score]) == pytest.approx(
+        np.quantile(score, AUTO_FALSE_REJECTS)
     )
 
 
@@ -502,11 +580,13 @@ def test_a_library_with_a_learned_score_round_trips_through_a_library_file(tmp_p
         size_check=None,
         unknown_score="learned",
         known_score_inputs=["log_probability", "margin", "log_distance_answer"],
-    ).fit(X, y, groups=np.arange(y.size))
+    ).fit(X, y, groups=np.arange(y.size), view_kinds=np.arange(y.size) % 2)
+    assert set(lib.auto_thresholds_) == {"0", "1"}
     path = save_library(make_pipeline(lib), tmp_path / "lib.skops")
     back = load_library(path).pipeline[-1]  # no trusted=True needed
     np.testing.assert_array_equal(back.known_score(X), lib.known_score(X))
     assert back.auto_known_threshold_ == lib.auto_known_threshold_
+    assert back.auto_thresholds_ == lib.auto_thresholds_
     np.testing.assert_array_equal(back.novelty_.features_, lib.novelty_.features_)
     np.testing.assert_array_equal(back.novelty_.scales_, lib.novelty_.scales_)
     back.set_params(unknown_score="distance")

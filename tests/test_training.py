@@ -23,6 +23,7 @@ from skslice.training import (
     train_library,
     training_groups,
     training_set,
+    training_view_kinds,
 )
 from skslice.training._train import training_diagrams
 
@@ -229,14 +230,38 @@ def test_union_groups_follow_the_grid_groups_with_the_table_groups(meshes):
         training_groups(2 * 8 * 4 * 3 + 4, cfg)
 
 
+@pytest.mark.parametrize("mirror", [False, True])
+def test_union_view_kinds_are_the_parts_of_the_training_set(meshes, mirror):
+    cfg = _union(mirror=mirror, occluded_copies=2)
+    X, _ = training_set(meshes, cfg)
+    kinds = training_view_kinds(len(X), cfg)
+    grid = cfg.parts()[0]
+    n_grid = len(training_set(meshes, grid)[0])
+    assert n_grid == 2 * 6 * (4 if mirror else 1) * 3
+    assert kinds.tolist() == ["grid"] * n_grid + ["table"] * (len(X) - n_grid)
+    # one kind of views: the configuration's
+    assert set(training_view_kinds(48, grid).tolist()) == {"grid"}
+    assert set(training_view_kinds(16, TrainingConfig(views="table", n_views=2))) == {"table"}
+    with pytest.raises(ValueError, match="per mesh"):
+        training_view_kinds(len(X) + 4, cfg)
+
+
 def test_train_library_on_a_union_fits_as_pipeline_fit_does(meshes):
     cfg = _union(mirror=False, view_sets=None)
     pipe = train_library(meshes, cfg, n_jobs=2)
     assert pipe.training_config_ is cfg
     X, y = training_set(meshes, cfg)
     groups = training_groups(len(X), cfg)
-    reference = skslice.slicing_pipeline().fit(X, y, library__groups=groups)
+    kinds = training_view_kinds(len(X), cfg)
+    reference = skslice.slicing_pipeline().fit(
+        X, y, library__groups=groups, library__view_kinds=kinds
+    )
     assert np.array_equal(reference.predict_proba(X), pipe.predict_proba(X))
+    # the automatic threshold is taken on each kind of held-out view
+    lib, ref = pipe[-1], reference[-1]
+    assert set(lib.auto_thresholds_) <= {"grid", "table"}
+    assert lib.auto_thresholds_ == ref.auto_thresholds_
+    assert lib.auto_threshold_ == ref.auto_threshold_
 
 
 def test_training_set_is_the_views_and_their_occluded_copies(meshes):

@@ -10,7 +10,7 @@ pipeline's parameters); :func:`train_library` renders them and fits
 from ._config import TrainingConfig
 from ._files import LIBRARY_FORMAT, LIBRARY_TYPES, LibraryFile, load_library, save_library
 from ._params import parse_pipeline_params
-from ._train import train_library, training_groups, training_set
+from ._train import train_library, training_groups, training_set, training_view_kinds
 
 __all__: list[str] = [
     "LIBRARY_FORMAT",
@@ -23,4 +23,5 @@ __all__: list[str] = [
     "train_library",
     "training_groups",
     "training_set",
+    "training_view_kinds",
 ]

@@ -18,7 +18,7 @@ from .._parallel import (
 from .._pipeline import slicing_pipeline
 from ._config import TrainingConfig
 
-__all__ = ["train_library", "training_groups", "training_set"]
+__all__ = ["train_library", "training_groups", "training_set", "training_view_kinds"]
 
 
 def _check_config(config: TrainingConfig | None) -> TrainingConfig:
@@ -151,6 +151,51 @@ def training_groups(n_views: int, config: TrainingConfig | None = None) -> np.nd
     return np.tile(np.arange(n_views // copies) // per_view, copies)
 
 
+def training_view_kinds(n_views: int, config: TrainingConfig | None = None) -> np.ndarray:
+    """Return the kind of each view :func:`training_set` returns: its part's ``views``.
+
+    A union ("grid+table") is the grid's views (``"grid"``) followed by the
+    table's (``"table"`` or ``"table+occluders"``), each part with its
+    occluded copies; any other configuration has one kind. The library sets
+    its automatic unknown thresholds on the held-out views of every kind
+    (:meth:`skslice.ObjectUnityLibrary.fit`, ``view_kinds``), so that the
+    table views, rendered through the sensor model, set them where they
+    score lower than the clean grid's.
+
+    Parameters
+    ----------
+    n_views : int
+        ``len(X)`` of :func:`training_set` for ``config``.
+    config : TrainingConfig, default=None
+        None: ``TrainingConfig()``.
+
+    Returns
+    -------
+    kinds : ndarray of str of shape (n_views,)
+        The ``views`` of the part of :meth:`TrainingConfig.parts
+        <skslice.training.TrainingConfig.parts>` each view comes from.
+
+    Examples
+    --------
+    >>> from skslice.training import TrainingConfig, training_view_kinds
+    >>> cfg = TrainingConfig(views="grid+table", azimuth_step=180, elevation_step=160,
+    ...                      n_views=1, mirror=False, occluded_copies=0)
+    >>> kinds = training_view_kinds(10, cfg)  # two meshes: 4 grid views and 1 table view each
+    >>> kinds.tolist()
+    ['grid', 'grid', 'grid', 'grid', 'grid', 'grid', 'grid', 'grid', 'table', 'table']
+    """
+    config = _check_config(config)
+    parts = config.parts()
+    training_groups(n_views, config)  # checks n_views
+    if len(parts) == 1:
+        return np.full(n_views, config.views)
+    copies = (1 + int(config.occluded_copies)) * (4 if config.mirror else 1)
+    grid, table = parts
+    per_mesh = [_viewpoints(grid) * copies, table.table_options()["n_views"] * copies]
+    n_meshes = n_views // sum(per_mesh)
+    return np.repeat([grid.views, table.views], [n_meshes * per_mesh[0], n_meshes * per_mesh[1]])
+
+
 def _viewpoints(config: TrainingConfig) -> int:
     from .._render import viewpoint_grid
 
@@ -224,7 +269,14 @@ def train_library(
         )
         y = np.concatenate([labels for _, labels in parts])
         # the images are made when the library reads them (the same fit as pipe.fit)
-        fit_on_diagrams(pipe, diagrams, y, groups=training_groups(len(y), config), verbose=verbose)
+        fit_on_diagrams(
+            pipe,
+            diagrams,
+            y,
+            groups=training_groups(len(y), config),
+            view_kinds=training_view_kinds(len(y), config),
+            verbose=verbose,
+        )
     except ValueError as exc:
         if "cross-validation" not in str(exc):
             raise
