@@ -38,6 +38,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from sklearn.ensemble import HistGradientBoostingClassifier
 
 from skslice import (
     DepthNoise,
@@ -77,6 +78,11 @@ INPUTS = {
     "upper": ANSWER + UPPER,
     "upper+distance": ANSWER + UPPER + DISTANCE,
 }
+#: ``--trees``: the libraries' classifier (None: ``default_estimator()``).
+TREES = {
+    "default": None,
+    "100-255": HistGradientBoostingClassifier(max_iter=100, max_bins=255, random_state=0),
+}
 ROOT = Path(__file__).resolve().parents[1]
 DATA = Path(
     os.environ.get("SKSLICE_SHARED_DATA")
@@ -106,33 +112,47 @@ def training_config(views: str, step: float) -> TrainingConfig:
     )
 
 
-def fit_libraries(meshes, step, n_jobs, methods=METHODS, views="grid", pooled=False):
+def view_kinds(rule: str, X, cfg) -> np.ndarray | None:
+    """Return the ``view_kinds`` of ``--threshold-kinds`` ``rule`` for the training views."""
+    if rule == "pooled":
+        return None
+    kinds = training_view_kinds(len(X), cfg)
+    if rule == "parts+occlusion":
+        occluded = np.array([c.occluded is True for c in X])
+        kinds = np.char.add(kinds, np.where(occluded, " occluded", " whole"))
+    return kinds
+
+
+def fit_libraries(
+    meshes, step, n_jobs, methods=METHODS, views="grid", rules=("parts",), estimator=None
+):
     """Return the feature steps (fitted) and one library per calibration method.
 
-    With ``pooled``, a union's libraries are fitted once more with no view kinds (the
-    automatic thresholds on all held-out views together), keyed ``"<method> pooled"``.
+    One library per method and rule of ``--threshold-kinds`` (``rules``), keyed by the
+    method, followed by the rule when it is not the first. ``estimator``: the
+    libraries' (None: ``default_estimator()``).
     """
     cfg = training_config(views, step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
     groups = training_groups(len(X), cfg)
-    kinds = training_view_kinds(len(X), cfg)
+    kinds = {rule: view_kinds(rule, X, cfg) for rule in rules}
     features = slicing_pipeline(n_jobs=n_jobs)[:-1]
     F = features.fit_transform(X)
     libs = {}
-    variants = [(m, False) for m in methods]
-    if pooled and np.unique(kinds).size > 1:
-        variants += [(m, True) for m in methods if m is not None]
-    for m, pool in variants:
+    variants = [(m, rules[0]) for m in methods]
+    variants += [(m, rule) for rule in rules[1:] for m in methods if m is not None]
+    for m, rule in variants:
         t0 = time.perf_counter()
         calibration, _, score = (m or "").partition(":")
         score, _, inputs = score.partition(":")
-        key = f"{m} pooled" if pool else m
+        key = m if rule == rules[0] else f"{m} {rule}"
         libs[key] = ObjectUnityLibrary(
+            estimator=estimator,
             calibration=calibration or None,
             unknown_score=score or "probability",
             known_score_inputs=INPUTS[inputs] if inputs else None,
             n_jobs=n_jobs,
-        ).fit(F, y, groups=groups, view_kinds=None if pool else kinds)
+        ).fit(F, y, groups=groups, view_kinds=kinds[rule])
         lib = libs[key]
         fit_time = time.perf_counter() - t0
         # every analysis but unknown_scores() is of the combined probability
@@ -358,12 +378,23 @@ def main() -> None:
         "through SensorModel() (view kinds: the automatic thresholds on each kind)",
     )
     ap.add_argument(
-        "--pooled",
-        action="store_true",
-        help="with --views grid+table, also each library with its thresholds on all "
-        "held-out views together (no view kinds)",
+        "--threshold-kinds",
+        nargs="+",
+        default=["parts"],
+        choices=["parts", "pooled", "parts+occlusion"],
+        help="the kinds of held-out views the automatic thresholds are taken on (each "
+        "kind's 5 %% quantile, the lowest wins): the parts of the training set "
+        "(training_view_kinds, as train_library), all together, or each part's whole "
+        "views and occluded copies; one library per rule",
     )
     ap.add_argument("--no-size-sweep", action="store_true")
+    ap.add_argument(
+        "--trees",
+        default="default",
+        choices=list(TREES),
+        help="the libraries' classifier: default_estimator() (60 iterations, 63 bins) or "
+        "scikit-learn's HistGradientBoostingClassifier defaults (100 iterations, 255 bins)",
+    )
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--no-real", action="store_true")
     ap.add_argument("--no-synthetic", action="store_true")
@@ -392,7 +423,13 @@ def main() -> None:
     libs, tests = {}, {}
     if not args.no_synthetic:
         features, libs = fit_libraries(
-            meshes, args.step, args.n_jobs, methods, args.views, args.pooled
+            meshes,
+            args.step,
+            args.n_jobs,
+            methods,
+            args.views,
+            args.threshold_kinds,
+            TREES[args.trees],
         )
         Xv, yv = held_out_views(meshes)
         every = {**meshes, **load_meshes(UNKNOWN)}
@@ -425,7 +462,13 @@ def main() -> None:
             smeshes = load_meshes(seq_names, path=DATA / "ycb")
             print(f"real {seq}: library of {len(seq_names)}, {len(X)} instances", flush=True)
             f_seq, l_seq = fit_libraries(
-                smeshes, args.step, args.n_jobs, real_methods, args.views, args.pooled
+                smeshes,
+                args.step,
+                args.n_jobs,
+                real_methods,
+                args.views,
+                args.threshold_kinds,
+                TREES[args.trees],
             )
             F = f_seq.transform(X)
             if "temperature" in l_seq and not args.no_size_sweep:
