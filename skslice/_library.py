@@ -299,6 +299,28 @@ def lowest_quantile(scores, kinds) -> float:
     return float(min(np.quantile(scores[kinds == k], AUTO_FALSE_REJECTS) for k in big))
 
 
+def threshold_kinds(view_kinds, occluded) -> np.ndarray:
+    """Return the kind of each training view for the automatic thresholds.
+
+    Its kind of view (``view_kinds``; none: one kind), whole or occluded:
+    the occluded copies of the training views are answered less confidently
+    than the whole views, as the objects cut by their neighbours in a
+    cluttered frame are.
+
+    Examples
+    --------
+    >>> from skslice._library import threshold_kinds
+    >>> threshold_kinds(["grid", "table"], [None, True]).tolist()
+    ['grid whole', 'table occluded']
+    >>> threshold_kinds(None, [False, True]).tolist()
+    ['whole', 'occluded']
+    """
+    state = np.where([o is True for o in occluded], "occluded", "whole")
+    if view_kinds is None:
+        return state
+    return np.char.add(np.char.add(np.asarray(view_kinds).astype(str), " "), state)
+
+
 def default_groups(batch: DescriptorBatch, y) -> np.ndarray:
     """Calibration groups when none are given: one label and one measured box per group.
 
@@ -357,10 +379,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     :meth:`predict_proba` renormalises the kept classes. With
     ``unknown_threshold``, :meth:`predict` answers ``unknown_label`` when the
     combined probability is below it or the size check keeps no class;
-    ``"auto"`` takes the threshold that rejects 5 % of the held-out views
-    (``auto_threshold_``), of every kind of view when :meth:`fit` is told
-    their kinds (the table views of a "grid+table" training set, through the
-    sensor model, set it where they score lower than the clean grid's).
+    ``"auto"`` takes the threshold that rejects at most 5 % of the held-out
+    views of every kind (``auto_threshold_``): whole views and occluded
+    copies, of each part of the training set that :meth:`fit` is told
+    (``view_kinds``: the grid and the table views of a "grid+table" set).
+    The occluded copies, answered least confidently, set it.
 
     Parameters
     ----------
@@ -500,13 +523,16 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The threshold of ``unknown_threshold="auto"``: the 5 %
         (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
         held-out views' answers (with the size check as fitted), so that 5 %
-        of them would be answered unknown; with ``view_kinds`` at fit, the
-        lowest of the kinds' quantiles (at most 5 % of the held-out views of
-        every kind answered unknown); :data:`UNKNOWN_THRESHOLD` when no view
-        was held out.
+        of them would be answered unknown: the lowest of the quantiles of
+        every kind of view (:func:`threshold_kinds`: whole and occluded, of
+        each of the ``view_kinds`` of fit), so that at most 5 % of the
+        held-out views of every kind would be; :data:`UNKNOWN_THRESHOLD` when
+        no view was held out.
     auto_thresholds_ : dict
-        With ``view_kinds`` at fit: each kind's 5 % quantile of the combined
-        probabilities of its held-out views, by kind (``str``); else empty.
+        Each kind's 5 % quantile of the combined probabilities of its
+        held-out views, by kind (``"whole"``, ``"occluded"``, or with
+        ``view_kinds`` e.g. ``"table occluded"``); empty when no view was
+        held out.
     size_model_ : SizeModel or None
         The size distributions of the classes' unoccluded training views.
     known_score_ : KnownScore or None
@@ -804,12 +830,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         view_kinds : array-like of shape (n_samples,), default=None
             The kind of each training view (e.g. ``"grid"`` for clean views of
             the viewpoint sphere, ``"table"`` for table-top frames through a
-            sensor model: :func:`skslice.training.training_view_kinds`). The
-            automatic unknown thresholds reject at most ``AUTO_FALSE_REJECTS``
-            of the held-out views of every kind (the lowest of the kinds'
-            quantiles; a kind of fewer than ``MIN_KIND_VIEWS`` held-out views
-            does not count alone), so that the views most like a sensor's set
-            them. None: one kind.
+            sensor model: :func:`skslice.training.training_view_kinds`), each
+            split into whole views and occluded ones (:func:`threshold_kinds`).
+            The automatic unknown thresholds reject at most
+            ``AUTO_FALSE_REJECTS`` of the held-out views of every kind (the
+            lowest of the kinds' quantiles; a kind of fewer than
+            ``MIN_KIND_VIEWS`` held-out views does not count alone), so that
+            the views answered least confidently set them. None: one kind,
+            whole and occluded.
 
         Returns
         -------
@@ -829,9 +857,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         groups = np.asarray(groups)
         if groups.shape != (len(batch),):
             raise ValueError(f"groups must have shape ({len(batch)},), got {groups.shape}")
-        kinds = None if view_kinds is None else np.asarray(view_kinds).astype(str)
-        if kinds is not None and kinds.shape != (len(batch),):
-            raise ValueError(f"view_kinds must have shape ({len(batch)},), got {kinds.shape}")
+        if view_kinds is not None and np.shape(view_kinds) != (len(batch),):
+            raise ValueError(
+                f"view_kinds must have shape ({len(batch)},), got {np.shape(view_kinds)}"
+            )
+        kinds = threshold_kinds(view_kinds, batch.occluded)
         held = (
             np.zeros(len(batch), dtype=bool)
             if self.calibration is None
@@ -904,7 +934,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if rows.size == 0 or (score == "distance" and self.novelty_ is None):
             return UNKNOWN_THRESHOLD
         d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score=score)
-        return lowest_quantile(d["score"], None if kinds is None else kinds[rows])
+        return lowest_quantile(d["score"], kinds[rows])
 
     def _fit_models(self, estimator, batch, features, width, y, rows):
         """Fit a model per view set and slice count on the samples ``rows`` (a mask).
@@ -1049,9 +1079,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             self.temperature_ = scaling.temperature_
             self.calibrated_ = True
         conf = self._answer(sub, features[rows], width)["confidence"]
-        if kinds is None:
-            self.auto_threshold_ = lowest_quantile(conf, None)
-            return
         self.auto_threshold_ = lowest_quantile(conf, kinds[rows])
         self.auto_thresholds_ = {
             str(k): lowest_quantile(conf[kinds[rows] == k], None) for k in np.unique(kinds[rows])

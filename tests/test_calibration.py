@@ -277,11 +277,13 @@ def test_auto_threshold_is_taken_on_every_kind_of_held_out_view():
     for kind in ("grid", "table"):
         rows = np.flatnonzero(held & (kinds == kind))
         conf = lib.predict_confidence(X[rows])
-        assert lib.auto_thresholds_[kind] == pytest.approx(np.quantile(conf, AUTO_FALSE_REJECTS))
+        assert lib.auto_thresholds_[f"{kind} whole"] == pytest.approx(
+            np.quantile(conf, AUTO_FALSE_REJECTS)
+        )
     assert lib.auto_threshold_ == min(lib.auto_thresholds_.values())
-    assert lib.auto_threshold_ == lib.auto_thresholds_["table"]
+    assert lib.auto_threshold_ == lib.auto_thresholds_["table whole"]
     assert lib.auto_threshold_ < pooled.auto_threshold_ < clean.auto_threshold_
-    assert pooled.auto_thresholds_ == {}
+    assert list(pooled.auto_thresholds_) == ["whole"]
     # the same models and temperature: only the threshold differs
     np.testing.assert_array_equal(lib.predict_proba(X), pooled.predict_proba(X))
     # new noisy views of known objects: about 5 % rejected, fewer than by the clean threshold
@@ -301,6 +303,24 @@ def test_auto_threshold_is_taken_on_every_kind_of_held_out_view():
     np.testing.assert_array_equal(back.predict(Xt), lib.predict(Xt))
     with pytest.raises(ValueError, match="view_kinds must have shape"):
         ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, view_kinds=kinds[:-1])
+
+
+def test_occluded_views_are_a_kind_of_their_own():
+    X, y = _boxes(200, seed=3)
+    Xo, yo = _boxes(200, seed=4, spread=1.6, occluded=[True] * 400)  # harder, occluded
+    X = DescriptorBatch.concatenate([X, Xo])
+    y = np.r_[y, yo]
+    groups = np.r_[np.arange(400), np.arange(400)]  # each occluded copy with its view
+    kw = {"slice_components": None, "unknown_threshold": "auto"}
+    lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
+    assert set(lib.auto_thresholds_) == {"whole", "occluded"}
+    held = calibration_split(y, groups, lib.calibration_fraction)
+    occluded = np.r_[np.zeros(400, bool), np.ones(400, bool)]
+    conf = lib.predict_confidence(X[np.flatnonzero(held & occluded)])
+    assert lib.auto_threshold_ == pytest.approx(np.quantile(conf, AUTO_FALSE_REJECTS))
+    assert lib.auto_threshold_ == lib.auto_thresholds_["occluded"] < lib.auto_thresholds_["whole"]
+    both = lib.predict_confidence(X[np.flatnonzero(held)])
+    assert lib.auto_threshold_ < np.quantile(both, AUTO_FALSE_REJECTS)
 
 
 def test_a_kind_of_too_few_held_out_views_does_not_set_the_threshold_alone():
@@ -581,7 +601,7 @@ def test_a_library_with_a_learned_score_round_trips_through_a_library_file(tmp_p
         unknown_score="learned",
         known_score_inputs=["log_probability", "margin", "log_distance_answer"],
     ).fit(X, y, groups=np.arange(y.size), view_kinds=np.arange(y.size) % 2)
-    assert set(lib.auto_thresholds_) == {"0", "1"}
+    assert set(lib.auto_thresholds_) == {"0 whole", "1 whole"}
     path = save_library(make_pipeline(lib), tmp_path / "lib.skops")
     back = load_library(path).pipeline[-1]  # no trusted=True needed
     np.testing.assert_array_equal(back.known_score(X), lib.known_score(X))

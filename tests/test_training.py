@@ -259,7 +259,9 @@ def test_train_library_on_a_union_fits_as_pipeline_fit_does(meshes):
     assert np.array_equal(reference.predict_proba(X), pipe.predict_proba(X))
     # the automatic threshold is taken on each kind of held-out view
     lib, ref = pipe[-1], reference[-1]
-    assert set(lib.auto_thresholds_) <= {"grid", "table"}
+    assert set(lib.auto_thresholds_) <= {
+        f"{k} {s}" for k in ("grid", "table") for s in ("whole", "occluded")
+    }
     assert lib.auto_thresholds_ == ref.auto_thresholds_
     assert lib.auto_threshold_ == ref.auto_threshold_
 
