@@ -1,7 +1,8 @@
 """Calibration of the library's probabilities, its size check and unknown objects.
 
-Libraries of the 10 ``skslice.datasets.BENCHMARK_OBJECTS`` (default training views: 20° grid, ×4
-mirrors, one occluded copy of each view), one per calibration method (none, i.e. the models fitted
+Libraries of the 10 ``skslice.datasets.BENCHMARK_OBJECTS`` (the default training views: 20° grid,
+×4 mirrors, and 108 table views per mesh through ``SensorModel()``, one occluded copy of each
+view; ``--views grid``: the grid alone), one per calibration method (none, i.e. the models fitted
 on all views; temperature scaling; sigmoid; isotonic, each on 20 % of the viewpoints of every
 object held out, a viewpoint with its mirrorings and occluded copies on one side), each with and
 without the size check. Measured on
@@ -14,8 +15,10 @@ without the size check. Measured on
 
 Reports expected calibration error (10 bins), Brier score, accuracy at coverage, wrong answers
 with probability >= 0.9, and for unknown-object thresholds (fixed ones, and ``"auto"``: the
-threshold that rejects 5 % of the library's own held-out views) the share of unknowns answered
-unknown and of known objects rejected.
+threshold that rejects at most 5 % of every kind of the library's own held-out views: whole and
+occluded, of each part of the training set) the share of unknowns answered unknown and of known
+objects rejected. ``--threshold-kinds`` compares how the
+libraries are told the kinds of their views; ``--trees`` the classifier.
 
 A method ``calibration:score[:inputs]`` (``temperature:learned:all``) fits a library with that
 ``unknown_score`` and the learned score's inputs of ``INPUTS``; every known-object score a library
@@ -114,13 +117,7 @@ def training_config(views: str, step: float) -> TrainingConfig:
 
 def view_kinds(rule: str, X, cfg) -> np.ndarray | None:
     """Return the ``view_kinds`` of ``--threshold-kinds`` ``rule`` for the training views."""
-    if rule == "pooled":
-        return None
-    kinds = training_view_kinds(len(X), cfg)
-    if rule == "parts+occlusion":
-        occluded = np.array([c.occluded is True for c in X])
-        kinds = np.char.add(kinds, np.where(occluded, " occluded", " whole"))
-    return kinds
+    return None if rule == "none" else training_view_kinds(len(X), cfg)
 
 
 def fit_libraries(
@@ -372,7 +369,7 @@ def main() -> None:
     )
     ap.add_argument(
         "--views",
-        default="grid",
+        default="grid+table",
         choices=["grid", "grid+table"],
         help="training views: the 20 deg grid alone, or with 108 table views per mesh "
         "through SensorModel() (view kinds: the automatic thresholds on each kind)",
@@ -381,11 +378,11 @@ def main() -> None:
         "--threshold-kinds",
         nargs="+",
         default=["parts"],
-        choices=["parts", "pooled", "parts+occlusion"],
-        help="the kinds of held-out views the automatic thresholds are taken on (each "
-        "kind's 5 %% quantile, the lowest wins): the parts of the training set "
-        "(training_view_kinds, as train_library), all together, or each part's whole "
-        "views and occluded copies; one library per rule",
+        choices=["parts", "none"],
+        help="the view kinds the libraries are fitted with (the automatic thresholds: each "
+        "kind's 5 %% quantile, whole and occluded views apart, the lowest wins): the parts "
+        "of the training set (training_view_kinds, as train_library) or none (whole and "
+        "occluded views only); one library per rule",
     )
     ap.add_argument("--no-size-sweep", action="store_true")
     ap.add_argument(

@@ -108,7 +108,8 @@ fig.tight_layout()
 # A soup can is neither of the four objects. With ``unknown_threshold`` the
 # library abstains where it is unsure or where the size check rejects every
 # class; ``explain`` gives the reason. ``"auto"`` takes the threshold that
-# rejects 5 % of the library's own held-out views.
+# rejects at most 5 % of every kind of the library's own held-out views (whole
+# views and occluded copies apart).
 pipe = libraries["temperature scaling"]
 pipe.set_params(library__unknown_threshold="auto")
 can = load_meshes(["005_tomato_soup_can"])["005_tomato_soup_can"]

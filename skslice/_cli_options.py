@@ -115,8 +115,9 @@ def _add_training(p) -> None:
 
 #: ``--unknown-threshold`` given alone, and the default of ``skslice recognize`` (and of
 #: ``skslice evaluate-ocid --include-unknown``): the threshold each library chose at fit, the
-#: one that rejects 5 % of its held-out views (measured on synthetic cluttered scenes: 96 %
-#: of the known objects' clouds answered, see the calibration page of the docs).
+#: one that rejects at most 5 % of every kind of its held-out views, whole and occluded (the
+#: default library of 10 objects: 96.5 % of the known objects' clouds of synthetic cluttered
+#: scenes answered, 84 % through the sensor model; see the calibration page of the docs).
 UNKNOWN_DEFAULT = "auto"
 
 
@@ -140,8 +141,9 @@ def _add_unknown(p, default) -> None:
     help = (
         "answer 'unknown' where the best candidate's probability is below P or the object's "
         "size fits none of the library's; auto: the threshold the library chose at fit "
-        "(rejects 5 %% of its held-out views; measured: 96 %% of the known objects answered "
-        "on synthetic cluttered scenes); none: always name an object (the option alone: auto)"
+        "(rejects at most 5 %% of every kind of its held-out views, whole and occluded; "
+        "measured: 96.5 %% of the known objects answered on synthetic cluttered scenes, 84 %% "
+        "through the sensor model); none: always name an object (the option alone: auto)"
     )
     _opt(
         p,

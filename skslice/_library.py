@@ -524,7 +524,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
         held-out views' answers (with the size check as fitted), so that 5 %
         of them would be answered unknown: the lowest of the quantiles of
-        every kind of view (:func:`threshold_kinds`: whole and occluded, of
+        every kind of view (``skslice._library.threshold_kinds``: whole and occluded, of
         each of the ``view_kinds`` of fit), so that at most 5 % of the
         held-out views of every kind would be; :data:`UNKNOWN_THRESHOLD` when
         no view was held out.
@@ -831,7 +831,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             The kind of each training view (e.g. ``"grid"`` for clean views of
             the viewpoint sphere, ``"table"`` for table-top frames through a
             sensor model: :func:`skslice.training.training_view_kinds`), each
-            split into whole views and occluded ones (:func:`threshold_kinds`).
+            split into whole views and occluded ones (``threshold_kinds``).
             The automatic unknown thresholds reject at most
             ``AUTO_FALSE_REJECTS`` of the held-out views of every kind (the
             lowest of the kinds' quantiles; a kind of fewer than
