@@ -12,7 +12,9 @@ and extracted by the same ``extract_objects``. Writes
   count, extents along the object's box axes, depth range, and the lowest height above the
   support, for the plain render, the render through ``DepthNoise(grazing_angle=70,
   edge_dropout=0.5)`` (the ``--noise`` of earlier measurements) and through ``SensorModel()`` (the
-  bundled default, itself the fit of ``SensorModel.fit`` on these frames: printed alongside); the
+  bundled default, itself the fit of ``SensorModel.fit`` on these frames: printed alongside) and
+  through ``SensorModel.dev_fit()`` (the default with the fitted ``top_erosion``); where, by depth
+  rank and silhouette ring, the modelled clouds keep pixels the real ones lack; the
   share of the rendered surface missing in the real cloud by incidence angle and by height above
   the support; the focal length that fits the frames best (registration cost against focal
   length, a cluster bootstrap over objects for its uncertainty);
@@ -42,6 +44,14 @@ RESULTS = ROOT / "benchmarks" / "results"
 KEYS = ("n_points", "extent_long", "extent_short", "extent_up", "depth_range")
 FOCALS = np.arange(530.0, 610.1, 10.0)
 ANGLE_BINS = np.arange(0.0, 90.1, 10.0)
+DEV = "SensorModel.dev_fit()"
+GOOD = "cost <= 5 mm"
+#: Variants of the model that are not fits: what moves the depth range, and what else.
+SENSITIVITY = {
+    "SensorModel(sigma_coef=0)": {"sigma_coef": 0.0},
+    "SensorModel(top_erosion=1)": {"top_erosion": 1.0},
+    "SensorModel(top_erosion=2)": {"top_erosion": 2.0},
+}
 HEIGHT_BINS = np.array([0.0, 0.005, 0.010, 0.015, 0.020, 0.030, 0.050, 0.080, 0.3])
 
 
@@ -230,7 +240,7 @@ def summary_rows(per, variants, seqs):
     ]
     for v in variants:
         for s in seqs:
-            rr = [p[v] for p in per if (s == "all" or p["seq"] == s) and p[v] is not None]
+            rr = [p[v] for p in per if chosen(p, s) and p[v] is not None]
             low_r = np.median([x["lowest_real"] for x in rr]) * 1e3
             low_q = np.median([x["lowest_render"] for x in rr]) * 1e3
             lines.append(
@@ -241,10 +251,81 @@ def summary_rows(per, variants, seqs):
     return lines
 
 
-def lowest_ratio(per, variant):
-    """Median real lowest point over median modelled lowest point, all instances."""
-    rr = [p[variant] for p in per if p[variant] is not None]
+def chosen(p, seq):
+    """Whether an instance's row belongs to a group: "all", a sequence or GOOD."""
+    return seq == "all" or p["seq"] == seq or (seq == GOOD and p["good"])
+
+
+def lowest_ratio(per, variant, seq="all"):
+    """Median real lowest point over median modelled lowest point."""
+    rr = [p[variant] for p in per if p[variant] is not None and chosen(p, seq)]
     return np.median([x["lowest_real"] for x in rr]) / np.median([x["lowest_render"] for x in rr])
+
+
+def within(per, variant, seq):
+    """Which ratios of a variant lie within 5 % of 1 (geometric means; lowest: the medians)."""
+    out = []
+    for k in KEYS:
+        g = geo([p[variant][k] for p in per if p[variant] and chosen(p, seq)])
+        out.append(f"{k} {'yes' if abs(g - 1) <= 0.05 else 'no'}")
+    low = lowest_ratio(per, variant, seq)
+    return ", ".join(out) + f", lowest {'yes' if abs(low - 1) <= 0.05 else 'no'}"
+
+
+DEPTH_BINS = ((0.0, 0.05), (0.05, 0.8), (0.8, 0.95), (0.95, 1.0001))
+RING_BINS = (("ring 1", 1, 1), ("rings 2–4", 2, 4), ("ring 5 and in", 5, 10**6))
+
+
+def far_end(rows, model):
+    """Missing share of the rendered pixels, real and modelled, by depth rank and silhouette ring.
+
+    Depth rank: the share of the instance's rendered pixels nearer to the camera; ring: taxicab
+    distance to the outside of the rendered silhouette (1: its contour). The modelled share is
+    that of the render through ``model`` (seed: the instance's index).
+    """
+    from scipy import ndimage
+
+    cells = {}
+    for i, r in enumerate(rows):
+        m = r["match"]
+        v0, v1, u0, u1 = m.window
+        d, lab = m.frame(model, random_state=i)
+        kept = (lab[v0:v1, u0:u1] == m.instance_id) & (d[v0:v1, u0:u1] > 0)
+        ring = ndimage.distance_transform_cdt(m.render, metric="taxicab")[m.render]
+        z = m.depth[m.render]
+        rank = np.searchsorted(np.sort(z), z) / len(z)
+        real_miss, model_miss = ~m.real[m.render], ~kept[m.render]
+        for lo, hi in DEPTH_BINS:
+            for name, r0, r1 in RING_BINS:
+                sel = (rank >= lo) & (rank < hi) & (ring >= r0) & (ring <= r1)
+                c = cells.setdefault((lo, name), [0, 0, 0])
+                c[0] += int(sel.sum())
+                c[1] += int(real_miss[sel].sum())
+                c[2] += int(model_miss[sel].sum())
+    return cells
+
+
+def far_end_table(cells):
+    L = [
+        "## Where the modelled clouds keep too much",
+        "",
+        "Missing share of the rendered pixels (not hidden by a closer real object), in the real "
+        "frame and through `SensorModel()` (one seed), by depth rank within the instance (0: "
+        "nearest to the camera) and by ring of the rendered silhouette (1: its contour):",
+        "",
+        "| depth rank | ring | pixels | real missing | modelled missing |",
+        "| --- | --- | --- | --- | --- |",
+    ]
+    for (lo, name), (n, a, b) in cells.items():
+        L.append(
+            f"| {lo:.2f}–{min(hi_of(lo), 1.0):.2f} | {name} | {n} | "
+            f"{fmt(a / n if n else np.nan)} | {fmt(b / n if n else np.nan)} |"
+        )
+    return L + [""]
+
+
+def hi_of(lo):
+    return next(h for a, h in DEPTH_BINS if a == lo)
 
 
 def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_frames):
@@ -274,19 +355,24 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
         "## Overall",
         "",
     ]
-    variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()"]
+    variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()", DEV]
     L += summary_rows(per, variants, ["seqC", "seqA", "all"])
     L += [
         "",
-        "Within 5 % of 1 after the model: "
-        + ", ".join(
-            f"{k} {'yes' if abs(geo([p['SensorModel()'][k] for p in per if p['SensorModel()']]) - 1) <= 0.05 else 'no'}"  # noqa: E501
-            for k in KEYS
-        )
-        + f", lowest {'yes' if abs(lowest_ratio(per, 'SensorModel()') - 1) <= 0.05 else 'no'}"
-        + ".",
+        f"The same for the {sum(p['good'] for p in per)} instances registered with a cost "
+        "<= 5 mm (those the fit uses), and for variants of the model that are not fits "
+        "(what changes the depth range; `SensorModel(sigma_coef=0)`: no depth noise, "
+        "quantisation kept; `top_erosion` set by hand):",
         "",
     ]
+    L += summary_rows(per, ["SensorModel()", DEV], [GOOD])
+    L += summary_rows(per, list(SENSITIVITY), ["seqC", "seqA", "all", GOOD])[2:]
+    L.append("")
+    for v in ("SensorModel()", DEV):
+        for s in ("all", "seqC", "seqA"):
+            L.append(f"Within 5 % of 1 with `{v}`, {s}: " + within(per, v, s) + ".")
+            L.append("")
+    L += far_end_table(missing["far_end"])
     L += [
         "## Per instance (plain render → SensorModel())",
         "",
@@ -391,6 +477,9 @@ HOW = {
     "erosion": "missing share beyond the drop-out curve in the 4 outer rings of the rendered "
     "silhouette (counted from its sides and top), summed, less the real share of the 4 rings "
     "outside it",
+    "top_erosion": "the same measure for the rings counted from the top of the rendered "
+    "silhouette (its far rim; pixels nearer to it than to the other sides), less the other "
+    "sides', less the difference of the real shares just outside",
     "sigma_coef": "1.4826 MAD of real − rendered depth on interior pixels (a plane per "
     "instance removed), less the quantisation, / mean z²",
 }
@@ -475,16 +564,19 @@ def main(argv=None):
         "render": None,
         "DepthNoise(70°, 0.5)": DepthNoise(grazing_angle=70, edge_dropout=0.5),
         "SensorModel()": model,
+        DEV: SensorModel.dev_fit(),
+        **{name: SensorModel(**kw) for name, kw in SENSITIVITY.items()},
     }
     per = []
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", UserWarning)
         for i, r in enumerate(rows):
-            p = {"seq": r["seq"], "object": r["match"].name}
+            p = {"seq": r["seq"], "object": r["match"].name, "good": r["match"].cost <= 0.005}
             for name, mod in variants.items():
                 p[name] = ratios(r["match"].compare(mod, random_state=i))
             per.append(p)
     missing = missing_tables(rows)
+    missing["far_end"] = far_end(rows, model)
     focals = FOCALS[::4] if args.quick else FOCALS
     print("focal length scan", flush=True)
     cost, dist = focal_scan(rows, meshes, focals)

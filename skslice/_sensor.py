@@ -26,12 +26,23 @@ FITTED = (
     "incidence_width",
     "dropout",
     "erosion",
+    "top_erosion",
     "sigma_coef",
 )
 
 #: Contour pixels lower than this (metres) above the table form the silhouette's base: the
 #: table band acts there, not the erosion (the object meets the table without a depth edge).
 BASE = 0.005
+
+#: Smallest image gradient of the height above the table (metres per pixel) that gives an
+#: instance a "top" direction for ``top_erosion`` (a flat top face seen from straight above
+#: has none).
+MIN_UP_GRADIENT = 1e-4
+
+#: ``top_erosion`` of the fit (:meth:`SensorModel.fit`) on the development frames (0.043,
+#: rounded), the value of :meth:`SensorModel.dev_fit` (the other fitted values are the bundled
+#: defaults).
+DEV_TOP_EROSION = 0.04
 
 
 class SensorModel(BaseEstimator):
@@ -57,6 +68,13 @@ class SensorModel(BaseEstimator):
        silhouette only, not from its base (contour pixels less than 5 mm above
        the table), where the object meets the table without a depth edge and
        the table band acts instead;
+       **top erosion**: from the top of the silhouette (its far rim, seen
+       from above the table: contour pixels whose outward direction in the
+       image lies within 45° of the direction in which the object's height
+       above the table grows, a plane fitted to the height over the
+       instance's pixels; none without a table plane or when the height does
+       not change across the image), ``erosion + top_erosion`` pixels are
+       eroded, in the same way;
     4. **table band**: pixels within ``b`` metres of the table plane are
        labelled as the table (annotations made by depth differences to the
        empty table do not reach it); ``b`` is drawn per instance from a normal
@@ -85,6 +103,11 @@ class SensorModel(BaseEstimator):
         Probability of losing a reading at any incidence.
     erosion : float, default=0.8
         Pixels eroded from each instance's silhouette (may be fractional).
+    top_erosion : float, default=0.0
+        Pixels eroded from the top of each instance's silhouette (its far
+        rim) beyond ``erosion`` (may be fractional; 0: the top is eroded as
+        the rest). The bundled default 0 is the model without this term;
+        :meth:`dev_fit` gives the value fitted on the development frames.
     sigma_coef : float, default=1.6e-3
         Standard deviation of the depth noise at 1 m (metres); grows with z².
     disparity_step : float, default=0.125
@@ -98,7 +121,8 @@ class SensorModel(BaseEstimator):
     ----------
     params_ : dict
         The fitted values of ``table_band``, ``incidence_angle``,
-        ``incidence_width``, ``dropout``, ``erosion`` and ``sigma_coef``.
+        ``incidence_width``, ``dropout``, ``erosion``, ``top_erosion`` and
+        ``sigma_coef``.
     statistics_ : dict
         The measurements behind them: missing fraction by height and by
         incidence angle, per silhouette ring, depth residuals.
@@ -135,6 +159,7 @@ class SensorModel(BaseEstimator):
         "incidence_width": [Interval(numbers.Real, 0, None, closed="neither")],
         "dropout": [Interval(numbers.Real, 0, 1, closed="left")],
         "erosion": [Interval(numbers.Real, 0, None, closed="left")],
+        "top_erosion": [Interval(numbers.Real, 0, None, closed="left")],
         "sigma_coef": [Interval(numbers.Real, 0, None, closed="left")],
         "disparity_step": [Interval(numbers.Real, 0, None, closed="left")],
         "focal_baseline": [Interval(numbers.Real, 0, None, closed="neither")],
@@ -149,6 +174,7 @@ class SensorModel(BaseEstimator):
         incidence_width: float = 6.3,
         dropout: float = 0.02,
         erosion: float = 0.8,
+        top_erosion: float = 0.0,
         sigma_coef: float = 1.6e-3,
         disparity_step: float = 0.125,
         focal_baseline: float = 570.3 * 0.075,
@@ -160,10 +186,40 @@ class SensorModel(BaseEstimator):
         self.incidence_width = incidence_width
         self.dropout = dropout
         self.erosion = erosion
+        self.top_erosion = top_erosion
         self.sigma_coef = sigma_coef
         self.disparity_step = disparity_step
         self.focal_baseline = focal_baseline
         self.depth_unit = depth_unit
+
+    @classmethod
+    def dev_fit(cls, **params: Any) -> SensorModel:
+        """Return the model with every parameter as fitted on the development frames.
+
+        The bundled defaults are that fit made before ``top_erosion`` was
+        added; this model adds its fitted value (0.04 pixels; the other
+        fitted values are unchanged), the model to compare with the bundled
+        default before it replaces it.
+
+        Parameters
+        ----------
+        **params
+            Parameters to set otherwise.
+
+        Returns
+        -------
+        model : SensorModel
+            Unfitted, with ``top_erosion`` set to the development fit.
+
+        Examples
+        --------
+        >>> from skslice import SensorModel
+        >>> SensorModel.dev_fit().top_erosion
+        0.04
+        >>> SensorModel.dev_fit() == SensorModel()
+        False
+        """
+        return cls(**{"top_erosion": DEV_TOP_EROSION, **params})
 
     def __eq__(self, other: object) -> bool:
         """Return whether ``other`` is a model of the same class that applies the same values.
@@ -348,6 +404,11 @@ class SensorModel(BaseEstimator):
         if v["erosion"] > 0:  # holes left by the drop-out are not edges of the silhouette
             base = None if height is None else height < BASE
             eroded = _ring_mask(mask, float(v["erosion"]), rng, base) & kept
+        if v["top_erosion"] > 0 and height is not None:
+            top = _top_rim(mask, height) & (height >= BASE)
+            if top.any():
+                depth_top = float(v["erosion"] + v["top_erosion"])
+                eroded |= _ring_mask(mask, depth_top, rng, ~top) & kept
         band = np.zeros_like(mask)
         if height is not None and v["table_band"] > 0:
             # eroded pixels in the band are table too, not the neighbour they would go to
@@ -530,10 +591,13 @@ class SensorModel(BaseEstimator):
         the silhouette (counted from its sides and top) of the missing share
         beyond what the drop-out curve predicts, less the share of real pixels
         in the four rings just outside it (misregistration moves pixels both
-        ways). ``sigma_coef`` comes from the robust spread (1.4826 MAD) of real
-        minus rendered depth on the interior, after removing a plane per
-        instance (registration error) and the variance of the quantisation,
-        divided by the mean ``z**2``.
+        ways). ``top_erosion`` is the same measure for the rings counted
+        from the top of the silhouette (the pixels nearer to its top than to
+        its other sides), less that of the other sides, less the difference of
+        the real shares of the rings just outside. ``sigma_coef`` comes from
+        the robust spread (1.4826 MAD) of real minus rendered depth on the
+        interior, after removing a plane per instance (registration error)
+        and the variance of the quantisation, divided by the mean ``z**2``.
 
         The table band is then fitted through the path the real clouds take,
         as what is missing relative to the render there: per instance whose
@@ -636,3 +700,28 @@ def _ring_mask(
     if frac > 0:
         eat |= mask & (ring == whole + 1) & (rng.random(mask.shape) < frac)
     return eat
+
+
+def _top_rim(mask: np.ndarray, height: np.ndarray) -> np.ndarray:
+    """Return the contour pixels of ``mask`` at the top of the silhouette (its far rim).
+
+    The top is where the outward direction (to the nearest pixel outside the
+    mask) lies within 45° of the image direction in which the height above
+    the table grows: the gradient of a plane fitted by least squares to the
+    height over the mask's pixels. None when that gradient is below
+    ``MIN_UP_GRADIENT`` metres per pixel.
+    """
+    vv, uu = np.nonzero(mask)
+    h = np.asarray(height, dtype=np.float64)[vv, uu]
+    A = np.c_[uu - uu.mean(), vv - vv.mean(), np.ones(len(uu))]
+    gu, gv, _ = np.linalg.lstsq(A, h, rcond=None)[0]
+    g = float(np.hypot(gu, gv))
+    if not np.isfinite(g) or g < MIN_UP_GRADIENT:
+        return np.zeros_like(mask)
+    contour = mask & (ndimage.distance_transform_cdt(mask, metric="taxicab") == 1)
+    _, (ir, ic) = ndimage.distance_transform_edt(mask, return_indices=True)
+    rows, cols = np.indices(mask.shape)
+    du, dv = (ic - cols).astype(np.float64), (ir - rows).astype(np.float64)
+    norm = np.hypot(du, dv)
+    along = (du * gu + dv * gv) / np.where(norm > 0, norm * g, 1.0)
+    return contour & (along >= np.cos(np.pi / 4) - 1e-9)

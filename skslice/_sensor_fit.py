@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage, optimize
 
-from ._sensor import BASE
+from ._sensor import BASE, _top_rim
 
 __all__ = ["estimate_parameters", "pixel_table"]
 
@@ -42,15 +42,26 @@ def pixel_table(match) -> dict:
     side = contour & (height >= BASE)
     ring_in = np.where(render, ndimage.distance_transform_cdt(~side, metric="taxicab") + 1, 0)
     ring_out = ndimage.distance_transform_cdt(~render, metric="taxicab")
+    top = _top_rim(render, height) & side
+    # the pixels nearest to the top (as near to it as to any side) are the top's rings
+    ring_top = np.where(render, ndimage.distance_transform_cdt(~top, metric="taxicab") + 1, 0)
+    is_top = render & top.any() & (ring_top <= ring_in)
     cos = np.clip(match.cos_incidence, 0.0, 1.0)
     v0, v1, u0, u1 = match.window
     zr = match.frame_depth[v0:v1, u0:u1]
     sel = render
     out_counts = []
     free = ~match.hidden & ~render
+    # outside: nearest silhouette pixel on the top or on the other sides
+    _, (ir, ic) = ndimage.distance_transform_edt(~render, return_indices=True)
+    near_top = is_top[ir, ic] & top.any()
+    out_top = []
     for k in range(1, RINGS + 1):
         ring = free & (ring_out == k)
         out_counts.append((int((ring & real).sum()), int(ring.sum())))
+        out_top.append(
+            [(int((ring & real & t).sum()), int((ring & t).sum())) for t in (near_top, ~near_top)]
+        )
     dz = np.where(real & (zr > 0), zr - match.depth, np.nan)
     vv, uu = np.nonzero(sel)
     return {
@@ -62,7 +73,9 @@ def pixel_table(match) -> dict:
         "dz": dz[sel],
         "u": uu.astype(np.float64),
         "v": vv.astype(np.float64),
+        "top": is_top[sel],
         "outside": np.array(out_counts),
+        "outside_top": np.array(out_top),
     }
 
 
@@ -186,12 +199,13 @@ def _lowest(cloud, match) -> float:
     return float(np.percentile(h, LOWEST_PERCENTILE))
 
 
-def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
-    """Return the lowest point of the match's render through the model with a fixed ``band``.
+def _modelled_cloud(match, params: dict, seed: int):
+    """Return the match's render through the model of ``params``, as the real cloud is made.
 
     The render goes through :meth:`MeshMatch.frame` and
     :func:`~skslice.scene.extract_objects`, the path of the real cloud, in the
     render's pixel window (extraction of one instance does not look further).
+    None when extraction skips the instance.
     """
     import warnings
 
@@ -199,7 +213,7 @@ def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
     from ._sensor import SensorModel
     from .scene import extract_objects
 
-    model = SensorModel(**{**params, "table_band": band, "table_band_spread": 0.0})
+    model = SensorModel(**params)
     depth, labels = match.frame(model, random_state=seed)
     v0, v1, u0, u1 = match.window
     K = match.intrinsics
@@ -209,11 +223,16 @@ def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
         clouds = extract_objects(
             depth[v0:v1, u0:u1], labels[v0:v1, u0:u1], Kw, ignore=match.ignore
         )
-    cloud = next((c for c in clouds if c.instance_id == match.instance_id), None)
+    return next((c for c in clouds if c.instance_id == match.instance_id), None)
+
+
+def _modelled_lowest(match, params: dict, band: float, seed: int) -> float:
+    """Return the lowest point of the match's render through the model with a fixed ``band``."""
+    cloud = _modelled_cloud(match, {**params, "table_band": band, "table_band_spread": 0.0}, seed)
     return np.nan if cloud is None else _lowest(cloud, match)
 
 
-def _real_lowest(match) -> float:
+def _real_cloud(match):
     import warnings
 
     from .scene import extract_objects
@@ -223,8 +242,51 @@ def _real_lowest(match) -> float:
         clouds = extract_objects(
             match.frame_depth, match.frame_labels, match.intrinsics, ignore=match.ignore
         )
-    cloud = next((c for c in clouds if c.instance_id == match.instance_id), None)
+    return next((c for c in clouds if c.instance_id == match.instance_id), None)
+
+
+def _real_lowest(match) -> float:
+    cloud = _real_cloud(match)
     return np.nan if cloud is None else _lowest(cloud, match)
+
+
+def _top_erosion(tables: list, drop) -> tuple[float, dict]:
+    """Extra erosion of the silhouette's top: its inner rings' excess loss over the other sides'.
+
+    Per ring k = 1..RINGS, counted from the top of the rendered silhouette
+    (:func:`skslice._sensor._top_rim`) for the pixels nearest to it and from
+    the other sides (not the base) for the rest: the missing share beyond the
+    drop-out curve (as for the erosion); the top's sum over the rings less
+    the other sides', less the same difference of the real share of the
+    rings just outside (misregistration moves pixels out of one side and
+    into another).
+    """
+    inner = []
+    for k in range(1, RINGS + 1):
+        cell = []
+        for top in (True, False):
+            sel = [t["above"] & (t["ring"] == k) & (t["top"] == top) for t in tables]
+            miss = np.concatenate([t["missing"][s] for t, s in zip(tables, sel)])
+            ang = np.concatenate([t["angle"][s] for t, s in zip(tables, sel)])
+            if len(miss) == 0:
+                cell.append(np.nan)
+                continue
+            pred = float(np.mean(drop(ang)))
+            cell.append(max((float(np.mean(miss)) - pred) / max(1 - pred, 1e-9), 0.0))
+        inner.append(cell)
+    out = np.sum([t["outside_top"] for t in tables], axis=0)  # (ring, top/other, real/all)
+    share = out[..., 0] / np.maximum(out[..., 1], 1)
+    inner = np.array(inner)
+    ok = np.all(np.isfinite(inner), axis=1)
+    gain = inner[ok, 0] - inner[ok, 1]
+    value = float(max(np.sum(gain) - np.sum(share[:, 0] - share[:, 1]), 0.0))
+    return value, {
+        "inner_excess": inner,
+        "outer_real": share,
+        "pixels_top": int(
+            sum(np.sum(t["top"] & t["above"] & (t["ring"] <= RINGS)) for t in tables)
+        ),
+    }
 
 
 def _instance_band(match, params: dict, seed: int) -> tuple[float, float]:
@@ -296,7 +358,9 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     path the real clouds take: per instance, the band that gives the render,
     through the model with the other parameters fitted and through
     :func:`~skslice.scene.extract_objects`, the real cloud's lowest point
-    (the height under which 1 % of the points lie).
+    (the height under which 1 % of the points lie), without top erosion. The
+    top erosion is the extra loss of the silhouette's top rings over its
+    other sides' (:func:`_top_erosion`).
     """
     tables = [pixel_table(m) for m in matches]
     for t in tables:
@@ -316,6 +380,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
         for t in tables:
             t["base_ok"] = t["interior"] & (drop(t["angle"]) < 0.5)
     erosion, ero_stats = _erosion(tables, drop)
+    top, top_stats = _top_erosion(tables, drop)
     sigma, sig_stats = _sigma(tables, values)
     params = {
         "incidence_angle": angle,
@@ -327,7 +392,9 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     fixed = {k: values[k] for k in ("disparity_step", "focal_baseline", "depth_unit")}
     band_stats["threshold"], band_stats["threshold_spread"] = band, spread
     band_stats["threshold_per_instance"] = band_stats.pop("per_instance")
-    band, spread, path_stats = _band_through_extraction(matches, tables, {**fixed, **params})
+    band, spread, path_stats = _band_through_extraction(
+        matches, tables, {**fixed, **params, "top_erosion": 0.0}
+    )
     band_stats.update(path_stats)
     params = {
         "table_band": band,
@@ -336,6 +403,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
         "incidence_width": width,
         "dropout": floor,
         "erosion": erosion,
+        "top_erosion": top,
         "sigma_coef": sigma,
     }
     stats = {
@@ -343,6 +411,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
         "incidence": inc_stats,
         "rings": ero_stats,
         "depth": sig_stats,
+        "top": top_stats,
         "n_pixels": int(sum(len(t["missing"]) for t in tables)),
     }
     return params, stats

@@ -91,6 +91,7 @@ TRUE = dict(
     incidence_width=4.0,
     dropout=0.05,
     erosion=2.0,
+    top_erosion=1.0,
     sigma_coef=3e-3,
 )
 
@@ -111,6 +112,7 @@ def test_fit_recovers_known_parameters():
     assert abs(p["incidence_angle"] - TRUE["incidence_angle"]) < 6.0
     assert abs(p["dropout"] - TRUE["dropout"]) < 0.03
     assert abs(p["erosion"] - TRUE["erosion"]) < 0.7
+    assert abs(p["top_erosion"] - TRUE["top_erosion"]) < 0.5
     assert 0.6 * TRUE["sigma_coef"] < p["sigma_coef"] < 1.6 * TRUE["sigma_coef"]
     # a fitted model applies its fitted values; a clone is unfitted again
     assert fitted.values()["erosion"] == p["erosion"]
@@ -417,3 +419,94 @@ def test_models_with_the_same_values_are_equal():
     assert hash(b) == h
     assert b != a
     assert len({SensorModel(), SensorModel(), SensorModel(erosion=2.0)}) == 2
+
+
+def rising_face(flip=False):
+    """Return a 20 x 30 face rising from the table, 4 mm a row, its two bottom rows below 5 mm.
+
+    ``flip``: the image upside down (the face rises towards the bottom of the image).
+    """
+    depth = np.zeros((60, 80))
+    mask = np.zeros((60, 80), dtype=bool)
+    mask[20:40, 20:50], depth[20:40, 20:50] = True, 1.0
+    height = np.where(mask, (39 - np.arange(60))[:, None] * 0.004 + np.zeros((1, 80)), 0.0)
+    if flip:
+        depth, mask, height = depth[::-1], mask[::-1], height[::-1]
+    return depth, mask, height
+
+
+EXACT = dict(
+    table_band=0.0,
+    incidence_angle=None,
+    dropout=0.0,
+    sigma_coef=0.0,
+    disparity_step=0.0,
+    depth_unit=0.0,
+)
+
+
+def test_top_erosion_erodes_the_far_rim_only():
+    depth, mask, height = rising_face()
+    model = SensorModel(erosion=1.0, top_erosion=2.0, **EXACT)
+    _, keep = model.apply_view(depth, mask, None, height, random_state=0)
+    # the top (the row where the height is largest) loses 1 + 2 rows
+    assert not keep[20:23, 22:48].any()
+    assert keep[23:38, 21:49].all()
+    # the sides lose the one ring of `erosion`, the base rows none
+    assert not keep[25:38, 20].any()
+    assert not keep[25:38, 49].any()
+    assert keep[38:40, 20:50].all()
+    # against the erosion alone: exactly two more rows of the top's 28 inner columns
+    _, alone = model.set_params(top_erosion=0.0).apply_view(depth, mask, None, height)
+    assert keep.sum() <= alone.sum() - 2 * 28
+    assert alone[21:23, 21:49].all()
+    # the top is where the height grows, whatever the image's orientation
+    d2, m2, h2 = rising_face(flip=True)
+    _, keep2 = model.set_params(top_erosion=2.0).apply_view(d2, m2, None, h2, random_state=0)
+    assert not keep2[37:40, 22:48].any()
+    assert keep2[20:22, 20:50].all()
+    # no heights, or heights that do not change across the image: no top, the erosion alone
+    _, none = model.apply_view(depth, mask, None, None, random_state=0)
+    assert none.sum() == 18 * 28
+    flat = np.where(mask, 0.05, 0.0)
+    _, flat_keep = model.apply_view(depth, mask, None, flat, random_state=0)
+    assert flat_keep.sum() == 18 * 28
+
+
+def test_fractional_top_erosion():
+    depth, mask, height = rising_face()
+    model = SensorModel(erosion=1.0, top_erosion=0.5, **EXACT)
+    lost = []
+    for seed in range(8):
+        _, keep = model.apply_view(depth, mask, None, height, random_state=seed)
+        lost.append(28 - keep[21, 21:49].sum())  # the second row of the top, inner columns
+    # the next ring with probability one half: 14 of 28 pixels on average
+    assert abs(np.mean(lost) - 14) < 3 * np.sqrt(28 * 0.25 / 8)
+
+
+def test_default_model_is_the_model_before_top_erosion():
+    # checksums of the frames and view the model made before top_erosion existed
+    import hashlib
+
+    import open3d as o3d
+
+    from skslice import render_view
+
+    assert SensorModel().top_erosion == 0.0
+    frames, _ = sensor_frames(SensorModel(), n_scenes=1, seed=3)
+    h = hashlib.sha256()
+    for f in frames:
+        h.update(np.ascontiguousarray(f.depth).tobytes())
+        h.update(np.ascontiguousarray(f.labels).tobytes())
+    assert h.hexdigest() == "d558029df27044a96e9e2275638347b81b3bbf7dc36f014c3baa75d224a6555e"
+    box = o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05)
+    cloud = render_view(box, 30, 60, noise=SensorModel(), random_state=0)
+    digest = hashlib.sha256(np.ascontiguousarray(cloud.points).tobytes()).hexdigest()
+    assert digest == "0791d2414df68347fb30a8de1794f0bce2a71a347a22f5a2328255344411ea9b"
+    # the development fit differs from the default in top_erosion only
+    dev = SensorModel.dev_fit()
+    assert dev.top_erosion == 0.04
+    assert {k: v for k, v in dev.get_params().items() if k != "top_erosion"} == {
+        k: v for k, v in SensorModel().get_params().items() if k != "top_erosion"
+    }
+    assert SensorModel.dev_fit(erosion=2.0).erosion == 2.0
