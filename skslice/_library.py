@@ -54,9 +54,13 @@ def default_estimator():
     used by :class:`ObjectUnityLibrary` together with ``slice_components=16``. Its
     probabilities come from a log-loss fit. See the Notes of
     :class:`ObjectUnityLibrary` for the measurement against
-    :func:`published_estimator`, and :doc:`/method` for the iterations and bins
-    (against scikit-learn's 100 iterations and 255 bins: as accurate, and the
-    25-object library fits its models in about two thirds of the time).
+    :func:`published_estimator`, and :doc:`/method` for the iterations and bins,
+    against scikit-learn's 100 iterations and 255 bins: on 2,083 objects of
+    synthetic scenes 86.0 % right against 85.0 %, and the 25-object library
+    fits its models in about two thirds of the time; on 870 clouds of
+    synthetic scenes (10 objects) 97.3 % right at 90 % coverage against
+    97.6 %, expected calibration error 0.021 against 0.019 (held-out views
+    0.014 against 0.019).
 
     Returns
     -------
