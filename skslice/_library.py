@@ -1291,6 +1291,23 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         }
 
     @property
+    def unknown_threshold_(self) -> float | None:
+        """The threshold :meth:`predict` compares with: ``unknown_threshold``, "auto" resolved.
+
+        For "auto", the fitted threshold of the score in use
+        (``auto_threshold_``, or ``auto_known_threshold_`` /
+        ``auto_distance_threshold_`` for a learned or distance score the
+        library holds); None without ``unknown_threshold``.
+        """
+        check_is_fitted(self)
+        score = self.unknown_score
+        if score == "learned" and getattr(self, "known_score_", None) is None:
+            score = "probability"
+        if score == "distance" and getattr(self, "novelty_", None) is None:
+            score = "probability"
+        return self._threshold_value(score)
+
+    @property
     def unknown_label_(self):
         """The answer for an unknown object: ``unknown_label``, or its default for the classes."""
         return self._unknown_label()

@@ -151,8 +151,8 @@ def cmd_evaluate_ocid(args) -> int:
     object unless --unknown-threshold or --include-unknown is given (the paper's protocol)
     (skslice.evaluation.evaluate_ocid; --json: OCIDReport.to_dict(): overall also holds ece,
     wrong_confident, abstained; with --include-unknown, unknown: {n, rejected,
-    false_rejects}; with --segment, segmentation: {overall: {n, found, found_share, mean_iou,
-    merged, split}, sequences}).
+    false_rejects}; each sequence's unknown_threshold, auto resolved; with --segment,
+    segmentation: {overall: {n, found, found_share, mean_iou, merged, split}, sequences}).
     """
     from .evaluation import evaluate_ocid
 

@@ -323,6 +323,27 @@ def test_occluded_views_are_a_kind_of_their_own():
     assert lib.auto_threshold_ < np.quantile(both, AUTO_FALSE_REJECTS)
 
 
+def test_unknown_threshold_resolves_auto_for_the_score_in_use():
+    X, y, kinds = _clean_and_noisy()
+    y = np.where(np.arange(y.size) % 4 < 2, y, np.char.add(y, "-b"))  # four classes
+    lib = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, unknown_score="learned"
+    ).fit(X, y, np.arange(y.size), view_kinds=kinds)
+    assert lib.unknown_threshold_ is None
+    lib.set_params(unknown_threshold=0.3)
+    assert lib.unknown_threshold_ == 0.3
+    lib.set_params(unknown_threshold="auto")
+    assert lib.unknown_threshold_ == lib.auto_known_threshold_
+    Xt, _ = _boxes(50, seed=12, spread=1.6)
+    np.testing.assert_array_equal(
+        lib.predict(Xt) == "unknown", lib.known_score(Xt) < lib.unknown_threshold_
+    )
+    lib.set_params(unknown_score="probability")
+    assert lib.unknown_threshold_ == lib.auto_threshold_
+    lib.set_params(unknown_score="distance")  # no distances kept: the combined probability
+    assert lib.unknown_threshold_ == lib.auto_threshold_
+
+
 def test_a_kind_of_too_few_held_out_views_does_not_set_the_threshold_alone():
     scores = np.r_[np.linspace(0.5, 1.0, 200), np.full(MIN_KIND_VIEWS - 1, 0.1)]
     kinds = np.repeat(["grid", "few"], [200, MIN_KIND_VIEWS - 1])

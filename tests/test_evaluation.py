@@ -202,6 +202,9 @@ def test_evaluate_ocid_unknown_objects(scenes, tmp_path):
     assert report.overall["ece"] == plain.overall["ece"]
     assert "answered unknown" in report.format()
     assert report.config["unknown_threshold"] == 1.0
+    # the threshold each sequence's library answered with
+    assert all(s["unknown_threshold"] == 1.0 for s in report.sequences if s["n"])
+    assert all(s["unknown_threshold"] is None for s in plain.sequences)
 
 
 def test_evaluate_ocid_the_same_objects_share_a_library(scenes, tmp_path):

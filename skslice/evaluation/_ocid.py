@@ -92,7 +92,9 @@ class OCIDReport:
         Per sequence: ``path``, ``n`` (instances recognised), ``correct``,
         ``accuracy``, ``skipped`` (no mesh), ``missed`` (not extracted,
         counted wrong), ``absent`` (annotated but not in the label image),
-        ``objects`` (of its library).
+        ``objects`` (of its library), ``unknown_threshold`` (the threshold its
+        library answered unknown below, ``"auto"`` resolved to the number the
+        library chose at fit; None when every instance is named).
     overall : dict
         The same counts over all sequences, ``mean_sequence_accuracy``, and
         how far the answers' probabilities can be trusted: ``ece`` (expected
@@ -645,7 +647,14 @@ def evaluate_ocid(
                 {"threshold": unknown_threshold, "include": include_unknown},
                 segmented,
             )
-        seq_rows.append({"path": rel, **_counts_row(counts), "objects": libraries.objects(meshed)})
+        seq_rows.append(
+            {
+                "path": rel,
+                **_counts_row(counts),
+                "objects": libraries.objects(meshed),
+                "unknown_threshold": _threshold_used(pipe, unknown_threshold),
+            }
+        )
     overall, objects, by_occlusion = _summary(seq_rows, instances, per_object)
     training = config.to_dict()
     training.pop("pipeline_params", None)
@@ -692,6 +701,19 @@ def _checked_inputs(root, annotations, meshes, protocol: str, skip_objects) -> t
     allowed = available | set(UNMESHED_OBJECTS) | set(skip_objects)
     _check_objects(_read_annotations(ann_path), available, allowed, ann_path, meshes)
     return root, ann_path, available
+
+
+def _threshold_used(pipe, unknown_threshold) -> float | None:
+    """Return the threshold a sequence's library answered unknown below ("auto" resolved)."""
+    if unknown_threshold is None or pipe is None or isinstance(pipe, _OneObject):
+        return None
+    lib = pipe[-1]
+    before = lib.unknown_threshold
+    lib.set_params(unknown_threshold=unknown_threshold)
+    try:
+        return lib.unknown_threshold_
+    finally:
+        lib.set_params(unknown_threshold=before)
 
 
 def _counts_row(counts: Counter) -> dict:
