@@ -66,7 +66,7 @@ MODEL = SensorModel()
 #: name -> training configuration fields.
 CONFIGS = {
     "grid": {"views": "grid"},
-    "grid+model": {"views": "grid", "noise": MODEL},
+    "grid+model": {"views": "grid", "noise": MODEL, "noise_fraction": 1.0},
     "table+model": {"views": "table", "noise": MODEL},
     "table+occluders+model": {"views": "table+occluders", "noise": MODEL},
     "table+occluders+model+focal": {

@@ -67,6 +67,12 @@ def test_config_defaults_and_conversions():
     assert cfg.random_state == 0
     assert TrainingConfig(noise=True).noise == DepthNoise()
     assert TrainingConfig(noise=False).noise is None
+    # a noise that no grid view would go through is refused, not silently dropped
+    for noise in (DepthNoise(), skslice.SensorModel(erosion=2.0)):
+        with pytest.raises(ValueError, match="noise would not be used"):
+            TrainingConfig(views="grid", noise=noise)
+        assert TrainingConfig(views="grid", noise=noise, noise_fraction=1).noise == noise
+    assert TrainingConfig(views="grid").noise_fraction == 0.0  # the exact grid
     assert TrainingConfig(view_sets="none").view_sets is None
     assert TrainingConfig(azimuth_step=np.int64(30)).azimuth_step == 30.0
     assert TrainingConfig(occluded_copies=np.int64(2)).occluded_copies == 2
@@ -328,9 +334,12 @@ def test_noise_fraction_ends_are_the_exact_and_the_noisy_sets(meshes):
     assert all(
         _same(a, b) for a, b in zip(training_set(meshes, cfg.replace(noise_fraction=1))[0], full)
     )
-    assert all(
-        _same(a, b) for a, b in zip(training_set(meshes, cfg.replace(noise_fraction=0))[0], none)
-    )
+    # fraction 0 is the exact set (the default sensor model, which it lets through);
+    # with another noise it is refused, as that noise would not be used
+    exact = cfg.replace(noise=skslice.SensorModel(), noise_fraction=0)
+    assert all(_same(a, b) for a, b in zip(training_set(meshes, exact)[0], none))
+    with pytest.raises(ValueError, match="noise would not be used"):
+        cfg.replace(noise_fraction=0)
 
 
 def test_occluded_hidden_sets_the_share_each_copy_hides(meshes):

@@ -230,6 +230,7 @@ class TrainingConfig:
                 "TrainingConfig.noise_fraction between 0 and 1 is only available with grid "
                 f"views (table views are all through the noise), got views={self.views!r}"
             )
+        self._check_grid_noise()
         put("occluded_hidden", _hidden_range(self.occluded_hidden))
         if not isinstance(self.pipeline_params, Mapping):
             raise TypeError(
@@ -255,6 +256,23 @@ class TrainingConfig:
             A new configuration; this one is unchanged (it is frozen).
         """
         return dataclasses.replace(self, **changes)
+
+    def _check_grid_noise(self) -> None:
+        """Refuse a noise that no view would go through: grid views with ``noise_fraction=0``.
+
+        The default :class:`~skslice.SensorModel` is let through, as ``views="grid"`` alone
+        (the paper's exact grid) carries it from the defaults.
+        """
+        if self.views != "grid" or self.noise_fraction > 0 or self.noise is None:
+            return
+        if isinstance(self.noise, SensorModel) and self.noise == SensorModel():
+            return
+        raise ValueError(
+            f"TrainingConfig(views='grid', noise={type(self.noise).__name__}(...)) with "
+            "noise_fraction=0 renders "
+            "every grid view exact, so the noise would not be used: pass noise_fraction=1 (every "
+            "view through the noise) or a share in between, or noise=None"
+        )
 
     def parts(self) -> tuple[TrainingConfig, ...]:
         """Return the configurations of one kind of views whose training sets make this one's.
