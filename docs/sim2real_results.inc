@@ -4,7 +4,7 @@ Real, rendered and modelled pixels of a few instances (depth in colour; in the l
    :alt: real against rendered pixels of six instances of both sequences
 
 
-Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 182 s).
+Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 118 s).
 
 Registration: ``skslice.scene.match_mesh`` — the mesh in one of its 6 likeliest stable resting poses (convex hull faces) on the table plane of ``fit_table_plane`` or on a support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), rendered into the real frame (closer real objects hide the render) and scored by the mean distance of the real points to the rendered visible surface plus 1 cm × the share of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds go through the same ``extract_objects``.
 
@@ -116,9 +116,281 @@ Overall
      - 0.944
      - 11.8 / 12.0
      - 0.985
+   * - SensorModel.dev_fit()
+     - seqC
+     - 22
+     - 0.938
+     - 0.982
+     - 0.992
+     - 1.074
+     - 0.932
+     - 11.1 / 11.2
+     - 0.992
+   * - SensorModel.dev_fit()
+     - seqA
+     - 10
+     - 1.025
+     - 0.975
+     - 1.007
+     - 0.935
+     - 0.974
+     - 22.8 / 15.5
+     - 1.475
+   * - SensorModel.dev_fit()
+     - all
+     - 32
+     - 0.964
+     - 0.980
+     - 0.997
+     - 1.028
+     - 0.945
+     - 11.8 / 12.0
+     - 0.986
 
 
-Within 5 % of 1 after the model: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range no, lowest yes.
+The same for the 30 instances registered with a cost <= 5 mm (those the fit uses), and for variants of the model that are not fits (what changes the depth range; ``SensorModel(sigma_coef=0)``: no depth noise, quantisation kept; ``top_erosion`` set by hand):
+
+.. list-table::
+   :header-rows: 1
+
+   * - variant
+     - sequence
+     - instances
+     - n_points
+     - extent_long
+     - extent_short
+     - extent_up
+     - depth_range
+     - lowest real / render (mm, median)
+     - lowest (ratio of the medians)
+   * - SensorModel()
+     - cost <= 5 mm
+     - 30
+     - 1.009
+     - 0.979
+     - 1.029
+     - 0.986
+     - 0.945
+     - 13.0 / 12.2
+     - 1.072
+   * - SensorModel.dev_fit()
+     - cost <= 5 mm
+     - 30
+     - 1.012
+     - 0.980
+     - 1.033
+     - 0.986
+     - 0.945
+     - 13.0 / 12.1
+     - 1.073
+   * - SensorModel(sigma_coef=0)
+     - seqC
+     - 22
+     - 0.934
+     - 0.983
+     - 0.991
+     - 1.136
+     - 0.957
+     - 11.1 / 11.3
+     - 0.983
+   * - SensorModel(sigma_coef=0)
+     - seqA
+     - 10
+     - 1.022
+     - 0.971
+     - 1.005
+     - 0.978
+     - 0.998
+     - 22.8 / 15.6
+     - 1.466
+   * - SensorModel(sigma_coef=0)
+     - all
+     - 32
+     - 0.961
+     - 0.979
+     - 0.995
+     - 1.084
+     - 0.970
+     - 11.8 / 13.0
+     - 0.906
+   * - SensorModel(sigma_coef=0)
+     - cost <= 5 mm
+     - 30
+     - 1.009
+     - 0.980
+     - 1.031
+     - 1.032
+     - 0.972
+     - 13.0 / 13.0
+     - 1.001
+   * - SensorModel(top_erosion=1)
+     - seqC
+     - 22
+     - 0.955
+     - 0.989
+     - 1.004
+     - 1.073
+     - 0.943
+     - 11.1 / 11.1
+     - 0.996
+   * - SensorModel(top_erosion=1)
+     - seqA
+     - 10
+     - 1.041
+     - 0.978
+     - 1.022
+     - 0.935
+     - 0.981
+     - 22.8 / 15.8
+     - 1.444
+   * - SensorModel(top_erosion=1)
+     - all
+     - 32
+     - 0.981
+     - 0.986
+     - 1.009
+     - 1.028
+     - 0.955
+     - 11.8 / 11.8
+     - 0.995
+   * - SensorModel(top_erosion=1)
+     - cost <= 5 mm
+     - 30
+     - 1.030
+     - 0.986
+     - 1.046
+     - 0.985
+     - 0.956
+     - 13.0 / 12.0
+     - 1.089
+   * - SensorModel(top_erosion=2)
+     - seqC
+     - 22
+     - 0.979
+     - 1.003
+     - 1.021
+     - 1.073
+     - 0.955
+     - 11.1 / 11.1
+     - 0.997
+   * - SensorModel(top_erosion=2)
+     - seqA
+     - 10
+     - 1.064
+     - 0.986
+     - 1.036
+     - 0.934
+     - 1.003
+     - 22.8 / 15.6
+     - 1.457
+   * - SensorModel(top_erosion=2)
+     - all
+     - 32
+     - 1.005
+     - 0.998
+     - 1.026
+     - 1.028
+     - 0.969
+     - 11.8 / 11.8
+     - 0.996
+   * - SensorModel(top_erosion=2)
+     - cost <= 5 mm
+     - 30
+     - 1.056
+     - 0.998
+     - 1.064
+     - 0.985
+     - 0.969
+     - 13.0 / 12.0
+     - 1.089
+
+
+Within 5 % of 1 with ``SensorModel()``, all: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range no, lowest yes.
+
+Within 5 % of 1 with ``SensorModel()``, seqC: n_points no, extent_long yes, extent_short yes, extent_up no, depth_range no, lowest yes.
+
+Within 5 % of 1 with ``SensorModel()``, seqA: n_points yes, extent_long yes, extent_short yes, extent_up no, depth_range yes, lowest no.
+
+Within 5 % of 1 with ``SensorModel.dev_fit()``, all: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range no, lowest yes.
+
+Within 5 % of 1 with ``SensorModel.dev_fit()``, seqC: n_points no, extent_long yes, extent_short yes, extent_up no, depth_range no, lowest yes.
+
+Within 5 % of 1 with ``SensorModel.dev_fit()``, seqA: n_points yes, extent_long yes, extent_short yes, extent_up no, depth_range yes, lowest no.
+
+Where the modelled clouds keep too much
+~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
+
+Missing share of the rendered pixels (not hidden by a closer real object), in the real frame and through ``SensorModel()`` (one seed), by depth rank within the instance (0: nearest to the camera) and by ring of the rendered silhouette (1: its contour):
+
+.. list-table::
+   :header-rows: 1
+
+   * - depth rank
+     - ring
+     - pixels
+     - real missing
+     - modelled missing
+   * - 0.00–0.05
+     - ring 1
+     - 199
+     - 0.513
+     - 0.789
+   * - 0.00–0.05
+     - rings 2–4
+     - 797
+     - 0.412
+     - 0.020
+   * - 0.00–0.05
+     - ring 5 and in
+     - 4511
+     - 0.044
+     - 0.020
+   * - 0.05–0.80
+     - ring 1
+     - 3524
+     - 0.495
+     - 0.819
+   * - 0.05–0.80
+     - rings 2–4
+     - 13177
+     - 0.248
+     - 0.048
+   * - 0.05–0.80
+     - ring 5 and in
+     - 65660
+     - 0.031
+     - 0.024
+   * - 0.80–0.95
+     - ring 1
+     - 2144
+     - 0.646
+     - 0.830
+   * - 0.80–0.95
+     - rings 2–4
+     - 6024
+     - 0.298
+     - 0.043
+   * - 0.80–0.95
+     - ring 5 and in
+     - 8306
+     - 0.056
+     - 0.031
+   * - 0.95–1.00
+     - ring 1
+     - 2407
+     - 0.653
+     - 0.780
+   * - 0.95–1.00
+     - rings 2–4
+     - 2962
+     - 0.359
+     - 0.054
+   * - 0.95–1.00
+     - ring 5 and in
+     - 106
+     - 0.170
+     - 0.047
+
 
 Per instance (plain render → SensorModel())
 ~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
@@ -776,6 +1048,9 @@ The sensor model fitted on these frames
    * - erosion
      - 0.8021
      - 0.8
+   * - top_erosion
+     - 0.04346
+     - 0
    * - sigma_coef
      - 0.001603
      - 0.0016
@@ -814,6 +1089,10 @@ How each parameter was measured
    * - erosion
      - 0.8021
      - missing share beyond the drop-out curve in the 4 outer rings of the rendered silhouette (counted from its sides and top), summed, less the real share of the 4 rings outside it
+     - 30
+   * - top_erosion
+     - 0.04346
+     - the same measure for the rings counted from the top of the rendered silhouette (its far rim; pixels nearer to it than to the other sides), less the other sides', less the difference of the real shares just outside
      - 30
    * - sigma_coef
      - 0.001603
