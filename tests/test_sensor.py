@@ -130,16 +130,20 @@ def flat_frame():
     return depth, labels, normals, plane, Ks
 
 
+#: Every mechanism of the model off but erosion (and the top erosion).
+EXACT = dict(
+    table_band=0.0,
+    incidence_angle=None,
+    dropout=0.0,
+    sigma_coef=0.0,
+    disparity_step=0.0,
+    depth_unit=0.0,
+)
+
+
 def test_erosion_band_and_dropout_do_what_they_say():
     depth, labels, normals, plane, Ks = flat_frame()
-    off = dict(
-        table_band=0.0,
-        incidence_angle=None,
-        dropout=0.0,
-        sigma_coef=0.0,
-        disparity_step=0.0,
-        depth_unit=0.0,
-    )
+    off = EXACT
     _, lab = SensorModel(erosion=3.0, **off).apply_frame(
         depth, labels, normals=normals, plane=plane, intrinsics=Ks
     )
@@ -433,16 +437,6 @@ def rising_face(flip=False):
     if flip:
         depth, mask, height = depth[::-1], mask[::-1], height[::-1]
     return depth, mask, height
-
-
-EXACT = dict(
-    table_band=0.0,
-    incidence_angle=None,
-    dropout=0.0,
-    sigma_coef=0.0,
-    disparity_step=0.0,
-    depth_unit=0.0,
-)
 
 
 def test_top_erosion_erodes_the_far_rim_only():
