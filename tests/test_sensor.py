@@ -179,15 +179,7 @@ def test_erosion_spares_the_base_of_the_silhouette():
     mask = np.zeros((60, 80), dtype=bool)
     mask[20:40, 20:50], depth[20:40, 20:50] = True, 1.0
     height = np.where(mask, (39 - np.arange(60))[:, None] * 0.004 + np.zeros((1, 80)), 0.0)
-    model = SensorModel(
-        erosion=1.0,
-        table_band=0.0,
-        incidence_angle=None,
-        dropout=0.0,
-        sigma_coef=0.0,
-        disparity_step=0.0,
-        depth_unit=0.0,
-    )
+    model = SensorModel(erosion=1.0, **EXACT)
     _, keep = model.apply_view(depth, mask, None, height, random_state=0)
     # the top row and the two sides above the base rows go; the bottom rows stay
     assert keep.sum() == 600 - (30 + 2 * 17)
@@ -230,15 +222,7 @@ def test_deterministic_for_a_seed():
 
 
 def test_depth_noise_grows_with_z_squared():
-    off = dict(
-        table_band=0.0,
-        incidence_angle=None,
-        dropout=0.0,
-        erosion=0.0,
-        disparity_step=0.0,
-        depth_unit=0.0,
-        sigma_coef=2e-3,
-    )
+    off = {**EXACT, "erosion": 0.0, "sigma_coef": 2e-3}
     sd = []
     for z0 in (0.5, 1.0, 2.0):
         depth = np.full((100, 100), z0)
@@ -356,15 +340,7 @@ def test_cluttered_scenes_through_the_model():
     kw = dict(n_objects=3, random_state=7, intrinsics=K)
     (clean,) = make_cluttered_scenes(mesh_dict, 1, **kw)
     # a model that does nothing gives the clean scene
-    off = SensorModel(
-        table_band=0.0,
-        incidence_angle=None,
-        dropout=0.0,
-        erosion=0.0,
-        sigma_coef=0.0,
-        disparity_step=0.0,
-        depth_unit=0.0,
-    )
+    off = SensorModel(erosion=0.0, **EXACT)
     (same,) = make_cluttered_scenes(mesh_dict, 1, noise=off, **kw)
     assert np.array_equal(same.depth, clean.depth)
     assert np.array_equal(same.labels, clean.labels)
