@@ -38,7 +38,7 @@ from ._slicing import Slicer
 from ._view_sets import candidate_view_sets, geometric_view_set, viewpoint_view_sets
 
 #: The skslice version (the only place it is written; pyproject.toml reads it from here).
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "UNKNOWN_THRESHOLD",
