@@ -18,7 +18,9 @@ with probability >= 0.9, and for unknown-object thresholds (fixed ones, and ``"a
 threshold that rejects at most 5 % of every kind of the library's own held-out views: whole and
 occluded, of each part of the training set) the share of unknowns answered unknown and of known
 objects rejected. ``--threshold-kinds`` compares how the
-libraries are told the kinds of their views; ``--trees`` the classifier.
+libraries are told the kinds of their views; ``--trees`` the classifier; ``--refit on
+off`` the models refitted on every view after calibration or not
+(``ObjectUnityLibrary(refit=...)``).
 
 A method ``calibration:score[:inputs]`` (``temperature:learned:all``) fits a library with that
 ``unknown_score`` and the learned score's inputs of ``INPUTS``; every known-object score a library
@@ -121,13 +123,21 @@ def view_kinds(rule: str, X, cfg) -> np.ndarray | None:
 
 
 def fit_libraries(
-    meshes, step, n_jobs, methods=METHODS, views="grid", rules=("parts",), estimator=None
+    meshes,
+    step,
+    n_jobs,
+    methods=METHODS,
+    views="grid",
+    rules=("parts",),
+    estimator=None,
+    refits=("default",),
 ):
     """Return the feature steps (fitted) and one library per calibration method.
 
     One library per method and rule of ``--threshold-kinds`` (``rules``), keyed by the
     method, followed by the rule when it is not the first. ``estimator``: the
-    libraries' (None: ``default_estimator()``).
+    libraries' (None: ``default_estimator()``). ``refits``: the values of ``--refit``
+    (each calibrated method once per value, keyed with ``refit=VALUE`` after the first).
     """
     cfg = training_config(views, step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
@@ -136,19 +146,22 @@ def fit_libraries(
     features = slicing_pipeline(n_jobs=n_jobs)[:-1]
     F = features.fit_transform(X)
     libs = {}
-    variants = [(m, rules[0]) for m in methods]
-    variants += [(m, rule) for rule in rules[1:] for m in methods if m is not None]
-    for m, rule in variants:
+    variants = [(m, rules[0], refits[0]) for m in methods]
+    variants += [(m, rule, refits[0]) for rule in rules[1:] for m in methods if m is not None]
+    variants += [(m, r, f) for f in refits[1:] for m, r, _ in variants if m is not None]
+    for m, rule, refit in variants:
         t0 = time.perf_counter()
         calibration, _, score = (m or "").partition(":")
         score, _, inputs = score.partition(":")
         key = m if rule == rules[0] else f"{m} {rule}"
+        key = key if refit == refits[0] else f"{key} refit={refit}"
         libs[key] = ObjectUnityLibrary(
             estimator=estimator,
             calibration=calibration or None,
             unknown_score=score or "probability",
             known_score_inputs=INPUTS[inputs] if inputs else None,
             n_jobs=n_jobs,
+            **({} if refit == "default" else {"refit": refit == "on"}),
         ).fit(F, y, groups=groups, view_kinds=kinds[rule])
         lib = libs[key]
         fit_time = time.perf_counter() - t0
@@ -384,6 +397,15 @@ def main() -> None:
         "of the training set (training_view_kinds, as train_library) or none (whole and "
         "occluded views only); one library per rule",
     )
+    ap.add_argument(
+        "--refit",
+        nargs="+",
+        default=["default"],
+        choices=["default", "on", "off"],
+        help="ObjectUnityLibrary(refit=...) of the libraries: the models refitted on every "
+        "view after calibration, or not (default: the library's default); several: one "
+        "library of each calibrated method per value",
+    )
     ap.add_argument("--no-size-sweep", action="store_true")
     ap.add_argument(
         "--trees",
@@ -427,6 +449,7 @@ def main() -> None:
             args.views,
             args.threshold_kinds,
             TREES[args.trees],
+            args.refit,
         )
         Xv, yv = held_out_views(meshes)
         every = {**meshes, **load_meshes(UNKNOWN)}
@@ -466,6 +489,7 @@ def main() -> None:
                 args.views,
                 args.threshold_kinds,
                 TREES[args.trees],
+                args.refit,
             )
             F = f_seq.transform(X)
             if "temperature" in l_seq and not args.no_size_sweep:

@@ -235,6 +235,39 @@ def _calibrate_one(estimator, method: str, X, y):
     return CalibratedClassifierCV(FrozenEstimator(estimator), method=method).fit(X, y)
 
 
+def _rewrap(old, new):
+    """Return the fitted model ``new`` in the calibration of ``old`` (its calibrator kept).
+
+    ``old`` is a model of the library before :meth:`ObjectUnityLibrary.fit`
+    refits it (``refit``): a bare model (``new`` replaces it), a
+    :class:`_Tempered` one (the temperature kept) or a
+    :class:`~sklearn.calibration.CalibratedClassifierCV` on a frozen model
+    (its calibrators kept, the frozen model replaced). When ``new`` knows
+    other classes than ``old``'s model (a view set one of whose classes had
+    only held-out views), a calibrated ``old`` is kept as it is.
+    """
+    import copy
+
+    from sklearn.frozen import FrozenEstimator
+
+    if isinstance(old, _Tempered):
+        same = np.array_equal(old.estimator.classes_, new.classes_)
+        return _Tempered(new, old.scaling) if same else old
+    if isinstance(old, CalibratedClassifierCV):
+        if not np.array_equal(old.classes_, new.classes_):
+            return old
+        frozen = FrozenEstimator(new)
+        out = copy.copy(old)
+        out.estimator = frozen
+        out.calibrated_classifiers_ = []
+        for pair in old.calibrated_classifiers_:
+            pair = copy.copy(pair)
+            pair.estimator = frozen
+            out.calibrated_classifiers_.append(pair)
+        return out
+    return new
+
+
 def _uses_distances(columns) -> bool:
     """Return whether the learned score's input ``columns`` include a distance."""
     return any(FEATURES[j].startswith("log_distance") for j in columns)
@@ -440,7 +473,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "isotonic" (:class:`~sklearn.calibration.CalibratedClassifierCV` on
         the frozen model); the most confident calibrated model then wins.
         None: no calibration, the models fitted on all views. Default
-        "temperature".
+        "temperature". With ``refit`` the models are then refitted on all
+        views.
     calibration_fraction : float, default=0.2
         Share of each object's view groups held out for calibration.
     size_check : float or None, default=0.01
@@ -495,6 +529,20 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         ``"log_size_upper_answer"`` and ``"log_size_upper_best"`` are the size
         plausibilities with every box an upper bound (only a box too large
         counts). Measured in :doc:`/calibration`.
+    refit : bool, default=False
+        After :meth:`fit` has taken the calibration (the answer's temperature,
+        or each model's calibrator) and the automatic unknown thresholds on
+        the held-out views with the models fitted on the other views, refit
+        every model on all the training views, as
+        ``CalibratedClassifierCV(ensemble=False)`` does: the temperature, the
+        calibrators and the thresholds are kept, taken from the weaker
+        models. A per-model calibration keeps its calibrator on the refitted
+        model. The size model is fitted on all views either way; the
+        distances' training views (``novelty_``) are refitted on all views
+        too; the learned score (``known_score_``) is kept as learned. False:
+        the models never see the held-out views (their viewpoints are missing
+        from the library). Nothing changes without held-out views
+        (``calibration=None``).
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -704,6 +752,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "unknown_label": [None, str, Integral],
         "unknown_score": [StrOptions({"probability", "learned", "distance"})],
         "known_score_inputs": [None, list, tuple],
+        "refit": ["boolean"],
         "n_jobs": [None, Integral],
     }
 
@@ -726,6 +775,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         unknown_label=None,
         unknown_score: str = "probability",
         known_score_inputs=None,
+        refit: bool = False,
         n_jobs: int | None = None,
     ):
         self.estimator = estimator
@@ -745,6 +795,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.unknown_label = unknown_label
         self.unknown_score = unknown_score
         self.known_score_inputs = known_score_inputs
+        self.refit = refit
         self.n_jobs = n_jobs
 
     def __getstate__(self):
@@ -764,6 +815,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if "combine" not in state:
             # written before ``combine`` existed: answer as then, by the most confident model
             state = {**state, "combine": "max"}
+        if "refit" not in state:
+            # written before ``refit`` existed: its models were fitted without the held-out views
+            state = {**state, "refit": False}
         super().__setstate__(state)
 
     def __sklearn_tags__(self):
@@ -899,20 +953,50 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 batch.face_areas, batch.occluded, y, self.classes_
             )
         )
-        self._calibrate_answers(batch, features, width, y, held, kinds)
+        consulted = self._calibrate_answers(batch, features, width, y, held, kinds)
+        self._fit_scores(estimator, batch, features, width, y, groups, held, kinds, consulted)
+        return self
+
+    def _fit_scores(self, estimator, batch, features, width, y, groups, held, kinds, consulted):
+        """Fit the other known-object scores and their thresholds, then refit (``refit``).
+
+        ``consulted``: the held-out views' :meth:`_consult_untempered` (from
+        :meth:`_calibrate_answers`), reused by every threshold.
+        """
         self.known_score_ = None
         self.novelty_ = None
         inputs = self._known_score_columns()
-        if self.unknown_score == "distance" or (
+        novelty = self.unknown_score == "distance" or (
             self.unknown_score == "learned" and _uses_distances(inputs)
-        ):
+        )
+        if novelty:
             self.novelty_ = self._fit_novelty(features, width, y, groups, ~held, self.classes_)
         self.auto_distance_threshold_ = self._auto_threshold(
-            batch, features, width, held, kinds, "distance"
+            batch, features, width, held, kinds, "distance", consulted
         )
         if self.unknown_score == "learned":
-            self._fit_known_score(estimator, batch, features, width, y, groups, held, kinds)
-        return self
+            self._fit_known_score(
+                estimator, batch, features, width, y, groups, held, kinds, consulted
+            )
+        if self.refit and held.any():
+            # every calibration and threshold is taken: the models now see every view
+            self._refit_models(estimator, batch, features, width, y)
+            if novelty:
+                self.novelty_ = self._fit_novelty(
+                    features, width, y, groups, np.ones(len(y), dtype=bool), self.classes_
+                )
+
+    def _refit_models(self, estimator, batch, features, width, y) -> None:
+        """Refit every model of ``estimators_`` on all the training views (``refit``).
+
+        A per-model calibration keeps its calibrator, fitted on the held-out
+        views, and takes the model refitted underneath (:func:`_rewrap`).
+        """
+        every = np.ones(len(batch), dtype=bool)
+        jobs, fitted, _ = self._fit_models(estimator, batch, features, width, y, every)
+        for (key, _), est in zip(jobs, fitted):
+            if key in self.estimators_:
+                self.estimators_[key] = _rewrap(self.estimators_[key], est)
 
     def _known_score_columns(self) -> np.ndarray:
         """Return the columns of :func:`answer_features` the learned score uses."""
@@ -932,12 +1016,19 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         index = np.searchsorted(classes, y[rows])
         return FeatureNovelty().fit(features[rows], index, groups[rows], classes.size, width)
 
-    def _auto_threshold(self, batch, features, width, held, kinds, score: str) -> float:
-        """Return the threshold of a score on the held-out views (:func:`lowest_quantile`)."""
+    def _auto_threshold(
+        self, batch, features, width, held, kinds, score: str, consulted=None
+    ) -> float:
+        """Return the threshold of a score on the held-out views (:func:`lowest_quantile`).
+
+        ``consulted``: the held-out views' :meth:`_consult_untempered`, when already made.
+        """
         rows = np.flatnonzero(held)
         if rows.size == 0 or (score == "distance" and self.novelty_ is None):
             return UNKNOWN_THRESHOLD
-        d = self._decide_reduced(_Rows(batch, rows), features[rows], width, score=score)
+        d = self._decide_reduced(
+            _Rows(batch, rows), features[rows], width, score=score, consulted=consulted
+        )
         return lowest_quantile(d["score"], kinds[rows])
 
     def _fit_models(self, estimator, batch, features, width, y, rows):
@@ -967,7 +1058,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             fitted[j] = est
         return jobs, fitted, members
 
-    def _fit_known_score(self, estimator, batch, features, width, y, groups, held, kinds) -> None:
+    def _fit_known_score(
+        self, estimator, batch, features, width, y, groups, held, kinds, consulted=None
+    ) -> None:
         """Learn the known-object score by holding classes out (``unknown_score="learned"``).
 
         The classes are dealt into ``KNOWN_SCORE_FOLDS`` folds; for each, models
@@ -976,7 +1069,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         class, and :class:`~skslice._open_set.KnownScore` learns to tell the
         answers about their own classes from those about the fold's.
         ``auto_known_threshold_`` is the :func:`lowest_quantile` of the score
-        of the library's own answers to its held-out views.
+        of the library's own answers to its held-out views (``consulted``: their
+        :meth:`_consult_untempered`, when already made).
         """
         import copy
 
@@ -1010,7 +1104,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             np.vstack(known), np.vstack(unknown), self._known_score_columns()
         )
         self.auto_known_threshold_ = self._auto_threshold(
-            batch, features, width, held, kinds, "learned"
+            batch, features, width, held, kinds, "learned", consulted
         )
 
     def _answer_features(self, batch, features, width, d=None) -> np.ndarray:
@@ -1057,7 +1151,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         k = [plan[b][1] for plan, b in zip(d["plans"], d["best"])]
         return novelty.distances(features, k, d["top"])
 
-    def _calibrate_answers(self, batch, features, width, y, held, kinds) -> None:
+    def _calibrate_answers(self, batch, features, width, y, held, kinds) -> dict | None:
         """Fit the answer's temperature and the automatic unknown threshold on held-out views.
 
         The library answers the held-out views as at prediction (the most
@@ -1066,27 +1160,30 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         ``auto_threshold_`` is then the :func:`lowest_quantile` of their
         combined probabilities over the kinds of views (:data:`UNKNOWN_THRESHOLD`
         when no view is held out), ``auto_thresholds_`` each kind's quantile.
+        Returns the held-out views' :meth:`_consult_untempered` (None when no
+        view is held out), for the other thresholds to reuse.
         """
         self.temperature_ = 1.0
         self.auto_threshold_ = UNKNOWN_THRESHOLD
         self.auto_thresholds_ = {}
         rows = np.flatnonzero(held)
         if rows.size == 0 or np.unique(y[rows]).size < 2:
-            return
+            return None
         sub = _Rows(batch, rows)
+        consulted = self._consult_untempered(sub, features[rows], width)
         if self.calibration == "temperature":
-            chosen = self._consult_orientations(sub, features[rows], width)["answer"]
             index = np.searchsorted(self.classes_, y[rows])
             # at least 1: a held-out split answered all right would otherwise
             # drive the temperature to 0 and make every answer certain
-            scaling = TemperatureScaling(bounds=(1.0, 50.0)).fit(chosen, index)
+            scaling = TemperatureScaling(bounds=(1.0, 50.0)).fit(consulted["answer"], index)
             self.temperature_ = scaling.temperature_
             self.calibrated_ = True
-        conf = self._answer(sub, features[rows], width)["confidence"]
+        conf = self._answer(sub, features[rows], width, consulted)["confidence"]
         self.auto_threshold_ = lowest_quantile(conf, kinds[rows])
         self.auto_thresholds_ = {
             str(k): lowest_quantile(conf[kinds[rows] == k], None) for k in np.unique(kinds[rows])
         }
+        return consulted
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
         if self.slice_components is None:
@@ -1180,6 +1277,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         (tempered) probabilities, the winner, per consultation whether it was
         of the turned view, and the features (rows of the winning orientation).
         """
+        return self._tempered(self._consult_untempered(batch, features, width))
+
+    def _consult_untempered(self, batch, features, width) -> dict:
+        """Return :meth:`_consult_orientations` before the answer's temperature."""
         plans = self._plan(batch)
         raw = self._consult_raw(features, width, plans)
         turned = [[False] * len(plan) for plan in plans]
@@ -1211,10 +1312,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 chosen = features.copy()
                 at = np.array(won)
                 chosen[at[:, 0]] = t_features[at[:, 1]]
-        T = getattr(self, "temperature_", 1.0)
-        if T != 1.0:
-            raw = [list(_temper(np.array(ps), T)) for ps in raw]
-            answer = _temper(answer, T)
         return {
             "plans": plans,
             "probs": raw,
@@ -1223,6 +1320,15 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "turned": turned,
             "features": chosen,
         }
+
+    def _tempered(self, c: dict) -> dict:
+        """Return the consultation ``c`` with every vector scaled by ``temperature_``."""
+        T = getattr(self, "temperature_", 1.0)
+        if T == 1.0:
+            return c
+        raw = [list(_temper(np.array(ps), T)) for ps in c["probs"]]
+        answer = _temper(c["answer"], T).reshape(len(raw), -1)
+        return {**c, "probs": raw, "answer": answer}
 
     def _decide(self, X) -> dict:
         """Consult the models, apply the size check, decide known or unknown."""
@@ -1236,12 +1342,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             return float(getattr(self, name.get(score, "auto_threshold_"), UNKNOWN_THRESHOLD))
         return self.unknown_threshold
 
-    def _decide_reduced(self, batch, features, width, score: str | None = None) -> dict:
-        """Decide every sample; ``score``: the known-object score (None: ``unknown_score``)."""
+    def _decide_reduced(
+        self, batch, features, width, score: str | None = None, consulted: dict | None = None
+    ) -> dict:
+        """Decide every sample; ``score``: the known-object score (None: ``unknown_score``).
+
+        ``consulted``: the batch's :meth:`_consult_untempered`, when already made.
+        """
         score = self.unknown_score if score is None else score
         learned = score == "learned" and getattr(self, "known_score_", None) is not None
         distance = score == "distance" and getattr(self, "novelty_", None) is not None
-        d = self._answer(batch, features, width)
+        d = self._answer(batch, features, width, consulted)
         features = d["features"]  # the rows of the orientation that answered
         d["score"] = d["confidence"]
         if learned:
@@ -1258,9 +1369,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             d["unknown"] = d["rejected_all"] | (d["score"] < threshold)
         return d
 
-    def _answer(self, batch, features, width) -> dict:
-        """Return the most confident model's answer with the size check (not yet unknown)."""
-        c = self._consult_orientations(batch, features, width)
+    def _answer(self, batch, features, width, consulted: dict | None = None) -> dict:
+        """Return the most confident model's answer with the size check (not yet unknown).
+
+        ``consulted``: the batch's :meth:`_consult_untempered`, when already made.
+        """
+        if consulted is None:
+            consulted = self._consult_untempered(batch, features, width)
+        c = self._tempered(consulted)
         plans, probs, best = c["plans"], c["probs"], c["best"]
         p = c["answer"]
         if self.size_model_ is not None and self.size_check is not None:
