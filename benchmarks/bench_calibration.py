@@ -131,6 +131,7 @@ def fit_libraries(
     rules=("parts",),
     estimator=None,
     refits=("default",),
+    extent_quantile=None,
 ):
     """Return the feature steps (fitted) and one library per calibration method.
 
@@ -138,12 +139,14 @@ def fit_libraries(
     method, followed by the rule when it is not the first. ``estimator``: the
     libraries' (None: ``default_estimator()``). ``refits``: the values of ``--refit``
     (each calibrated method once per value, keyed with ``refit=VALUE`` after the first).
+    ``extent_quantile``: the ``ViewNormalizer``'s (None: its default).
     """
     cfg = training_config(views, step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
     groups = training_groups(len(X), cfg)
     kinds = {rule: view_kinds(rule, X, cfg) for rule in rules}
-    features = slicing_pipeline(n_jobs=n_jobs)[:-1]
+    params = {} if extent_quantile is None else {"normalize__extent_quantile": extent_quantile}
+    features = slicing_pipeline(n_jobs=n_jobs, **params)[:-1]
     F = features.fit_transform(X)
     libs = {}
     variants = [(m, rules[0], refits[0]) for m in methods]
@@ -406,6 +409,14 @@ def main() -> None:
         "view after calibration, or not (default: the library's default); several: one "
         "library of each calibrated method per value",
     )
+    ap.add_argument(
+        "--extent-quantile",
+        type=float,
+        default=None,
+        help="ViewNormalizer(extent_quantile=...): the box the size check measures spans "
+        "the points between this quantile and its complement (0: the extreme points; "
+        "default: the normalizer's)",
+    )
     ap.add_argument("--no-size-sweep", action="store_true")
     ap.add_argument(
         "--trees",
@@ -450,6 +461,7 @@ def main() -> None:
             args.threshold_kinds,
             TREES[args.trees],
             args.refit,
+            args.extent_quantile,
         )
         Xv, yv = held_out_views(meshes)
         every = {**meshes, **load_meshes(UNKNOWN)}
@@ -490,6 +502,7 @@ def main() -> None:
                 args.threshold_kinds,
                 TREES[args.trees],
                 args.refit,
+                args.extent_quantile,
             )
             F = f_seq.transform(X)
             if "temperature" in l_seq and not args.no_size_sweep:

@@ -382,7 +382,12 @@ def _mirror_signs(clouds: list) -> np.ndarray:
 
 
 def _normalize_group(
-    clouds: list, alpha: float, bounding_box: str, scale: float, occlusion_end: float
+    clouds: list,
+    alpha: float,
+    bounding_box: str,
+    scale: float,
+    occlusion_end: float,
+    extent_quantile: float = 0.0,
 ) -> list[ObjectCloud]:
     """Normalise clouds together: every step over all their points at once."""
     m = len(clouds)
@@ -390,7 +395,9 @@ def _normalize_group(
     if _kernels.enabled() and (
         _kernels.projection_mode() is not None or not _pointwise_products()
     ):
-        return _normalize_group_compiled(clouds, seg, alpha, bounding_box, scale, occlusion_end)
+        return _normalize_group_compiled(
+            clouds, seg, alpha, bounding_box, scale, occlusion_end, extent_quantile
+        )
     P = np.concatenate([c.points.T for c in clouds], axis=1)  # (3, N): contiguous rows
     if scale != 1.0:
         P *= scale
@@ -420,11 +427,17 @@ def _normalize_group(
     np.maximum(q, 0.0, out=q)  # no -0.0 or rounding below zero
     q.setflags(write=False)
     frame = (axes, mean, cam_c, lo, hi, shift, flip, rot, scale)
-    return _records(clouds, seg, q.T, frame)
+    return _records(clouds, seg, q.T, frame, extent_quantile)
 
 
 def _normalize_group_compiled(
-    clouds: list, seg: _Segments, alpha: float, bounding_box: str, scale: float, end: float
+    clouds: list,
+    seg: _Segments,
+    alpha: float,
+    bounding_box: str,
+    scale: float,
+    end: float,
+    extent_quantile: float = 0.0,
 ) -> list[ObjectCloud]:
     """Run :func:`_normalize_group` with the point passes compiled: the same records, bitwise."""
     P = np.concatenate([c.points for c in clouds])  # (N, 3)
@@ -434,14 +447,41 @@ def _normalize_group_compiled(
     axes, mean, cam_c, lo, hi, shift, flip, rot = frame
     q = P  # the finished points, written over the scaled ones
     q.setflags(write=False)
-    return _records(clouds, seg, q, (axes, mean, cam_c, lo, hi, shift, flip, rot, scale))
+    frame = (axes, mean, cam_c, lo, hi, shift, flip, rot, scale)
+    return _records(clouds, seg, q, frame, extent_quantile)
 
 
-def _records(clouds: list, seg: _Segments, points: np.ndarray, frame: tuple) -> list:
-    """Make the normalised records: the group's points (N, 3), the map, the camera, the box."""
+def _quantile_extents(points: np.ndarray, seg: _Segments, rot: np.ndarray, q: float):
+    """Return per cloud the range between the ``q`` and ``1 - q`` quantiles along each box axis.
+
+    The finished points (N, 3) are the box-frame coordinates, signs flipped,
+    turned by ``rot`` and shifted; no range sees the signs or the shift, so the
+    coordinates along the box axes are ``rot``'s transpose times the points,
+    written out element by element (the same bits whatever the batch).
+    """
+    c, s = rot[0, 0], rot[2, 0]
+    x, y, z = points[:, 0], points[:, 1], points[:, 2]
+    box = np.column_stack([x * c + z * s, y, z * c - x * s])
+    out = np.empty((seg.sizes.size, 3))
+    for i, (a, n) in enumerate(zip(seg.starts.tolist(), seg.sizes.tolist())):
+        lo, hi = np.quantile(box[a : a + n], [q, 1.0 - q], axis=0)
+        out[i] = hi - lo
+    return out
+
+
+def _records(
+    clouds: list, seg: _Segments, points: np.ndarray, frame: tuple, extent_quantile: float = 0.0
+) -> list:
+    """Make the normalised records: the group's points (N, 3), the map, the camera, the box.
+
+    ``extent_quantile`` > 0: ``box_extent`` is the range between that quantile
+    and its complement along each box axis (the face seen is the whole box's).
+    """
     axes, mean, cam_c, lo, hi, shift, flip, rot, scale = frame
     extent = (hi - lo).T
     viewed_face = _viewed_faces(extent, _matvec3(axes, cam_c) - ((lo + hi) / 2).T)
+    if extent_quantile > 0:
+        extent = _quantile_extents(points, seg, rot, extent_quantile)
     R = rot[None] * flip[:, None, :]  # R_y(alpha) @ diag(flip): x, z mix only
     A = _mat3(R, axes) * scale
     tvec = -_matvec3(R, _matvec3(axes, mean)) - shift.T
@@ -475,6 +515,7 @@ def normalize_clouds(
     bounding_box: str = "pca",
     scale: float = 1.0,
     occlusion_end: float = 0.2,
+    extent_quantile: float = 0.0,
 ) -> list[ObjectCloud]:
     """Normalise many views at once; see :class:`ViewNormalizer` for the steps.
 
@@ -498,14 +539,15 @@ def normalize_clouds(
     group: list = []
     n = 0
     limit = GROUP_POINTS * (COMPILED_GROUPS if _compiled() else 1)
+    q = float(extent_quantile)
     for c in clouds:
         if group and n + c.n_points > limit:
-            out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end))
+            out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end, q))
             group, n = [], 0
         group.append(c)
         n += c.n_points
     if group:
-        out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end))
+        out.extend(_normalize_group(group, alpha, bounding_box, scale, occlusion_end, q))
     return out
 
 
@@ -564,6 +606,15 @@ class ViewNormalizer(RecordTransformer):
     occlusion_end : float, default=0.2
         Fraction of the x extent at each end in which occlusion-boundary points
         are counted to decide which end is occluded.
+    extent_quantile : float, default=0.02
+        The recorded box (``box_extent``, and the face areas the library's
+        size check compares) spans, along each box axis, the points between
+        this quantile and its complement, not the extreme points: a few
+        pixels of a neighbour or of the background labelled as the object (a
+        sensor's mask bleeds across depth edges) stretch the extreme range
+        of a flat face's thin side several times. 0: the extreme points
+        (the box of every point). The frame, the points and ``viewed_face``
+        do not depend on it.
     occluded_end : {"both", "last"}, default="both"
         "last": each view in the frame of step 3 only. "both": an occluded
         view (``occluded`` True) also carries, as its ``turned`` record, the
@@ -605,7 +656,9 @@ class ViewNormalizer(RecordTransformer):
     >>> rng = np.random.default_rng(0)
     >>> pts = rng.uniform(size=(200, 3)) * [0.2, 0.1, 0.02] + [0.0, 0.0, 1.0]
     >>> out = ViewNormalizer().fit_transform([ObjectCloud(pts)])
-    >>> out[0].box_extent.round(2)
+    >>> out[0].box_extent.round(2)  # the central 96 % of the points along each axis
+    array([0.19, 0.09, 0.02])
+    >>> ViewNormalizer(extent_quantile=0).fit_transform([ObjectCloud(pts)])[0].box_extent.round(2)
     array([0.2 , 0.1 , 0.02])
     >>> float(out[0].points.min())
     0.0
@@ -616,6 +669,7 @@ class ViewNormalizer(RecordTransformer):
         "bounding_box": [StrOptions({"pca", "minimal"})],
         "scale": [Interval(Real, 0, None, closed="neither")],
         "occlusion_end": [Interval(Real, 0, 0.5, closed="right")],
+        "extent_quantile": [Interval(Real, 0, 0.5, closed="left")],
         "occluded_end": [StrOptions({"last", "both"})],
         "n_jobs": [None, Integral],
     }
@@ -626,6 +680,7 @@ class ViewNormalizer(RecordTransformer):
         bounding_box: str = "pca",
         scale: float = 1.0,
         occlusion_end: float = 0.2,
+        extent_quantile: float = 0.02,
         occluded_end: str = "both",
         n_jobs: int | None = None,
     ):
@@ -633,8 +688,15 @@ class ViewNormalizer(RecordTransformer):
         self.bounding_box = bounding_box
         self.scale = scale
         self.occlusion_end = occlusion_end
+        self.extent_quantile = extent_quantile
         self.occluded_end = occluded_end
         self.n_jobs = n_jobs
+
+    def __setstate__(self, state):
+        if "extent_quantile" not in state:
+            # written before ``extent_quantile`` existed: measure the box as then
+            state = {**state, "extent_quantile": 0.0}
+        super().__setstate__(state)
 
     def transform(self, X) -> list[ObjectCloud]:
         """Normalise each view.
@@ -679,6 +741,7 @@ class ViewNormalizer(RecordTransformer):
             bounding_box=self.bounding_box,
             scale=float(self.scale),
             occlusion_end=float(self.occlusion_end),
+            extent_quantile=float(self.extent_quantile),
         )
         if turned is None:
             turned = self.occluded_end == "both"

@@ -636,3 +636,48 @@ def test_a_library_with_a_learned_score_round_trips_through_a_library_file(tmp_p
     np.testing.assert_array_equal(
         pickle.loads(pickle.dumps(lib)).known_score(X), lib.known_score(X)
     )
+
+
+def _box_views(extent_quantile, strays=0.0, seed=0):
+    """Return the face areas of rendered views of a 12 x 8 x 3 cm box, normalised.
+
+    ``strays``: that share of each view's points moved 3-10 cm along the
+    viewing ray (a neighbour's rim labelled as the object).
+    """
+    import open3d as o3d
+
+    from skslice import ObjectCloud, ViewNormalizer, render_view, viewpoint_grid
+
+    mesh = o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.03)
+    rng = np.random.default_rng(seed)
+    clouds = []
+    for az, el in viewpoint_grid(60, 40, offset=(seed * 15, seed * 10)):
+        c = render_view(mesh, az, el)
+        pts = np.array(c.points)
+        moved = rng.random(len(pts)) < strays
+        ray = pts[moved] - c.camera
+        ray /= np.linalg.norm(ray, axis=1, keepdims=True)
+        pts[moved] += ray * rng.uniform(0.03, 0.1, (moved.sum(), 1))
+        clouds.append(ObjectCloud(pts, camera=c.camera))
+    out = ViewNormalizer(extent_quantile=extent_quantile).transform(clouds)
+    return np.stack([o.face_areas for o in out])
+
+
+@pytest.mark.parametrize("q", [0.0, 0.02])
+def test_the_quantile_box_keeps_the_size_of_views_with_stray_points(q):
+    # trained on clean renders; tested on other viewpoints with 1 % of the points
+    # thrown behind the object: the extreme box's thin side grows from about 3 cm
+    # to several, and the size check drops the true class; the quantile box does not
+    train = _box_views(q)
+    model = SizeModel(0.2).fit(train, [False] * len(train), ["box"] * len(train), ["box"])
+    test = _box_views(q, seed=1)
+    clean = model.pvalues(test, [False] * len(test))[:, 0]
+    stray = _box_views(q, strays=0.01, seed=1)
+    p = model.pvalues(stray, [False] * len(stray))[:, 0]
+    assert (clean >= 0.01).all()
+    if q == 0.0:
+        assert np.mean(p < 0.01) > 0.7  # 20 of 24
+        assert np.median(sorted_extents(stray)[:, 2]) > 0.05
+    else:
+        assert (p >= 0.01).all()
+        np.testing.assert_allclose(np.median(sorted_extents(stray)[:, 2]), 0.03, rtol=0.25)

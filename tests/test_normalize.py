@@ -120,7 +120,61 @@ def test_flat_plate_seen_from_the_front():
     assert out.viewed_face == 2
     np.testing.assert_allclose(out.camera[2], -1.0, atol=1e-12)
     np.testing.assert_allclose(out.points[:, 2], 0.0, atol=1e-12)
-    np.testing.assert_allclose(out.box_extent[:2], [0.2, 0.1], atol=2e-3)
+    # the default box spans the central 96 % of a uniform side
+    np.testing.assert_allclose(out.box_extent[:2], [0.192, 0.096], atol=2e-3)
+    whole = ViewNormalizer(alpha=0.0, extent_quantile=0).transform([ObjectCloud(pts)])[0]
+    np.testing.assert_allclose(whole.box_extent[:2], [0.2, 0.1], atol=2e-3)
+    np.testing.assert_array_equal(whole.points, out.points)
+
+
+def _plate_with_strays(rng, n_strays):
+    """Return a 20 x 10 cm plate 2 cm thick and ``n_strays`` points up to 15 cm behind it."""
+    plate = rng.uniform(size=(3000, 3)) * [0.2, 0.1, 0.02] + [0.0, 0.0, 1.0]
+    strays = np.column_stack(
+        [
+            rng.uniform(0, 0.2, n_strays),
+            rng.uniform(0, 0.1, n_strays),
+            1.0 + rng.uniform(0.05, 0.15, n_strays),
+        ]
+    )
+    return np.vstack([plate, strays])
+
+
+def test_quantile_box_ignores_stray_points():
+    # 20 stray points (0.7 %: a neighbour's rim labelled as the object) stretch the
+    # extreme box's thin side about 7 times; the default quantile box keeps 0.96 x 2 cm
+    rng = np.random.default_rng(4)
+    pts = _plate_with_strays(rng, 20)
+    box = ViewNormalizer().transform([ObjectCloud(pts)])[0].box_extent
+    whole = ViewNormalizer(extent_quantile=0).transform([ObjectCloud(pts)])[0].box_extent
+    assert whole[2] > 0.1
+    np.testing.assert_allclose(box, [0.192, 0.096, 0.0192], rtol=0.03)
+    # the extent of one cloud does not depend on the batch or the point order
+    other = ObjectCloud(rng.normal(size=(500, 3)) * 0.05 + [0, 0, 1])
+    perm = rng.permutation(len(pts))
+    batch = ViewNormalizer().transform([other, ObjectCloud(pts[perm]), other])
+    np.testing.assert_array_equal(batch[1].box_extent, box)
+
+
+def test_quantile_box_reference():
+    # the extents are the quantile ranges of the points along the principal axes
+    rng = np.random.default_rng(5)
+    pts = _plate_with_strays(rng, 40) @ np.linalg.qr(rng.normal(size=(3, 3)))[0]
+    for q in (0.01, 0.05):
+        box = ViewNormalizer(extent_quantile=q).transform([ObjectCloud(pts)])[0].box_extent
+        c = pts - pts.mean(axis=0)
+        axes = np.linalg.eigh(np.cov(c.T))[1][:, ::-1]
+        lo, hi = np.quantile(c @ axes, [q, 1 - q], axis=0)
+        np.testing.assert_allclose(box, hi - lo, rtol=1e-9)
+
+
+def test_extent_quantile_of_an_older_normalizer():
+    # a normalizer unpickled from before the parameter measured the extreme box
+    state = ViewNormalizer().__getstate__()
+    del state["extent_quantile"]
+    old = ViewNormalizer.__new__(ViewNormalizer)
+    old.__setstate__(state)
+    assert old.get_params()["extent_quantile"] == 0.0
 
 
 @pytest.mark.parametrize("end", ["low", "high"])
