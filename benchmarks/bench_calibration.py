@@ -132,6 +132,7 @@ def fit_libraries(
     estimator=None,
     refits=("default",),
     extent_quantile=None,
+    size_tolerance=0.2,
 ):
     """Return the feature steps (fitted) and one library per calibration method.
 
@@ -139,7 +140,8 @@ def fit_libraries(
     method, followed by the rule when it is not the first. ``estimator``: the
     libraries' (None: ``default_estimator()``). ``refits``: the values of ``--refit``
     (each calibrated method once per value, keyed with ``refit=VALUE`` after the first).
-    ``extent_quantile``: the ``ViewNormalizer``'s (None: its default).
+    ``extent_quantile``: the ``ViewNormalizer``'s (None: its default); ``size_tolerance``
+    the libraries'.
     """
     cfg = training_config(views, step)
     X, y = training_set(meshes, cfg, n_jobs=n_jobs)
@@ -163,6 +165,7 @@ def fit_libraries(
             calibration=calibration or None,
             unknown_score=score or "probability",
             known_score_inputs=INPUTS[inputs] if inputs else None,
+            size_tolerance=size_tolerance,
             n_jobs=n_jobs,
             **({} if refit == "default" else {"refit": refit == "on"}),
         ).fit(F, y, groups=groups, view_kinds=kinds[rule])
@@ -197,7 +200,7 @@ def fit_libraries(
 
 
 def answers(lib, F, size: bool) -> dict:
-    lib.set_params(size_check=0.01 if size else None, size_tolerance=0.2)
+    lib.set_params(size_check=0.01 if size else None)
     proba = lib.predict_proba(F)
     conf = lib.predict_confidence(F)
     return {"pred": lib.classes_[np.argmax(proba, axis=1)], "conf": conf, "proba": proba}
@@ -282,6 +285,7 @@ def size_sweep(lib, F, y, label):
     """Size-check settings at prediction time (no refit): accuracy, unknowns rejected."""
     out = []
     k = np.isin(y, lib.classes_)
+    fitted = lib.size_tolerance
     for tol in SIZE_TOLERANCES:
         for alpha in SIZE_LEVELS:
             lib.set_params(size_check=alpha, size_tolerance=tol)
@@ -299,7 +303,7 @@ def size_sweep(lib, F, y, label):
                 row[f"false_rejects@{t}"] = float(np.mean(conf[k] < t))
                 row[f"unknown_rejected@{t}"] = float(np.mean(conf[~k] < t)) if (~k).any() else None
             out.append(row)
-    lib.set_params(size_check=0.01, size_tolerance=0.2)
+    lib.set_params(size_check=0.01, size_tolerance=fitted)
     return out
 
 
@@ -417,6 +421,12 @@ def main() -> None:
         "the points between this quantile and its complement (0: the extreme points; "
         "default: the normalizer's)",
     )
+    ap.add_argument(
+        "--size-tolerance",
+        type=float,
+        default=0.2,
+        help="the libraries' size_tolerance (the size sweep varies it at prediction only)",
+    )
     ap.add_argument("--no-size-sweep", action="store_true")
     ap.add_argument(
         "--trees",
@@ -462,6 +472,7 @@ def main() -> None:
             TREES[args.trees],
             args.refit,
             args.extent_quantile,
+            args.size_tolerance,
         )
         Xv, yv = held_out_views(meshes)
         every = {**meshes, **load_meshes(UNKNOWN)}
@@ -503,6 +514,7 @@ def main() -> None:
                 TREES[args.trees],
                 args.refit,
                 args.extent_quantile,
+                args.size_tolerance,
             )
             F = f_seq.transform(X)
             if "temperature" in l_seq and not args.no_size_sweep:

@@ -119,7 +119,8 @@ class ObjectCloud:
         homogeneous form). None for a cloud that has not been normalised.
     box_extent : ndarray of shape (3,), default=None
         Set by :class:`~skslice.ViewNormalizer`: the extents of the view box
-        along its x, y and z axes (before the final ``alpha`` rotation).
+        along its x, y and z axes (before the final ``alpha`` rotation), of
+        the points between its ``extent_quantile`` and the complement.
     viewed_face : int, default=None
         Set by :class:`~skslice.ViewNormalizer`: the axis (0, 1, 2) that the
         box face seen by the camera is perpendicular to.

@@ -1,7 +1,8 @@
 """Check sizes against training views: is an observed size plausible for an object.
 
-:class:`~skslice.ViewNormalizer` measures every view's box (extents, face
-areas, the viewed face). Over the unoccluded training views of an object
+:class:`~skslice.ViewNormalizer` measures every view's box (extents of the
+points between two quantiles, ``extent_quantile``; face areas; the viewed
+face). Over the unoccluded training views of an object
 these measurements form a distribution; an observed view is compared with it
 dimension by dimension, on the sorted extents (largest, middle, smallest) in
 log scale, with a Gaussian kernel of width ``tolerance`` (a relative error of
