@@ -27,6 +27,7 @@ FITTED = (
     "dropout",
     "erosion",
     "top_erosion",
+    "far_erosion",
     "sigma_coef",
 )
 
@@ -43,6 +44,11 @@ MIN_UP_GRADIENT = 1e-4
 #: rounded), the value of :meth:`SensorModel.dev_fit` (the other fitted values are the bundled
 #: defaults).
 DEV_TOP_EROSION = 0.04
+
+#: Depth step (metres) to the background at which ``far_erosion`` reaches 1 - 1/e of its
+#: value: on the development frames the silhouette's loss beyond the drop-out grows with the
+#: step and levels off above a few centimetres.
+FAR_STEP = 0.02
 
 
 class SensorModel(BaseEstimator):
@@ -75,6 +81,16 @@ class SensorModel(BaseEstimator):
        instance's pixels; none without a table plane or when the height does
        not change across the image), ``erosion + top_erosion`` pixels are
        eroded, in the same way;
+       **far erosion**: from the far rim of the silhouette (contour pixels
+       above the base whose outward direction lies within 45° of the image
+       direction in which the depth grows, a plane fitted to the depth over
+       the instance's pixels), ``erosion + far_erosion * (1 - exp(-step /
+       0.02 m))`` pixels are eroded, where ``step`` is how much farther the
+       nearest pixel outside the silhouette lies (unbounded where it has no
+       reading, or in a single view where nothing outside is known): a
+       structured-light sensor and an annotation by depth differences lose
+       the rim where the object stands in front of a distant background,
+       not where it meets a surface at its own depth;
     4. **table band**: pixels within ``b`` metres of the table plane are
        labelled as the table (annotations made by depth differences to the
        empty table do not reach it); ``b`` is drawn per instance from a normal
@@ -108,6 +124,11 @@ class SensorModel(BaseEstimator):
         rim) beyond ``erosion`` (may be fractional; 0: the top is eroded as
         the rest). The bundled default 0 is the model without this term;
         :meth:`dev_fit` gives the value fitted on the development frames.
+    far_erosion : float, default=0.0
+        Pixels eroded from the far rim of each instance's silhouette beyond
+        ``erosion``, at a depth step to the background much larger than 2 cm
+        (less at smaller steps; may be fractional). The bundled default 0 is
+        the model without this term.
     sigma_coef : float, default=1.6e-3
         Standard deviation of the depth noise at 1 m (metres); grows with z².
     disparity_step : float, default=0.125
@@ -121,8 +142,8 @@ class SensorModel(BaseEstimator):
     ----------
     params_ : dict
         The fitted values of ``table_band``, ``incidence_angle``,
-        ``incidence_width``, ``dropout``, ``erosion``, ``top_erosion`` and
-        ``sigma_coef``.
+        ``incidence_width``, ``dropout``, ``erosion``, ``top_erosion``,
+        ``far_erosion`` and ``sigma_coef``.
     statistics_ : dict
         The measurements behind them: missing fraction by height and by
         incidence angle, per silhouette ring, depth residuals.
@@ -160,6 +181,7 @@ class SensorModel(BaseEstimator):
         "dropout": [Interval(numbers.Real, 0, 1, closed="left")],
         "erosion": [Interval(numbers.Real, 0, None, closed="left")],
         "top_erosion": [Interval(numbers.Real, 0, None, closed="left")],
+        "far_erosion": [Interval(numbers.Real, 0, None, closed="left")],
         "sigma_coef": [Interval(numbers.Real, 0, None, closed="left")],
         "disparity_step": [Interval(numbers.Real, 0, None, closed="left")],
         "focal_baseline": [Interval(numbers.Real, 0, None, closed="neither")],
@@ -175,6 +197,7 @@ class SensorModel(BaseEstimator):
         dropout: float = 0.02,
         erosion: float = 0.8,
         top_erosion: float = 0.0,
+        far_erosion: float = 0.0,
         sigma_coef: float = 1.6e-3,
         disparity_step: float = 0.125,
         focal_baseline: float = 570.3 * 0.075,
@@ -187,6 +210,7 @@ class SensorModel(BaseEstimator):
         self.dropout = dropout
         self.erosion = erosion
         self.top_erosion = top_erosion
+        self.far_erosion = far_erosion
         self.sigma_coef = sigma_coef
         self.disparity_step = disparity_step
         self.focal_baseline = focal_baseline
@@ -359,7 +383,7 @@ class SensorModel(BaseEstimator):
             mask = silhouette & (z > 0)
             if not mask.any():
                 continue
-            zn, dropped, eroded, band = self._effects(z, mask, cos, height, rng)
+            zn, dropped, eroded, band = self._effects(z, mask, cos, height, rng, background=z)
             z_out[mask] = zn[mask]
             z_out[dropped] = 0.0
             lab_out[dropped] = 0
@@ -372,9 +396,11 @@ class SensorModel(BaseEstimator):
             lab_out[band] = table_label
         return z_out, lab_out
 
-    def _effects(self, z, mask, cos, height, rng):
+    def _effects(self, z, mask, cos, height, rng, background=None):
         """Return the model's effects on one instance's pixels ``mask`` of a clean depth image.
 
+        ``background``: the clean depth of the pixels outside ``mask`` (0: no
+        reading), for the far erosion's depth steps; None: nothing known outside.
         Returns the noisy depth and the masks of the pixels that lose their
         reading, that are eroded off the silhouette and that fall in the table
         band (disjoint, all within ``mask``).
@@ -409,6 +435,11 @@ class SensorModel(BaseEstimator):
             if top.any():
                 depth_top = float(v["erosion"] + v["top_erosion"])
                 eroded |= _ring_mask(mask, depth_top, rng, ~top) & kept
+        if v["far_erosion"] > 0:
+            far = _far_rim(mask, z, height)
+            if far.any():
+                depth_far = v["erosion"] + v["far_erosion"] * _step_weight(mask, z, background)
+                eroded |= _variable_rings(mask, far, depth_far, rng) & kept
         band = np.zeros_like(mask)
         if height is not None and v["table_band"] > 0:
             # eroded pixels in the band are table too, not the neighbour they would go to
@@ -424,6 +455,7 @@ class SensorModel(BaseEstimator):
         cos_incidence: Any,
         height: Any,
         random_state: Any = None,
+        background: Any = None,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Return the model on one object's rendered pixels, given incidence and height per pixel.
 
@@ -443,6 +475,10 @@ class SensorModel(BaseEstimator):
             Height of each pixel's surface above the table (None: no band).
         random_state : int, numpy Generator or None, default=None
             The seed: the same seed and input give the same output.
+        background : ndarray of shape (height, width), default=None
+            Depth of what lies behind the object outside ``mask`` (metres; 0:
+            no reading), for the depth steps of ``far_erosion``; None: nothing
+            is known outside (every step counts as unbounded).
 
         Returns
         -------
@@ -454,7 +490,7 @@ class SensorModel(BaseEstimator):
         z = np.asarray(depth, dtype=np.float64)
         mask = np.asarray(mask, dtype=bool) & (z > 0)
         zn, dropped, eroded, band = self._effects(
-            z, mask, cos_incidence, height, as_generator(random_state)
+            z, mask, cos_incidence, height, as_generator(random_state), background=background
         )
         keep = mask & ~dropped & ~eroded & ~band
         return np.where(keep, zn, 0.0), keep
@@ -503,8 +539,11 @@ class SensorModel(BaseEstimator):
         _, _, K = _check(z, np.zeros(z.shape, dtype=np.int64), intrinsics)
         rays = K.pixel_rays()
         cos = None if normals is None else _cos_incidence(normals, rays)
-        height = None if plane is None else plane.distance(rays * z[..., None])
-        return self.apply_view(z, valid, cos, height, random_state)
+        height = background = None
+        if plane is not None:
+            height = plane.distance(rays * z[..., None])
+            background = _plane_depth(plane, rays)
+        return self.apply_view(z, valid, cos, height, random_state, background=background)
 
     # -- fitting -------------------------------------------------------------------------------
     @_fit_context(prefer_skip_nested_validation=True)
@@ -671,6 +710,18 @@ def _check(depth: Any, labels: Any, intrinsics: Intrinsics | None):
     return z, lab.astype(np.int64), K
 
 
+def _plane_depth(plane: Any, rays: np.ndarray) -> np.ndarray:
+    """Return the depth at which each ray meets the plane (0: it does not, in front of the camera).
+
+    ``plane.distance`` is affine along a ray, ``h(z) = a z + b``; the plane lies where it is 0.
+    """
+    b = plane.distance(np.zeros_like(rays))
+    a = plane.distance(rays) - b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z = -b / a
+    return np.where(np.isfinite(z) & (z > 0), z, 0.0)
+
+
 def _cos_incidence(normals: Any, rays: np.ndarray) -> np.ndarray:
     n = np.asarray(normals, dtype=np.float64)
     if n.shape != rays.shape:
@@ -725,3 +776,47 @@ def _top_rim(mask: np.ndarray, height: np.ndarray) -> np.ndarray:
     norm = np.hypot(du, dv)
     along = (du * gu + dv * gv) / np.where(norm > 0, norm * g, 1.0)
     return contour & (along >= np.cos(np.pi / 4) - 1e-9)
+
+
+def _far_rim(mask: np.ndarray, depth: np.ndarray, height: np.ndarray | None) -> np.ndarray:
+    """Return the contour pixels of ``mask`` on the far side of the silhouette, above its base.
+
+    As :func:`_top_rim` with the depth in place of the height: the contour
+    pixels whose outward direction lies within 45° of the image direction in
+    which the depth (a plane fitted over the mask) grows; with ``height``,
+    only those at least ``BASE`` above the table.
+    """
+    far = _top_rim(mask, np.where(mask, depth, 0.0))
+    return far if height is None else far & (np.asarray(height) >= BASE)
+
+
+def _step_weight(mask: np.ndarray, depth: np.ndarray, background: np.ndarray | None) -> np.ndarray:
+    """Return ``1 - exp(-step / FAR_STEP)`` per pixel of ``mask``, the step to the background.
+
+    ``step``: the depth of the nearest pixel outside ``mask`` in
+    ``background`` less the pixel's own depth (negative steps count as 0; no
+    reading there, or no ``background``: unbounded, a weight of 1).
+    """
+    if background is None:
+        return np.ones(mask.shape)
+    _, (ir, ic) = ndimage.distance_transform_edt(mask, return_indices=True)
+    outside = np.asarray(background, dtype=np.float64)[ir, ic]
+    step = np.where(outside > 0, outside - depth, np.inf)
+    return 1.0 - np.exp(-np.maximum(step, 0.0) / FAR_STEP)
+
+
+def _variable_rings(
+    mask: np.ndarray, rim: np.ndarray, depth: np.ndarray, rng: np.random.Generator
+) -> np.ndarray:
+    """Return the pixels of ``mask`` within ``depth`` rings of the nearest pixel of ``rim``.
+
+    Rings are counted (taxicab) from the pixels of ``rim`` (1: the rim itself);
+    the depth is that of the nearest rim pixel, its fractional part the
+    probability of the next ring.
+    """
+    dist, (jr, jc) = ndimage.distance_transform_cdt(~rim, metric="taxicab", return_indices=True)
+    ring = dist + 1
+    d = np.asarray(depth, dtype=np.float64)[jr, jc]
+    whole = np.floor(d)
+    nxt = (ring == whole + 1) & (rng.random(mask.shape) < d - whole)
+    return mask & ((ring <= whole) | nxt)

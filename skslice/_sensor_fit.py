@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage, optimize
 
-from ._sensor import BASE, _top_rim
+from ._sensor import BASE, _far_rim, _step_weight, _top_rim
 
 __all__ = ["estimate_parameters", "pixel_table"]
 
@@ -23,6 +23,9 @@ ABOVE_BAND = 0.005
 LOWEST_PERCENTILE = 1.0
 #: Bisection steps of an instance's band (BAND_RANGE / 2**9: better than 0.1 mm).
 BAND_STEPS = 9
+#: Bins of the depth-step weight ``1 - exp(-step / FAR_STEP)`` of far-rim pixels, for the fit
+#: of ``far_erosion``.
+STEP_BINS = (0.0, 0.25, 0.5, 0.75, 1.0 + 1e-9)
 
 
 def pixel_table(match) -> dict:
@@ -62,6 +65,7 @@ def pixel_table(match) -> dict:
         out_top.append(
             [(int((ring & real & t).sum()), int((ring & t).sum())) for t in (near_top, ~near_top)]
         )
+    far_of, w_of, out_far = _far_classes(match, side, ring_out, free)
     dz = np.where(real & (zr > 0), zr - match.depth, np.nan)
     vv, uu = np.nonzero(sel)
     return {
@@ -76,7 +80,38 @@ def pixel_table(match) -> dict:
         "top": is_top[sel],
         "outside": np.array(out_counts),
         "outside_top": np.array(out_top),
+        "far": far_of[sel],
+        "far_weight": w_of[sel],
+        "outside_far": out_far,
     }
+
+
+def _far_classes(match, side: np.ndarray, ring_out: np.ndarray, free: np.ndarray) -> tuple:
+    """Per rendered pixel: whether its nearest side pixel is on the far rim, and that one's step.
+
+    The far rim and the step weight are the model's (``_far_rim``,
+    ``_step_weight``), the step measured to the real depth just outside the
+    render. Returns the two window arrays and, for rings 1..RINGS outside the
+    silhouette whose nearest rendered pixel belongs to the far rim, (real
+    pixels, pixels) per bin of ``STEP_BINS``.
+    """
+    render = match.render
+    v0, v1, u0, u1 = match.window
+    far = _far_rim(render, match.depth, match.height) & side
+    weight = _step_weight(render, match.depth, match.frame_depth[v0:v1, u0:u1])
+    _, (jr, jc) = ndimage.distance_transform_cdt(~side, metric="taxicab", return_indices=True)
+    far_of = render & far[jr, jc] & side.any()
+    w_of = np.where(render, weight[jr, jc], 0.0)
+    _, (ir, ic) = ndimage.distance_transform_edt(~render, return_indices=True)
+    near_far, near_w = far_of[ir, ic], w_of[ir, ic]
+    bins = np.digitize(near_w, STEP_BINS) - 1
+    out = np.zeros((RINGS, len(STEP_BINS) - 1, 2), dtype=np.int64)
+    for k in range(1, RINGS + 1):
+        ring = free & (ring_out == k) & near_far
+        for b in range(len(STEP_BINS) - 1):
+            cell = ring & (bins == b)
+            out[k - 1, b] = int((cell & match.real).sum()), int(cell.sum())
+    return far_of, w_of, out
 
 
 def _threshold(h: np.ndarray, miss: np.ndarray) -> float:
@@ -289,6 +324,57 @@ def _top_erosion(tables: list, drop) -> tuple[float, dict]:
     }
 
 
+def _far_erosion(tables: list, drop, erosion: float) -> tuple[float, dict]:
+    """Far erosion: the far rim's rings lose ``erosion + far_erosion * weight`` (least squares).
+
+    Per bin of the depth-step weight of the far rim's pixels (``STEP_BINS``):
+    the missing share beyond the drop-out curve summed over the inner rings
+    1..RINGS (counted from the sides and top of the silhouette, pixels whose
+    nearest side pixel is on the far rim), less the real share of the rings
+    just outside (misregistration), is the rings the bin loses; the fit is
+    the slope through ``erosion`` at weight 0, weighted by the bin's pixels.
+    """
+    nbins = len(STEP_BINS) - 1
+    net, n_px, w_mean = np.full(nbins, np.nan), np.zeros(nbins), np.full(nbins, np.nan)
+    out = np.sum([t["outside_far"] for t in tables], axis=0)
+    for b in range(nbins):
+        lost, ok = 0.0, True
+        for k in range(1, RINGS + 1):
+            sel = [
+                t["above"]
+                & t["far"]
+                & (t["ring"] == k)
+                & (t["far_weight"] >= STEP_BINS[b])
+                & (t["far_weight"] < STEP_BINS[b + 1])
+                for t in tables
+            ]
+            miss = np.concatenate([t["missing"][s] for t, s in zip(tables, sel)])
+            if len(miss) == 0:
+                ok = False
+                break
+            ang = np.concatenate([t["angle"][s] for t, s in zip(tables, sel)])
+            pred = float(np.mean(drop(ang)))
+            lost += (float(np.mean(miss)) - pred) / max(1 - pred, 1e-9)
+            if k == 1:
+                n_px[b] = len(miss)
+                w_mean[b] = float(
+                    np.mean(np.concatenate([t["far_weight"][s] for t, s in zip(tables, sel)]))
+                )
+        if ok:
+            net[b] = lost - float(np.sum(out[:, b, 0] / np.maximum(out[:, b, 1], 1)))
+    use = np.isfinite(net) & (n_px > 0)
+    den = float(np.sum(n_px[use] * w_mean[use] ** 2))
+    value = 0.0
+    if den > 0:
+        value = float(np.sum(n_px[use] * w_mean[use] * (net[use] - erosion)) / den)
+    return max(value, 0.0), {
+        "bins": np.array(STEP_BINS),
+        "rings_lost": net,
+        "pixels": n_px,
+        "weight": w_mean,
+    }
+
+
 def _instance_band(match, params: dict, seed: int) -> tuple[float, float]:
     """Find the band that gives the modelled render the real cloud's lowest point (bisection).
 
@@ -381,6 +467,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
             t["base_ok"] = t["interior"] & (drop(t["angle"]) < 0.5)
     erosion, ero_stats = _erosion(tables, drop)
     top, top_stats = _top_erosion(tables, drop)
+    far, far_stats = _far_erosion(tables, drop, erosion)
     sigma, sig_stats = _sigma(tables, values)
     params = {
         "incidence_angle": angle,
@@ -393,7 +480,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     band_stats["threshold"], band_stats["threshold_spread"] = band, spread
     band_stats["threshold_per_instance"] = band_stats.pop("per_instance")
     band, spread, path_stats = _band_through_extraction(
-        matches, tables, {**fixed, **params, "top_erosion": 0.0}
+        matches, tables, {**fixed, **params, "top_erosion": 0.0, "far_erosion": 0.0}
     )
     band_stats.update(path_stats)
     params = {
@@ -404,6 +491,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
         "dropout": floor,
         "erosion": erosion,
         "top_erosion": top,
+        "far_erosion": far,
         "sigma_coef": sigma,
     }
     stats = {
@@ -412,6 +500,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
         "rings": ero_stats,
         "depth": sig_stats,
         "top": top_stats,
+        "far": far_stats,
         "n_pixels": int(sum(len(t["missing"]) for t in tables)),
     }
     return params, stats

@@ -480,3 +480,132 @@ def test_default_model_is_the_model_before_top_erosion():
         k: v for k, v in SensorModel().get_params().items() if k != "top_erosion"
     }
     assert SensorModel.dev_fit(erosion=2.0).erosion == 2.0
+
+
+def receding_face(flip=False):
+    """Return a 20 x 30 face 5 cm above the table whose depth grows by 2 mm a row upwards.
+
+    Its far rim is its top row (row 20; ``flip``: the image upside down, the bottom row).
+    """
+    depth = np.zeros((60, 80))
+    mask = np.zeros((60, 80), dtype=bool)
+    rows = np.arange(60)[:, None] + np.zeros((1, 80))
+    mask[20:40, 20:50] = True
+    depth = np.where(mask, 1.0 + 0.002 * (39 - rows), 0.0)
+    height = np.where(mask, 0.05, 0.0)
+    if flip:
+        depth, mask, height = depth[::-1], mask[::-1], height[::-1]
+    return depth, mask, height
+
+
+def test_far_erosion_erodes_the_far_rim_by_its_depth_step():
+    depth, mask, height = receding_face()
+    # behind the left half of the top, no reading (an unbounded step: weight 1); behind the
+    # right half, a surface at the rim's own depth (no step: weight 0)
+    background = np.zeros_like(depth)
+    background[:, 35:] = 1.0 + 0.002 * 19
+    model = SensorModel(erosion=1.0, far_erosion=2.0, **EXACT)
+    _, keep = model.apply_view(depth, mask, None, height, random_state=0, background=background)
+    # left half: 1 + 2 rows of the top; right half: the one row of `erosion`
+    assert not keep[20:23, 22:34].any()
+    assert keep[23, 22:34].all()
+    assert not keep[20, 36:48].any()
+    assert keep[21:39, 36:48].all()
+    # the other sides lose the one ring of `erosion` (no base: the face is 5 cm up)
+    assert not keep[:, 20].any()
+    assert not keep[:, 49].any()
+    assert not keep[39].any()
+    assert keep[23:39, 21:49].all()
+    _, alone = model.set_params(far_erosion=0.0).apply_view(
+        depth, mask, None, height, background=background
+    )
+    assert alone.sum() == 18 * 28
+    # exactly two more rows of the left half's far rim: its columns 21..34 (14)
+    assert alone.sum() - keep.sum() == 2 * 14
+    # the far side is where the depth grows, whatever the image's orientation
+    d2, m2, h2 = receding_face(flip=True)
+    _, keep2 = model.set_params(far_erosion=2.0).apply_view(
+        d2, m2, None, h2, random_state=0, background=background[::-1]
+    )
+    assert not keep2[37:40, 22:34].any()
+    assert keep2[36, 22:34].all()
+    assert not keep2[39, 36:48].any()
+    assert keep2[21:39, 36:48].all()
+    # no background known: every step unbounded, the whole top loses three rows
+    _, none = model.apply_view(depth, mask, None, height, random_state=0)
+    assert not none[20:23, 22:48].any()
+    assert none[23, 22:48].all()
+    # a depth that does not change across the image has no far rim: the erosion alone
+    flat = np.where(mask, 1.0, 0.0)
+    _, flat_keep = model.apply_view(flat, mask, None, height, random_state=0)
+    assert flat_keep.sum() == 18 * 28
+
+
+def test_far_erosion_step_weight():
+    depth, mask, height = receding_face()
+    # a step of FAR_STEP * ln 4 behind the whole top: weight 3/4, 1 + 2 * 0.75 = 2.5 rows
+    background = np.where(mask, 0.0, 1.0 + 0.002 * 19 + 0.02 * np.log(4.0))
+    model = SensorModel(erosion=1.0, far_erosion=2.0, **EXACT)
+    lost = []
+    for seed in range(8):
+        _, keep = model.apply_view(
+            depth, mask, None, height, random_state=seed, background=background
+        )
+        assert not keep[20:22, 22:48].any()
+        assert keep[23, 22:48].all()
+        lost.append(26 - keep[22, 22:48].sum())
+    # the third row with probability one half: 13 of 26 pixels on average
+    assert abs(np.mean(lost) - 13) < 3 * np.sqrt(26 * 0.25 / 8)
+
+
+def test_far_erosion_in_a_view_steps_to_the_table_plane():
+    # through __call__ the background of a view is the table plane along each ray
+    Ks = Intrinsics(fx=200.0, fy=200.0, cx=39.5, cy=29.5, width=80, height=60)
+    n = np.array([0.0, -0.6, -0.8])  # a tilted table: up (towards the camera) is -z, -y
+    plane = TablePlane(n, 0.83, 0, 0.83, 0.0, 0.0)  # 3-4 cm behind the face's top row
+    depth, mask, _ = receding_face()
+    rays = Ks.pixel_rays()
+    model = SensorModel(erosion=1.0, far_erosion=1.0, **EXACT)
+    _, keep = model(depth, mask, plane=plane, intrinsics=Ks, random_state=0)
+    table = -0.83 / (rays @ n)  # the depth where each ray meets n . p + 0.83 = 0
+    height = plane.distance(rays * depth[..., None])
+    _, ref = model.apply_view(
+        depth, mask, None, height, random_state=0, background=np.where(table > 0, table, 0.0)
+    )
+    assert np.array_equal(keep, ref)
+    _, unknown = model.apply_view(depth, mask, None, height, random_state=0)
+    # the steps to the plane are finite (weights below 1): fewer than the two full rows go
+    assert unknown.sum() < keep.sum()
+    assert not unknown[20:22, 22:48].any()
+
+
+def test_far_erosion_zero_is_the_model_without_it():
+    depth, labels, normals, plane, Ks = flat_frame()
+    # the box's face recedes upwards: its top row (row 20) is its far rim, 5 cm before the table
+    depth[20:40, 20:50] = 0.95 - 0.002 * (np.arange(20, 40) - 20)[:, None]
+    kw = dict(normals=normals, plane=plane, intrinsics=Ks, random_state=5)
+    base = SensorModel().apply_frame(depth, labels, **kw)
+    off = SensorModel(far_erosion=0.0).apply_frame(depth, labels, **kw)
+    on = SensorModel(far_erosion=2.0).apply_frame(depth, labels, **kw)
+    assert all(np.array_equal(a, b) for a, b in zip(base, off))
+    assert (on[1] == 3).sum() < (base[1] == 3).sum()
+    # in a frame the step is to the frame's own depth outside the instance: the table 5 cm
+    # behind the far rim (weight 0.92, 0.8 + 1.84 rows), the pixels eroded become table
+    lost = (base[1] == 3) & (on[1] != 3)
+    assert lost.any()
+    assert np.all(on[1][lost] == 2)
+    assert np.all(np.nonzero(lost)[0] <= 22)
+
+
+@pytest.mark.slow
+def test_fit_recovers_a_known_far_erosion():
+    true = {**TRUE, "top_erosion": 0.0, "far_erosion": 2.0}
+    frames, mesh_dict = sensor_frames(SensorModel(**true))
+    p = SensorModel().fit(frames, mesh_dict, n_yaw=8, max_poses=3).params_
+    frames0, _ = sensor_frames(SensorModel(**{**true, "far_erosion": 0.0}))
+    p0 = SensorModel().fit(frames0, mesh_dict, n_yaw=8, max_poses=3).params_
+    # an underestimate (1.39 for 2): registration error moves real pixels just outside the
+    # render, and the shallow steps' bins are few pixels
+    assert abs(p["far_erosion"] - 2.0) < 0.7
+    assert p0["far_erosion"] < 0.4
+    assert abs(p0["erosion"] - true["erosion"]) < 0.7
