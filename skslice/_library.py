@@ -405,7 +405,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     as at prediction (see ``combine``, on the models' own
     probabilities) and one temperature is fitted to the probability vectors
     of those answers (``calibration``), so calibration changes neither an
-    answer nor, in effect, how answers rank by probability. The library
+    answer nor, in effect, how answers rank by probability; the automatic
+    unknown thresholds are taken on the same answers. Then (``refit``, the
+    default) the models are refitted on every training view. The library
     also learns, per class, the distribution of the box its unoccluded
     training views measure (:class:`~skslice.ViewNormalizer`'s extents), and
     at prediction combines the two: a class whose training views make the
@@ -529,7 +531,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         ``"log_size_upper_answer"`` and ``"log_size_upper_best"`` are the size
         plausibilities with every box an upper bound (only a box too large
         counts). Measured in :doc:`/calibration`.
-    refit : bool, default=False
+    refit : bool, default=True
         After :meth:`fit` has taken the calibration (the answer's temperature,
         or each model's calibrator) and the automatic unknown thresholds on
         the held-out views with the models fitted on the other views, refit
@@ -540,9 +542,17 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         model. The size model is fitted on all views either way; the
         distances' training views (``novelty_``) are refitted on all views
         too; the learned score (``known_score_``) is kept as learned. False:
-        the models never see the held-out views (their viewpoints are missing
-        from the library). Nothing changes without held-out views
-        (``calibration=None``).
+        the models never see the held-out views (with the groups of
+        :func:`~skslice.training.train_library`, a fifth of the viewpoints
+        missing from the models), as before. Nothing changes without
+        held-out views (``calibration=None``). Measured (:doc:`/calibration`,
+        one run each): the 25 bundled objects' default library answers 1772
+        of 1,800 other views right against 1723, wrong with probability at
+        least 0.9 1 against 37, expected calibration error 0.061 against 0.049
+        (underconfident: the temperature was taken on the weaker models);
+        synthetic scenes of 10 objects 94.6 % against 93.8 % (97.8 % against
+        97.0 % at 90 % coverage), ECE 0.038 against 0.029; the library fit
+        takes about twice as long.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
@@ -699,7 +709,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     ==========================  =======  =======  =======  =======  ===========
 
     Whole objects are answered alike by every rule (the held-out views:
-    1723/1800 with this library).
+    1723/1800 with this library, whose models were then fitted without the
+    calibration views: ``refit=False``).
 
     An occluded object's observed slices are fewer than a whole view's, but
     its principal axes, and with them the slicing direction, often change
@@ -775,7 +786,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         unknown_label=None,
         unknown_score: str = "probability",
         known_score_inputs=None,
-        refit: bool = False,
+        refit: bool = True,
         n_jobs: int | None = None,
     ):
         self.estimator = estimator

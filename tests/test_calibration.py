@@ -202,7 +202,11 @@ def _held_out(X, y, lib):
 def test_answer_temperature_is_fitted_on_the_held_out_answers():
     X, y = _boxes(200, seed=2)
     # nearest neighbours are overconfident (probability 1 from 3 neighbours)
-    lib = ObjectUnityLibrary(KNeighborsClassifier(3), slice_components=None, size_check=None)
+    # refit=False: the models that answered the held-out views (refit=True keeps the same
+    # temperature, tests/test_refit.py)
+    lib = ObjectUnityLibrary(
+        KNeighborsClassifier(3), slice_components=None, size_check=None, refit=False
+    )
     lib.fit(X, y)
     # the models stay uncalibrated; one temperature for the library's answers
     assert isinstance(lib.estimators_[("all", 2)], KNeighborsClassifier)
@@ -231,7 +235,7 @@ def test_answer_temperature_is_fitted_on_the_held_out_answers():
     assert all(per.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
     assert per.estimators_[("all", 2)].temperature_ == pytest.approx(ref, rel=1e-3)
     # logistic regression is underconfident here: the temperature stays at its bound 1
-    lr = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    lr = ObjectUnityLibrary(LogisticRegression(), slice_components=None, refit=False).fit(X, y)
     raw = lr.estimators_[("all", 2)].predict_proba(Xh.features)
     assert TemperatureScaling().fit(raw, np.searchsorted(lr.classes_, yh)).temperature_ < 1
     assert lr.temperature_ == pytest.approx(1.0, abs=1e-3)
@@ -240,7 +244,7 @@ def test_answer_temperature_is_fitted_on_the_held_out_answers():
 def test_auto_threshold_rejects_five_percent_of_the_held_out_views():
     X, y = _boxes(200, seed=2)
     lib = ObjectUnityLibrary(
-        LogisticRegression(), slice_components=None, unknown_threshold="auto"
+        LogisticRegression(), slice_components=None, unknown_threshold="auto", refit=False
     ).fit(X, y)
     Xh, _ = _held_out(X, y, lib)
     conf = lib.predict_confidence(Xh)
@@ -268,7 +272,8 @@ def _clean_and_noisy(seed=2):
 def test_auto_threshold_is_taken_on_every_kind_of_held_out_view():
     X, y, kinds = _clean_and_noisy()
     groups = np.arange(y.size)
-    kw = {"slice_components": None, "unknown_threshold": "auto"}
+    # refit=False: the models that answered the held-out views
+    kw = {"slice_components": None, "unknown_threshold": "auto", "refit": False}
     lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups, view_kinds=kinds)
     pooled = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
     clean = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X[:400], y[:400], groups[:400])
@@ -311,7 +316,7 @@ def test_occluded_views_are_a_kind_of_their_own():
     X = DescriptorBatch.concatenate([X, Xo])
     y = np.r_[y, yo]
     groups = np.r_[np.arange(400), np.arange(400)]  # each occluded copy with its view
-    kw = {"slice_components": None, "unknown_threshold": "auto"}
+    kw = {"slice_components": None, "unknown_threshold": "auto", "refit": False}
     lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
     assert set(lib.auto_thresholds_) == {"whole", "occluded"}
     held = calibration_split(y, groups, lib.calibration_fraction)
@@ -357,6 +362,7 @@ def test_the_other_scores_thresholds_are_taken_on_every_kind_too(unknown_score):
     X, y, kinds = _clean_and_noisy()
     y = np.where(np.arange(y.size) % 4 < 2, y, np.char.add(y, "-b"))  # four classes
     kw = {"slice_components": None, "size_check": None, "unknown_score": unknown_score}
+    kw["refit"] = False  # the models that answered the held-out views
     groups = np.arange(y.size)
     lib = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups, view_kinds=kinds)
     pooled = ObjectUnityLibrary(LogisticRegression(), **kw).fit(X, y, groups)
@@ -563,6 +569,7 @@ def test_learned_known_score_rejects_unseen_classes():
         size_check=None,
         unknown_score="learned",
         unknown_threshold="auto",
+        refit=False,  # the models that answered the held-out views
     ).fit(X, y, groups=groups)
     assert lib.known_score_ is not None
     # the threshold: 5 % of the library's own held-out views rejected
@@ -597,7 +604,9 @@ def test_learned_known_score_rejects_unseen_classes():
     np.testing.assert_array_equal(
         lib.predict(both) == "unknown", lib.predict_confidence(both) < lib.auto_threshold_
     )
-    plain = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_check=None)
+    plain = ObjectUnityLibrary(
+        LogisticRegression(), slice_components=None, size_check=None, refit=False
+    )
     plain.fit(X, y, groups=groups)
     np.testing.assert_allclose(plain.predict_proba(both), lib.predict_proba(both))
     assert plain.known_score_ is None

@@ -35,6 +35,7 @@ def fitted():
         image__n_slices=8,
         library__estimator=LogisticRegression(max_iter=500),
         library__calibration_fraction=0.25,
+        library__refit=False,  # models on which the rules answer these clouds differently
     )
     pipe.fit(X, y)
     tests = [_cloud(k, 1000 + 10 * s + k, occluded=s % 3 != 0) for s in range(8) for k in range(3)]

@@ -179,8 +179,9 @@ def test_refit_changes_nothing_without_held_out_views():
         ObjectUnityLibrary(refit="yes").fit(X, y)
 
 
-def test_scikit_learn_estimator_checks_with_refit():
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, refit=True)
+def test_scikit_learn_estimator_checks_without_refit():
+    # with refit=True, the default: tests/test_library.py
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, refit=False)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         results = check_estimator(lib, on_fail=None)
