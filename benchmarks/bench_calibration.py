@@ -24,8 +24,8 @@ off`` the models refitted on every view after calibration or not
 
 A method ``calibration:score[:inputs]`` (``temperature:learned:all``) fits a library with that
 ``unknown_score`` and the learned score's inputs of ``INPUTS``; every known-object score a library
-can give (combined probability, learned, distance) is compared on it. ``--sensor-scenes N`` adds
-scenes through ``SensorModel()``.
+can give (combined probability, learned, distance, sized) is compared on it.
+``--sensor-scenes N`` adds scenes through ``SensorModel()``.
 
 Run: ``python benchmarks/bench_calibration.py [--step 20] [--scenes 60] [--out FILE.json]``
 (about 15 minutes on two cores: three methods on synthetic data, the default on the real frames;
@@ -336,6 +336,7 @@ def unknown_scores(lib, F, y, label):
         "probability": "auto_threshold_",
         "learned": "auto_known_threshold_",
         "distance": "auto_distance_threshold_",
+        "sized": "auto_sized_threshold_",
     }
     for score, attribute in thresholds.items():
         if (score == "learned" and lib.known_score_ is None) or (

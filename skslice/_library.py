@@ -109,6 +109,9 @@ AUTO_FALSE_REJECTS = 0.05
 #: A kind of training view with fewer held-out views than this does not set a threshold alone.
 MIN_KIND_VIEWS = 20
 
+#: ``unknown_score="sized"``: the answer's size plausibility at which its probability counts whole.
+SIZED_SCALE = 0.2
+
 #: ``unknown_score="learned"`` deals the classes into this many folds, each held out once.
 KNOWN_SCORE_FOLDS = 2
 
@@ -496,7 +499,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     unknown_label : str, int or None, default=None
         The answer for unknown objects; None: ``"unknown"`` for string
         classes, ``-1`` for numeric ones.
-    unknown_score : {"probability", "learned", "distance"}, default="probability"
+    unknown_score : {"probability", "learned", "distance", "sized"}, default="probability"
         What ``unknown_threshold`` is compared with (:meth:`known_score`):
         the combined probability of the best candidate, or "learned": the
         probability that the object is one of the library's, from a logistic
@@ -517,7 +520,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         projected features, relative to the class's typical distance between
         viewpoints (``skslice._open_set.FeatureNovelty``); measured
         weaker than the combined probability (AUROC 0.70 against 0.88 on
-        synthetic scenes). Set at fit; a library fitted with "learned" or
+        synthetic scenes). "sized": the combined probability times
+        ``min(1, s / SIZED_SCALE)``, ``s`` the size plausibility of the answer
+        (:class:`SizeModel`; ``SIZED_SCALE`` 0.2): an answer whose box its
+        class's training views make unlikely, but not below ``size_check``,
+        counts for less; it needs no fit of its own and can be switched to
+        and from "probability" on any library. Set at fit; a library fitted with "learned" or
         "distance" can be switched to "probability" and back (and between
         the two when its ``novelty_`` is set).
     known_score_inputs : list of str or None, default=None
@@ -614,6 +622,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         The threshold of ``unknown_threshold="auto"`` for "distance" (its 5 %
         quantile on the held-out views, the lowest over the kinds),
         :data:`UNKNOWN_THRESHOLD` without ``novelty_``.
+    auto_sized_threshold_ : float
+        The threshold of ``unknown_threshold="auto"`` for "sized", taken as
+        ``auto_threshold_`` (fitted with every library).
 
     Notes
     -----
@@ -761,7 +772,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "size_tolerance": [Interval(Real, 0, None, closed="neither")],
         "unknown_threshold": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"}), None],
         "unknown_label": [None, str, Integral],
-        "unknown_score": [StrOptions({"probability", "learned", "distance"})],
+        "unknown_score": [StrOptions({"probability", "learned", "distance", "sized"})],
         "known_score_inputs": [None, list, tuple],
         "refit": ["boolean"],
         "n_jobs": [None, Integral],
@@ -984,6 +995,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             self.novelty_ = self._fit_novelty(features, width, y, groups, ~held, self.classes_)
         self.auto_distance_threshold_ = self._auto_threshold(
             batch, features, width, held, kinds, "distance", consulted
+        )
+        self.auto_sized_threshold_ = self._auto_threshold(
+            batch, features, width, held, kinds, "sized", consulted
         )
         if self.unknown_score == "learned":
             self._fit_known_score(
@@ -1349,7 +1363,11 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     def _threshold_value(self, score: str) -> float | None:
         """Return the unknown threshold of ``score`` in use (``"auto"`` resolved), or None."""
         if isinstance(self.unknown_threshold, str):
-            name = {"learned": "auto_known_threshold_", "distance": "auto_distance_threshold_"}
+            name = {
+                "learned": "auto_known_threshold_",
+                "distance": "auto_distance_threshold_",
+                "sized": "auto_sized_threshold_",
+            }
             return float(getattr(self, name.get(score, "auto_threshold_"), UNKNOWN_THRESHOLD))
         return self.unknown_threshold
 
@@ -1363,6 +1381,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         score = self.unknown_score if score is None else score
         learned = score == "learned" and getattr(self, "known_score_", None) is not None
         distance = score == "distance" and getattr(self, "novelty_", None) is not None
+        sized = score == "sized"
         d = self._answer(batch, features, width, consulted)
         features = d["features"]  # the rows of the orientation that answered
         d["score"] = d["confidence"]
@@ -1372,8 +1391,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         elif distance:
             near = self._distances(features, d)[:, 0]
             d["score"] = np.where(d["rejected_all"], 0.0, 1.0 / (1.0 + near))
-        d["learned"] = learned or distance
-        threshold = self._threshold_value("learned" if learned else "distance" if distance else "")
+        elif sized:
+            size = d["size_pvalues"][np.arange(len(d["top"])), d["top"]]
+            d["score"] = d["confidence"] * np.minimum(1.0, size / SIZED_SCALE)
+        d["learned"] = learned or distance or sized
+        name = "learned" if learned else "distance" if distance else "sized" if sized else ""
+        threshold = self._threshold_value(name)
         d["threshold"] = threshold
         d["unknown"] = np.zeros(len(d["top"]), dtype=bool)
         if threshold is not None:

@@ -349,6 +349,39 @@ def test_unknown_threshold_resolves_auto_for_the_score_in_use():
     assert lib.unknown_threshold_ == lib.auto_threshold_
 
 
+def test_sized_score_is_the_probability_weighed_by_the_size_plausibility():
+    X, y, kinds = _clean_and_noisy()
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, size_tolerance=0.1)
+    lib.fit(X, y, np.arange(y.size), view_kinds=kinds)
+    # boxes 20 % larger than trained: plausible enough to keep (0.01), not to count whole (0.2)
+    Xt, _ = _boxes(50, seed=12, scale=1.2)
+    conf = lib.predict_confidence(Xt)
+    top = np.argmax(lib.predict_proba(Xt), axis=1)
+    size = lib.size_model_.pvalues(Xt.face_areas, Xt.occluded, 0.1)[np.arange(top.size), top]
+    assert np.mean((size > 0.01) & (size < 0.2)) > 0.5
+    lib.set_params(unknown_score="sized")
+    np.testing.assert_allclose(lib.known_score(Xt), conf * np.minimum(1.0, size / 0.2))
+    # views of the trained sizes score as their probability
+    Xs, _ = _boxes(50, seed=13)
+    assert np.mean(lib.known_score(Xs) == lib.predict_confidence(Xs)) > 0.9
+    # its own automatic threshold, taken on the same held-out views: never above the probability's
+    assert 0 < lib.auto_sized_threshold_ <= lib.auto_threshold_
+    lib.set_params(unknown_threshold="auto")
+    assert lib.unknown_threshold_ == lib.auto_sized_threshold_
+    np.testing.assert_array_equal(
+        lib.predict(Xt) == "unknown", lib.known_score(Xt) < lib.auto_sized_threshold_
+    )
+    lib.set_params(unknown_threshold=0.5)
+    sized = np.mean(lib.predict(Xt) == "unknown")
+    lib.set_params(unknown_score="probability")
+    # at 0.5: 50 of 50 against 1 of 50 in this run
+    assert sized > 0.9
+    assert np.mean(lib.predict(Xt) == "unknown") < 0.1
+    lib.set_params(unknown_score="sized")
+    i = int(np.flatnonzero((lib.predict(Xt) == "unknown") & (conf >= 0.5))[0])
+    assert lib.explain(Xt[i : i + 1])[0][0]["reason"].startswith("known-object score")
+
+
 def test_a_kind_of_too_few_held_out_views_does_not_set_the_threshold_alone():
     scores = np.r_[np.linspace(0.5, 1.0, 200), np.full(MIN_KIND_VIEWS - 1, 0.1)]
     kinds = np.repeat(["grid", "few"], [200, MIN_KIND_VIEWS - 1])
