@@ -13,8 +13,11 @@ and extracted by the same ``extract_objects``. Writes
   support, for the plain render, the render through ``DepthNoise(grazing_angle=70,
   edge_dropout=0.5)`` (the ``--noise`` of earlier measurements) and through ``SensorModel()`` (the
   bundled default, itself the fit of ``SensorModel.fit`` on these frames: printed alongside) and
-  through ``SensorModel.dev_fit()`` (the default with the fitted ``top_erosion``); where, by depth
-  rank and silhouette ring, the modelled clouds keep pixels the real ones lack; the
+  through ``SensorModel.dev_fit()`` (the default with the fitted ``top_erosion``) and the default
+  with the fitted ``far_erosion`` (and other values of it), the main ones also over ``--seeds``
+  seeds of the model (mean and standard deviation); where, by depth rank and silhouette ring,
+  the modelled clouds keep pixels the real ones lack; the silhouette's rings lost by the depth
+  step to the background (far rim and other sides); the
   share of the rendered surface missing in the real cloud by incidence angle and by height above
   the support; the focal length that fits the frames best (registration cost against focal
   length, a cluster bootstrap over objects for its uncertainty);
@@ -22,7 +25,8 @@ and extracted by the same ``extract_objects``. Writes
 
     PYTHONPATH=. flock /tmp/skslice-heavy.lock python benchmarks/bench_sim2real.py [--quick]
 
-``--quick``: the first frame of each sequence and three focal lengths (a smoke run).
+``--quick``: the first frame of each sequence and three focal lengths (a smoke run);
+``--seeds N``: seeds of the model for the table over seeds (default 5).
 """
 
 from __future__ import annotations
@@ -53,6 +57,10 @@ SENSITIVITY = {
     "SensorModel(top_erosion=2)": {"top_erosion": 2.0},
 }
 HEIGHT_BINS = np.array([0.0, 0.005, 0.010, 0.015, 0.020, 0.030, 0.050, 0.080, 0.3])
+#: Values of ``far_erosion`` set by hand, beside the fitted one.
+FAR_VALUES = (0.5, 1.5)
+#: Depth steps (metres) from a silhouette's contour to the background just outside it.
+STEP_EDGES = (-np.inf, 0.005, 0.01, 0.02, 0.04, np.inf)
 
 
 def registered(frames, meshes, K, quick=False):
@@ -328,6 +336,158 @@ def hi_of(lo):
     return next(h for a, h in DEPTH_BINS if a == lo)
 
 
+def step_table(rows, models):
+    """Rings of the silhouette lost, real and modelled, by the depth step to the background.
+
+    Per contour pixel of the rendered silhouette above its base (5 mm): the depth step to the
+    real frame's depth at the nearest pixel outside the render (no reading: the last class), and
+    whether it lies on the far rim (its outward direction within 45° of the direction in which
+    the rendered depth, a plane fitted over the instance, grows). Each rendered pixel belongs to
+    its nearest contour pixel; the rings lost are the missing shares of rings 1–4 summed, the
+    real ones less the real shares of the rings 1–4 just outside (misregistration moves pixels
+    out as well as in). Modelled: the render through each model (seed: the instance's index).
+    """
+    from scipy import ndimage
+
+    from skslice import SensorModel
+
+    # every mechanism off but the far erosion, one ring, every step unbounded: the far rim itself
+    probe = SensorModel(
+        table_band=0.0,
+        incidence_angle=None,
+        dropout=0.0,
+        erosion=0.0,
+        far_erosion=1.0,
+        sigma_coef=0.0,
+        disparity_step=0.0,
+        depth_unit=0.0,
+    )
+    n_cls = len(STEP_EDGES)  # the step classes and "no reading"
+    inner = np.zeros((2, n_cls, 4, 2 + len(models)))
+    outer = np.zeros((2, n_cls, 4, 2))
+    for i, r in enumerate(rows):
+        m = r["match"]
+        if not m.cost <= 0.005:
+            continue
+        render, height = m.render, m.height
+        v0, v1, u0, u1 = m.window
+        contour = render & (ndimage.distance_transform_cdt(render, metric="taxicab") == 1)
+        side = contour & (height >= 0.005)
+        if not side.any():
+            continue
+        # the far rim as the model finds it: the pixels its far erosion eats from a ring-1 mask
+        far = far_rim(probe, m) & side
+        _, (ir, ic) = ndimage.distance_transform_edt(render, return_indices=True)
+        outside = m.frame_depth[v0:v1, u0:u1][ir, ic]
+        step = outside - m.depth
+        cls = np.where(outside > 0, np.digitize(step, STEP_EDGES[1:-1]), n_cls - 1)
+        _, (jr, jc) = ndimage.distance_transform_cdt(~side, metric="taxicab", return_indices=True)
+        ring = np.where(render, ndimage.distance_transform_cdt(~side, metric="taxicab") + 1, 0)
+        own_cls, own_far = cls[jr, jc], far[jr, jc].astype(int)
+        kept = []
+        for mod in models.values():
+            d, lab = m.frame(mod, random_state=i)
+            kept.append((lab[v0:v1, u0:u1] == m.instance_id) & (d[v0:v1, u0:u1] > 0))
+        ring_out = ndimage.distance_transform_cdt(~render, metric="taxicab")
+        _, (kr, kc) = ndimage.distance_transform_edt(~render, return_indices=True)
+        free = ~m.hidden & ~render
+        for k in range(1, 5):
+            sel = render & (ring == k) & (height >= 0.005)
+            idx = (own_far[sel], own_cls[sel], np.full(sel.sum(), k - 1))
+            np.add.at(inner[..., 0], idx, 1)
+            np.add.at(inner[..., 1], idx, (~m.real)[sel])
+            for j, kk in enumerate(kept):
+                np.add.at(inner[..., 2 + j], idx, (~kk)[sel])
+            out = free & (ring_out == k)
+            near = (render[kr, kc]) & out
+            oidx = (own_far[kr, kc][near], own_cls[kr, kc][near], np.full(near.sum(), k - 1))
+            np.add.at(outer[..., 0], oidx, 1)
+            np.add.at(outer[..., 1], oidx, m.real[near])
+    return inner, outer
+
+
+def far_rim(model, match):
+    """Return the far rim of a match's render: what ``far_erosion=1`` alone erodes."""
+    _, keep = model.apply_view(match.depth, match.render, None, match.height, random_state=0)
+    return match.render & ~keep
+
+
+def step_table_lines(inner, outer, names):
+    labels = ["< 5 mm", "5–10 mm", "10–20 mm", "20–40 mm", "> 40 mm", "no reading"]
+    L = [
+        "## Rings lost by the depth step to the background",
+        "",
+        "Rings of the rendered silhouette lost (missing shares of rings 1–4 summed; real: less "
+        "the real shares of the 4 rings just outside, which misregistration fills), by the depth "
+        "step from the contour to the real depth just outside the render, on the far rim (outward "
+        "direction within 45° of the rendered depth's gradient) and on the other sides above the "
+        "base; the instances registered with a cost <= 5 mm, one seed of each model:",
+        "",
+        "| contour | step | contour pixels | real (inner − outer) | " + " | ".join(names) + " |",
+        "| --- | --- | --- | --- | " + " | ".join("---" for _ in names) + " |",
+    ]
+    for f, side in ((1, "far rim"), (0, "other sides")):
+        for c, lab in enumerate(labels):
+            n = inner[f, c, :, 0]
+            if n[0] < 20:
+                continue
+            share = inner[f, c, :, 1:] / np.maximum(n[:, None], 1)
+            out = outer[f, c, :, 1] / np.maximum(outer[f, c, :, 0], 1)
+            real = share[:, 0].sum() - out.sum()
+            L.append(
+                f"| {side} | {lab} | {int(n[0])} | {share[:, 0].sum():.2f} − {out.sum():.2f} = "
+                f"{real:.2f} | " + " | ".join(f"{x:.2f}" for x in share[:, 1:].sum(0)) + " |"
+            )
+    return L + [""]
+
+
+def over_seeds(rows, models, n_seeds):
+    """Six ratios (all instances and cost <= 5 mm) per model, over seeds of the model."""
+    out = {}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        for name, mod in models.items():
+            runs = []
+            for s in range(n_seeds):
+                per = []
+                for i, r in enumerate(rows):
+                    p = {"seq": r["seq"], "good": r["match"].cost <= 0.005}
+                    p[name] = ratios(r["match"].compare(mod, random_state=i + 1000 * s))
+                    per.append(p)
+                runs.append(
+                    [
+                        [geo([p[name][k] for p in per if p[name] and chosen(p, g)]) for k in KEYS]
+                        + [lowest_ratio(per, name, g)]
+                        for g in ("all", GOOD)
+                    ]
+                )
+            out[name] = np.array(runs)  # (seed, group, ratio)
+            print(f"  {name}: {np.round(out[name].mean(0), 3).tolist()}", flush=True)
+    return out
+
+
+def seeds_lines(table, n_seeds):
+    L = [
+        "## Over seeds of the model",
+        "",
+        f"Ratios real / model as above, mean ± standard deviation over {n_seeds} seeds of the "
+        "model (seed s: instance i gets i + 1000 s; the tables above are seed 0):",
+        "",
+        "| model | instances | " + " | ".join(KEYS) + " | lowest | all six within 5 % |",
+        "| --- | --- | " + " | ".join("---" for _ in KEYS) + " | --- | --- |",
+    ]
+    for name, a in table.items():
+        for g, group in enumerate(("all", GOOD)):
+            mean, sd = a[:, g].mean(0), a[:, g].std(0, ddof=1) if len(a) > 1 else 0 * a[0, g]
+            ok = all(abs(x - 1) <= 0.05 for x in mean)
+            L.append(
+                f"| {name} | {group} | "
+                + " | ".join(f"{m:.3f} ± {d:.3f}" for m, d in zip(mean, sd))
+                + f" | {'yes' if ok else 'no'} |"
+            )
+    return L + [""]
+
+
 def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_frames):
     total, sd, per_inst, ci = focal["estimate"]
     L = [
@@ -355,7 +515,8 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
         "## Overall",
         "",
     ]
-    variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()", DEV]
+    far_name = missing["far_name"]
+    variants = ["render", "DepthNoise(70°, 0.5)", "SensorModel()", DEV, far_name]
     L += summary_rows(per, variants, ["seqC", "seqA", "all"])
     L += [
         "",
@@ -365,14 +526,18 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
         "quantisation kept; `top_erosion` set by hand):",
         "",
     ]
-    L += summary_rows(per, ["SensorModel()", DEV], [GOOD])
-    L += summary_rows(per, list(SENSITIVITY), ["seqC", "seqA", "all", GOOD])[2:]
+    L += summary_rows(per, ["SensorModel()", DEV, far_name], [GOOD])
+    L += summary_rows(per, list(SENSITIVITY) + missing["far_hand"], ["seqC", "seqA", "all", GOOD])[
+        2:
+    ]
     L.append("")
-    for v in ("SensorModel()", DEV):
+    for v in ("SensorModel()", DEV, far_name):
         for s in ("all", "seqC", "seqA"):
             L.append(f"Within 5 % of 1 with `{v}`, {s}: " + within(per, v, s) + ".")
             L.append("")
+    L += seeds_lines(missing["seeds"], missing["n_seeds"])
     L += far_end_table(missing["far_end"])
+    L += step_table_lines(*missing["steps"], list(missing["step_models"]))
     L += [
         "## Per instance (plain render → SensorModel())",
         "",
@@ -460,6 +625,17 @@ def write_report(path, rows, per, missing, focal, fitted, model, elapsed, n_fram
         L.append(f"| {k} | {value:.4g} | {getattr(model, k):.4g} |")
     L.append("")
     L += parameter_table(fitted)
+    ff = missing["fitted_far"]
+    L += [
+        "`SensorModel(far_erosion=1).fit` on the same frames (the band fitted through the "
+        "model with the far erosion on): "
+        + ", ".join(f"{k} {v:.4g}" for k, v in ff.params_.items())
+        + f"; the far rim's rings lost per step-weight bin "
+        f"({', '.join(f'{w:.2f}' for w in ff.statistics_['far']['weight'])}): "
+        f"{', '.join(f'{x:.2f}' for x in ff.statistics_['far']['rings_lost'])} "
+        f"({', '.join(str(int(n)) for n in ff.statistics_['far']['pixels'])} ring-1 pixels).",
+        "",
+    ]
     path.write_text("\n".join(L) + "\n")
     return L
 
@@ -480,6 +656,11 @@ HOW = {
     "top_erosion": "the same measure for the rings counted from the top of the rendered "
     "silhouette (its far rim; pixels nearer to it than to the other sides), less the other "
     "sides', less the difference of the real shares just outside",
+    "far_erosion": "per bin of the depth-step weight 1 − exp(−step / 2 cm) of the far rim's "
+    "contour pixels (outward direction within 45° of the rendered depth's gradient; step to the "
+    "real depth just outside the render): the missing share beyond the drop-out curve of its 4 "
+    "inner rings, summed, less the real share of the 4 rings just outside; the least-squares "
+    "slope in the weight through the fitted erosion, weighted by pixels",
     "sigma_coef": "1.4826 MAD of real − rendered depth on interior pixels (a plane per "
     "instance removed), less the quantisation, / mean z²",
 }
@@ -547,6 +728,7 @@ def md_to_rst(lines):
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--seeds", type=int, default=5, help="seeds of the table over seeds")
     args = ap.parse_args(argv)
     from skslice import DepthNoise, Intrinsics, SensorModel
     from skslice.datasets import load_meshes, read_ocid
@@ -560,12 +742,23 @@ def main(argv=None):
     fitted = SensorModel().fit_matches([r["match"] for r in rows])
     print("fitted:", {k: round(v, 5) for k, v in fitted.params_.items()}, flush=True)
     model = SensorModel()
+    # the fit with the far erosion on: its band goes through it
+    fitted_far = SensorModel(far_erosion=1.0).fit_matches([r["match"] for r in rows])
+    far = round(float(fitted_far.params_["far_erosion"]), 2)
+    band = round(float(fitted_far.params_["table_band"]), 4)
+    print(f"fitted with the far erosion on: far_erosion {far}, table_band {band}", flush=True)
+    far_name = f"SensorModel(far_erosion={far:g}, table_band={band:g})"
+    far_hand = {
+        f"SensorModel(far_erosion={f:g})": SensorModel(far_erosion=f) for f in (far, *FAR_VALUES)
+    }
     variants = {
         "render": None,
         "DepthNoise(70°, 0.5)": DepthNoise(grazing_angle=70, edge_dropout=0.5),
         "SensorModel()": model,
         DEV: SensorModel.dev_fit(),
+        far_name: SensorModel(far_erosion=far, table_band=band),
         **{name: SensorModel(**kw) for name, kw in SENSITIVITY.items()},
+        **far_hand,
     }
     per = []
     with warnings.catch_warnings():
@@ -577,6 +770,14 @@ def main(argv=None):
             per.append(p)
     missing = missing_tables(rows)
     missing["far_end"] = far_end(rows, model)
+    missing["far_name"], missing["far_hand"] = far_name, list(far_hand)
+    missing["fitted_far"] = fitted_far
+    step_models = {"SensorModel()": model, far_name: variants[far_name]}
+    missing["steps"], missing["step_models"] = step_table(rows, step_models), step_models
+    print(f"over {args.seeds} seeds", flush=True)
+    seeded = {"SensorModel()": model, far_name: variants[far_name], **far_hand}
+    missing["seeds"] = over_seeds(rows, seeded, args.seeds)
+    missing["n_seeds"] = args.seeds
     focals = FOCALS[::4] if args.quick else FOCALS
     print("focal length scan", flush=True)
     cost, dist = focal_scan(rows, meshes, focals)

@@ -4,7 +4,7 @@ Real, rendered and modelled pixels of a few instances (depth in colour; in the l
    :alt: real against rendered pixels of six instances of both sequences
 
 
-Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 118 s).
+Written by ``benchmarks/bench_sim2real.py`` (numbers of one run; 32 instances of 8 frames, two sequences: cuboid seqC, mixed seqA; bundled meshes; OCID intrinsics fx = fy = 570.3 px unless said; 388 s).
 
 Registration: ``skslice.scene.match_mesh`` — the mesh in one of its 6 likeliest stable resting poses (convex hull faces) on the table plane of ``fit_table_plane`` or on a support above it, 12 starting yaws per pose, each refined by a point-to-plane ICP over yaw and position (4 degrees of freedom) on 600 real points; the 4 best refined on all points, also with 6 degrees of freedom (kept when 20 % better: a leaning object), rendered into the real frame (closer real objects hide the render) and scored by the mean distance of the real points to the rendered visible surface plus 1 cm × the share of rendered pixels where the sensor sees more than 2 cm behind the render. Both clouds go through the same ``extract_objects``.
 
@@ -146,6 +146,36 @@ Overall
      - 0.945
      - 11.8 / 12.0
      - 0.986
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - seqC
+     - 22
+     - 0.942
+     - 0.985
+     - 0.991
+     - 1.068
+     - 0.942
+     - 11.1 / 11.1
+     - 0.998
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - seqA
+     - 10
+     - 1.042
+     - 0.980
+     - 1.014
+     - 0.941
+     - 0.997
+     - 22.8 / 15.2
+     - 1.498
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - all
+     - 32
+     - 0.972
+     - 0.983
+     - 0.998
+     - 1.027
+     - 0.959
+     - 11.8 / 12.3
+     - 0.959
 
 
 The same for the 30 instances registered with a cost <= 5 mm (those the fit uses), and for variants of the model that are not fits (what changes the depth range; ``SensorModel(sigma_coef=0)``: no depth noise, quantisation kept; ``top_erosion`` set by hand):
@@ -183,6 +213,16 @@ The same for the 30 instances registered with a cost <= 5 mm (those the fit uses
      - 0.945
      - 13.0 / 12.1
      - 1.073
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - cost <= 5 mm
+     - 30
+     - 1.020
+     - 0.983
+     - 1.034
+     - 0.984
+     - 0.961
+     - 13.0 / 12.5
+     - 1.044
    * - SensorModel(sigma_coef=0)
      - seqC
      - 22
@@ -303,6 +343,126 @@ The same for the 30 instances registered with a cost <= 5 mm (those the fit uses
      - 0.969
      - 13.0 / 12.0
      - 1.089
+   * - SensorModel(far_erosion=0.78)
+     - seqC
+     - 22
+     - 0.943
+     - 0.985
+     - 0.991
+     - 1.074
+     - 0.943
+     - 11.1 / 11.4
+     - 0.974
+   * - SensorModel(far_erosion=0.78)
+     - seqA
+     - 10
+     - 1.042
+     - 0.980
+     - 1.014
+     - 0.944
+     - 0.997
+     - 22.8 / 15.5
+     - 1.471
+   * - SensorModel(far_erosion=0.78)
+     - all
+     - 32
+     - 0.973
+     - 0.983
+     - 0.998
+     - 1.031
+     - 0.960
+     - 11.8 / 12.4
+     - 0.953
+   * - SensorModel(far_erosion=0.78)
+     - cost <= 5 mm
+     - 30
+     - 1.021
+     - 0.983
+     - 1.034
+     - 0.989
+     - 0.961
+     - 13.0 / 12.8
+     - 1.021
+   * - SensorModel(far_erosion=0.5)
+     - seqC
+     - 22
+     - 0.939
+     - 0.983
+     - 0.990
+     - 1.074
+     - 0.940
+     - 11.1 / 11.4
+     - 0.975
+   * - SensorModel(far_erosion=0.5)
+     - seqA
+     - 10
+     - 1.036
+     - 0.976
+     - 1.011
+     - 0.943
+     - 0.992
+     - 22.8 / 15.5
+     - 1.469
+   * - SensorModel(far_erosion=0.5)
+     - all
+     - 32
+     - 0.969
+     - 0.981
+     - 0.997
+     - 1.031
+     - 0.956
+     - 11.8 / 12.4
+     - 0.952
+   * - SensorModel(far_erosion=0.5)
+     - cost <= 5 mm
+     - 30
+     - 1.017
+     - 0.981
+     - 1.032
+     - 0.989
+     - 0.957
+     - 13.0 / 12.8
+     - 1.017
+   * - SensorModel(far_erosion=1.5)
+     - seqC
+     - 22
+     - 0.952
+     - 0.989
+     - 0.996
+     - 1.074
+     - 0.950
+     - 11.1 / 11.4
+     - 0.973
+   * - SensorModel(far_erosion=1.5)
+     - seqA
+     - 10
+     - 1.060
+     - 0.988
+     - 1.020
+     - 0.947
+     - 1.033
+     - 22.8 / 15.6
+     - 1.463
+   * - SensorModel(far_erosion=1.5)
+     - all
+     - 32
+     - 0.985
+     - 0.989
+     - 1.003
+     - 1.032
+     - 0.975
+     - 11.8 / 12.4
+     - 0.953
+   * - SensorModel(far_erosion=1.5)
+     - cost <= 5 mm
+     - 30
+     - 1.033
+     - 0.988
+     - 1.040
+     - 0.990
+     - 0.978
+     - 13.0 / 12.8
+     - 1.014
 
 
 Within 5 % of 1 with ``SensorModel()``, all: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range no, lowest yes.
@@ -316,6 +476,121 @@ Within 5 % of 1 with ``SensorModel.dev_fit()``, all: n_points yes, extent_long y
 Within 5 % of 1 with ``SensorModel.dev_fit()``, seqC: n_points no, extent_long yes, extent_short yes, extent_up no, depth_range no, lowest yes.
 
 Within 5 % of 1 with ``SensorModel.dev_fit()``, seqA: n_points yes, extent_long yes, extent_short yes, extent_up no, depth_range yes, lowest no.
+
+Within 5 % of 1 with ``SensorModel(far_erosion=0.78, table_band=0.0038)``, all: n_points yes, extent_long yes, extent_short yes, extent_up yes, depth_range yes, lowest yes.
+
+Within 5 % of 1 with ``SensorModel(far_erosion=0.78, table_band=0.0038)``, seqC: n_points no, extent_long yes, extent_short yes, extent_up no, depth_range no, lowest yes.
+
+Within 5 % of 1 with ``SensorModel(far_erosion=0.78, table_band=0.0038)``, seqA: n_points yes, extent_long yes, extent_short yes, extent_up no, depth_range yes, lowest no.
+
+Over seeds of the model
+~~~~~~~~~~~~~~~~~~~~~~~
+
+Ratios real / model as above, mean ± standard deviation over 5 seeds of the model (seed s: instance i gets i + 1000 s; the tables above are seed 0):
+
+.. list-table::
+   :header-rows: 1
+
+   * - model
+     - instances
+     - n_points
+     - extent_long
+     - extent_short
+     - extent_up
+     - depth_range
+     - lowest
+     - all six within 5 %
+   * - SensorModel()
+     - all
+     - 0.961 ± 0.001
+     - 0.977 ± 0.001
+     - 0.994 ± 0.001
+     - 1.028 ± 0.002
+     - 0.947 ± 0.005
+     - 0.954 ± 0.026
+     - no
+   * - SensorModel()
+     - cost <= 5 mm
+     - 1.008 ± 0.001
+     - 0.978 ± 0.001
+     - 1.029 ± 0.001
+     - 0.983 ± 0.002
+     - 0.947 ± 0.006
+     - 1.042 ± 0.022
+     - no
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - all
+     - 0.971 ± 0.001
+     - 0.983 ± 0.000
+     - 0.998 ± 0.000
+     - 1.025 ± 0.002
+     - 0.961 ± 0.004
+     - 0.949 ± 0.013
+     - no
+   * - SensorModel(far_erosion=0.78, table_band=0.0038)
+     - cost <= 5 mm
+     - 1.019 ± 0.001
+     - 0.983 ± 0.000
+     - 1.034 ± 0.000
+     - 0.981 ± 0.002
+     - 0.963 ± 0.004
+     - 1.039 ± 0.010
+     - yes
+   * - SensorModel(far_erosion=0.78)
+     - all
+     - 0.972 ± 0.001
+     - 0.983 ± 0.000
+     - 0.998 ± 0.000
+     - 1.029 ± 0.002
+     - 0.963 ± 0.004
+     - 0.939 ± 0.018
+     - no
+   * - SensorModel(far_erosion=0.78)
+     - cost <= 5 mm
+     - 1.020 ± 0.001
+     - 0.983 ± 0.000
+     - 1.034 ± 0.000
+     - 0.985 ± 0.002
+     - 0.965 ± 0.004
+     - 1.022 ± 0.008
+     - yes
+   * - SensorModel(far_erosion=0.5)
+     - all
+     - 0.968 ± 0.001
+     - 0.981 ± 0.000
+     - 0.997 ± 0.000
+     - 1.029 ± 0.003
+     - 0.956 ± 0.006
+     - 0.934 ± 0.018
+     - no
+   * - SensorModel(far_erosion=0.5)
+     - cost <= 5 mm
+     - 1.016 ± 0.001
+     - 0.981 ± 0.000
+     - 1.032 ± 0.000
+     - 0.985 ± 0.003
+     - 0.957 ± 0.006
+     - 1.017 ± 0.010
+     - yes
+   * - SensorModel(far_erosion=1.5)
+     - all
+     - 0.984 ± 0.001
+     - 0.988 ± 0.000
+     - 1.003 ± 0.000
+     - 1.030 ± 0.002
+     - 0.974 ± 0.004
+     - 0.929 ± 0.024
+     - no
+   * - SensorModel(far_erosion=1.5)
+     - cost <= 5 mm
+     - 1.033 ± 0.001
+     - 0.987 ± 0.000
+     - 1.039 ± 0.000
+     - 0.986 ± 0.002
+     - 0.976 ± 0.005
+     - 1.010 ± 0.018
+     - yes
+
 
 Where the modelled clouds keep too much
 ~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
@@ -390,6 +665,82 @@ Missing share of the rendered pixels (not hidden by a closer real object), in th
      - 106
      - 0.170
      - 0.047
+
+
+Rings lost by the depth step to the background
+~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~~
+
+Rings of the rendered silhouette lost (missing shares of rings 1–4 summed; real: less the real shares of the 4 rings just outside, which misregistration fills), by the depth step from the contour to the real depth just outside the render, on the far rim (outward direction within 45° of the rendered depth's gradient) and on the other sides above the base; the instances registered with a cost <= 5 mm, one seed of each model:
+
+.. list-table::
+   :header-rows: 1
+
+   * - contour
+     - step
+     - contour pixels
+     - real (inner − outer)
+     - SensorModel()
+     - SensorModel(far_erosion=0.78, table_band=0.0038)
+   * - far rim
+     - < 5 mm
+     - 489
+     - 0.56 − 1.10 = -0.54
+     - 1.09
+     - 1.40
+   * - far rim
+     - 5–10 mm
+     - 71
+     - 1.84 − 0.34 = 1.50
+     - 1.25
+     - 1.48
+   * - far rim
+     - 10–20 mm
+     - 139
+     - 2.07 − 0.14 = 1.93
+     - 1.14
+     - 1.45
+   * - far rim
+     - 20–40 mm
+     - 207
+     - 1.77 − 0.01 = 1.76
+     - 1.40
+     - 1.85
+   * - far rim
+     - > 40 mm
+     - 601
+     - 1.62 − 0.02 = 1.60
+     - 0.92
+     - 1.61
+   * - other sides
+     - < 5 mm
+     - 2342
+     - 0.34 − 0.97 = -0.63
+     - 0.94
+     - 0.96
+   * - other sides
+     - 5–10 mm
+     - 533
+     - 1.17 − 0.51 = 0.66
+     - 1.00
+     - 1.01
+   * - other sides
+     - 10–20 mm
+     - 423
+     - 1.69 − 0.25 = 1.44
+     - 0.97
+     - 0.99
+   * - other sides
+     - 20–40 mm
+     - 797
+     - 1.91 − 0.08 = 1.83
+     - 0.95
+     - 0.98
+   * - other sides
+     - > 40 mm
+     - 1852
+     - 2.34 − 0.02 = 2.32
+     - 0.90
+     - 0.91
 
 
 Per instance (plain render → SensorModel())
@@ -1051,6 +1402,9 @@ The sensor model fitted on these frames
    * - top_erosion
      - 0.04346
      - 0
+   * - far_erosion
+     - 0.7845
+     - 0
    * - sigma_coef
      - 0.001603
      - 0.0016
@@ -1094,6 +1448,10 @@ How each parameter was measured
      - 0.04346
      - the same measure for the rings counted from the top of the rendered silhouette (its far rim; pixels nearer to it than to the other sides), less the other sides', less the difference of the real shares just outside
      - 30
+   * - far_erosion
+     - 0.7845
+     - per bin of the depth-step weight 1 − exp(−step / 2 cm) of the far rim's contour pixels (outward direction within 45° of the rendered depth's gradient; step to the real depth just outside the render): the missing share beyond the drop-out curve of its 4 inner rings, summed, less the real share of the 4 rings just outside; the least-squares slope in the weight through the fitted erosion, weighted by pixels
+     - 30
    * - sigma_coef
      - 0.001603
      - 1.4826 MAD of real − rendered depth on interior pixels (a plane per instance removed), less the quantisation, / mean z²
@@ -1101,4 +1459,6 @@ How each parameter was measured
 
 
 Per-instance bands (mm, 27 instances): median 4.1, interquartile range 0.0–8.6 (scatter 6.3 mm), 12 at 0 (the render through the model without a band is already no lower than the real cloud). The provisional band of the pixel classification (the rule of the earlier fit, which took it as the band): 10.5 mm.
+
+``SensorModel(far_erosion=1).fit`` on the same frames (the band fitted through the model with the far erosion on): table_band 0.003789, table_band_spread 0, incidence_angle 90, incidence_width 6.301, dropout 0.01983, erosion 0.8021, top_erosion 0.04346, far_erosion 0.7845, sigma_coef 0.001603; the far rim's rings lost per step-weight bin (0.02, 0.39, 0.64, 0.91): -0.97, 1.55, 1.55, 1.50 (385, 63, 75, 715 ring-1 pixels).
 

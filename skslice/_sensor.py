@@ -649,7 +649,14 @@ class SensorModel(BaseEstimator):
         ``table_band_spread`` is set to 0: a band drawn at random per instance
         does not give an instance its own, and as the band acts one-sided
         (clipped at 0) a spread lifts the modelled lowest points above the
-        real ones.
+        real ones. The band goes through the fitted far erosion when this model
+        applies one (``far_erosion > 0``), not otherwise (the bundled band).
+
+        ``far_erosion`` is, per bin of the far rim's depth-step weight
+        ``1 - exp(-step / 2 cm)`` (the step to the real depth just outside the
+        render), the rings lost beyond the drop-out on the far rim's four inner
+        rings less the real share of the four rings just outside; the
+        least-squares slope in the weight through ``erosion``.
 
         Parameters
         ----------

@@ -444,9 +444,12 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     path the real clouds take: per instance, the band that gives the render,
     through the model with the other parameters fitted and through
     :func:`~skslice.scene.extract_objects`, the real cloud's lowest point
-    (the height under which 1 % of the points lie), without top erosion. The
-    top erosion is the extra loss of the silhouette's top rings over its
-    other sides' (:func:`_top_erosion`).
+    (the height under which 1 % of the points lie), without top erosion, and
+    with the fitted far erosion only when the model fitted applies one
+    (``values["far_erosion"] > 0``: the bundled model's band is fitted
+    without it). The top erosion is the extra loss of the silhouette's top
+    rings over its other sides' (:func:`_top_erosion`), the far erosion that
+    of the far rim by its depth step (:func:`_far_erosion`).
     """
     tables = [pixel_table(m) for m in matches]
     for t in tables:
@@ -468,6 +471,8 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     erosion, ero_stats = _erosion(tables, drop)
     top, top_stats = _top_erosion(tables, drop)
     far, far_stats = _far_erosion(tables, drop, erosion)
+    # the band goes through the far erosion when the model fitted applies one
+    far_on = far if values["far_erosion"] > 0 else 0.0
     sigma, sig_stats = _sigma(tables, values)
     params = {
         "incidence_angle": angle,
@@ -480,7 +485,7 @@ def estimate_parameters(matches: list, values: dict) -> tuple[dict, dict]:
     band_stats["threshold"], band_stats["threshold_spread"] = band, spread
     band_stats["threshold_per_instance"] = band_stats.pop("per_instance")
     band, spread, path_stats = _band_through_extraction(
-        matches, tables, {**fixed, **params, "top_erosion": 0.0, "far_erosion": 0.0}
+        matches, tables, {**fixed, **params, "top_erosion": 0.0, "far_erosion": far_on}
     )
     band_stats.update(path_stats)
     params = {

@@ -607,5 +607,9 @@ def test_fit_recovers_a_known_far_erosion():
     # an underestimate (1.39 for 2): registration error moves real pixels just outside the
     # render, and the shallow steps' bins are few pixels
     assert abs(p["far_erosion"] - 2.0) < 0.7
+    # a model with the far erosion on fits its band through it: the true band again
+    p_on = SensorModel(far_erosion=1.0).fit(frames, mesh_dict, n_yaw=8, max_poses=3).params_
+    assert p_on["far_erosion"] == p["far_erosion"]
+    assert abs(p_on["table_band"] - true["table_band"]) < 0.003
     assert p0["far_erosion"] < 0.4
     assert abs(p0["erosion"] - true["erosion"]) < 0.7
