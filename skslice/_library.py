@@ -559,8 +559,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         least 0.9 1 against 37, expected calibration error 0.061 against 0.049
         (underconfident: the temperature was taken on the weaker models);
         synthetic scenes of 10 objects 94.6 % against 93.8 % (97.8 % against
-        97.0 % at 90 % coverage), ECE 0.038 against 0.029; the library fit
-        takes about twice as long.
+        97.0 % at 90 % coverage), ECE 0.038 against 0.029. Every model is
+        fitted twice: ``skslice train`` of the 25 objects took 228 s against
+        206 s.
     n_jobs : int, default=None
         Number of models fitted in parallel (joblib).
 
