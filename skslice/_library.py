@@ -109,6 +109,11 @@ AUTO_FALSE_REJECTS = 0.05
 #: A kind of training view with fewer held-out views than this does not set a threshold alone.
 MIN_KIND_VIEWS = 20
 
+#: Lowest temperature of the answer: calibration may sharpen underconfident
+#: answers, by at most this much (a held-out split answered all right would
+#: otherwise drive the temperature to 0 and make every answer certain).
+MIN_TEMPERATURE = 0.8
+
 #: ``unknown_score="sized"``: the answer's size plausibility at which its probability counts whole.
 SIZED_SCALE = 0.2
 
@@ -587,9 +592,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
     temperature_ : float
         The temperature of the answers (``calibration="temperature"``): the
         winning model's probabilities ``p`` become ``p ** (1 / T)``,
-        renormalised; 1 otherwise. At least 1 (calibration only softens: a
+        renormalised; 1 otherwise. At least ``MIN_TEMPERATURE`` (0.8): a
         small held-out split answered all right would otherwise make every
-        answer certain).
+        answer certain.
     auto_threshold_ : float
         The threshold of ``unknown_threshold="auto"``: the 5 %
         (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
@@ -1199,9 +1204,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         consulted = self._consult_untempered(sub, features[rows], width)
         if self.calibration == "temperature":
             index = np.searchsorted(self.classes_, y[rows])
-            # at least 1: a held-out split answered all right would otherwise
-            # drive the temperature to 0 and make every answer certain
-            scaling = TemperatureScaling(bounds=(1.0, 50.0)).fit(consulted["answer"], index)
+            bounds = (MIN_TEMPERATURE, 50.0)
+            scaling = TemperatureScaling(bounds=bounds).fit(consulted["answer"], index)
             self.temperature_ = scaling.temperature_
             self.calibrated_ = True
         conf = self._answer(sub, features[rows], width, consulted)["confidence"]

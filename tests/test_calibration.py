@@ -24,6 +24,7 @@ from skslice._calibration import TemperatureScaling
 from skslice._library import (
     AUTO_FALSE_REJECTS,
     MIN_KIND_VIEWS,
+    MIN_TEMPERATURE,
     calibration_split,
     default_groups,
     lowest_quantile,
@@ -234,11 +235,17 @@ def test_answer_temperature_is_fitted_on_the_held_out_answers():
     assert per.temperature_ == 1.0
     assert all(per.estimators_[("all", k)].temperature_ > 0 for k in (1, 2))
     assert per.estimators_[("all", 2)].temperature_ == pytest.approx(ref, rel=1e-3)
-    # logistic regression is underconfident here: the temperature stays at its bound 1
+    # logistic regression is underconfident here: the temperature sharpens, down to its
+    # bound MIN_TEMPERATURE
     lr = ObjectUnityLibrary(LogisticRegression(), slice_components=None, refit=False).fit(X, y)
     raw = lr.estimators_[("all", 2)].predict_proba(Xh.features)
-    assert TemperatureScaling().fit(raw, np.searchsorted(lr.classes_, yh)).temperature_ < 1
-    assert lr.temperature_ == pytest.approx(1.0, abs=1e-3)
+    free = TemperatureScaling().fit(raw, np.searchsorted(lr.classes_, yh)).temperature_
+    assert free < MIN_TEMPERATURE
+    assert lr.temperature_ == pytest.approx(MIN_TEMPERATURE, abs=1e-3)
+    bounded = TemperatureScaling(bounds=(MIN_TEMPERATURE, 50.0))
+    assert bounded.fit(raw, np.searchsorted(lr.classes_, yh)).temperature_ == pytest.approx(
+        lr.temperature_, rel=1e-3
+    )
 
 
 def test_auto_threshold_rejects_five_percent_of_the_held_out_views():
