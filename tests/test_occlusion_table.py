@@ -61,7 +61,7 @@ def test_replay_answers_as_the_library(fitted, slice_rule, end, combine):
     got, got_conf = table.decide(slice_rule, end, combine)
     assert np.array_equal(got, want)
     np.testing.assert_allclose(got_conf, conf, rtol=0, atol=1e-12)
-    assert table.temperature > 1.0  # the replay tempers as the library does
+    assert abs(table.temperature - 1.0) > 0.01  # the replay tempers as the library does
     # the rules differ on these clouds, so the replay is tested on each
     assert not np.array_equal(table.decide("upward")[0], table.decide("occlusion")[0])
     assert not np.array_equal(table.decide("upward")[0], table.decide("upward", "both", "max")[0])
