@@ -526,12 +526,13 @@ def main(argv=None) -> int:
     ap.add_argument("--no-ocid", action="store_true")
     ap.add_argument("--out", default="benchmarks/results/baselines.md")
     args = ap.parse_args(argv)
-    try:
-        import torch
-    except ImportError:
-        print("the baselines need torch: pip install -e .[baselines]", file=sys.stderr)
-        return 1
-    torch.set_num_threads(args.threads)
+    if any(m != "library" for m in (args.methods or METHODS)):
+        try:
+            import torch
+        except ImportError:
+            print("the networks need torch: pip install -e .[baselines]", file=sys.stderr)
+            return 1
+        torch.set_num_threads(args.threads)
     preset = args.preset or "full"
     cfg = dict(PRESETS[preset])
     for key in ("objects", "step", "test_step", "ocid_step", "points", "scenes"):
@@ -576,7 +577,7 @@ def main(argv=None) -> int:
         "ocid": ocid,
         "ocid_root": str(root),
         "seconds": round(total, 1),
-        "torch": torch.__version__,
+        "torch": sys.modules["torch"].__version__ if "torch" in sys.modules else None,
         "python": platform.python_version(),
         "machine": f"{platform.machine()}, {args.threads} torch threads",
     }
