@@ -436,9 +436,11 @@ class SensorModel(BaseEstimator):
                 depth_top = float(v["erosion"] + v["top_erosion"])
                 eroded |= _ring_mask(mask, depth_top, rng, ~top) & kept
         if v["far_erosion"] > 0:
-            far = _far_rim(mask, z, height)
+            nearest = _nearest_outside(mask)
+            far = _far_rim(mask, z, height, nearest)
             if far.any():
-                depth_far = v["erosion"] + v["far_erosion"] * _step_weight(mask, z, background)
+                weight = _step_weight(mask, z, background, nearest)
+                depth_far = v["erosion"] + v["far_erosion"] * weight
                 eroded |= _variable_rings(mask, far, depth_far, rng) & kept
         band = np.zeros_like(mask)
         if height is not None and v["table_band"] > 0:
@@ -760,14 +762,21 @@ def _ring_mask(
     return eat
 
 
-def _top_rim(mask: np.ndarray, height: np.ndarray) -> np.ndarray:
+def _nearest_outside(mask: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Return, for every pixel, the row and column of the nearest pixel outside ``mask``."""
+    _, (ir, ic) = ndimage.distance_transform_edt(mask, return_indices=True)
+    return ir, ic
+
+
+def _top_rim(mask: np.ndarray, height: np.ndarray, nearest=None) -> np.ndarray:
     """Return the contour pixels of ``mask`` at the top of the silhouette (its far rim).
 
     The top is where the outward direction (to the nearest pixel outside the
     mask) lies within 45° of the image direction in which the height above
     the table grows: the gradient of a plane fitted by least squares to the
     height over the mask's pixels. None when that gradient is below
-    ``MIN_UP_GRADIENT`` metres per pixel.
+    ``MIN_UP_GRADIENT`` metres per pixel. ``nearest``: :func:`_nearest_outside`
+    of ``mask``, when already made.
     """
     vv, uu = np.nonzero(mask)
     h = np.asarray(height, dtype=np.float64)[vv, uu]
@@ -777,7 +786,7 @@ def _top_rim(mask: np.ndarray, height: np.ndarray) -> np.ndarray:
     if not np.isfinite(g) or g < MIN_UP_GRADIENT:
         return np.zeros_like(mask)
     contour = mask & (ndimage.distance_transform_cdt(mask, metric="taxicab") == 1)
-    _, (ir, ic) = ndimage.distance_transform_edt(mask, return_indices=True)
+    ir, ic = _nearest_outside(mask) if nearest is None else nearest
     rows, cols = np.indices(mask.shape)
     du, dv = (ic - cols).astype(np.float64), (ir - rows).astype(np.float64)
     norm = np.hypot(du, dv)
@@ -785,28 +794,34 @@ def _top_rim(mask: np.ndarray, height: np.ndarray) -> np.ndarray:
     return contour & (along >= np.cos(np.pi / 4) - 1e-9)
 
 
-def _far_rim(mask: np.ndarray, depth: np.ndarray, height: np.ndarray | None) -> np.ndarray:
+def _far_rim(
+    mask: np.ndarray, depth: np.ndarray, height: np.ndarray | None, nearest=None
+) -> np.ndarray:
     """Return the contour pixels of ``mask`` on the far side of the silhouette, above its base.
 
     As :func:`_top_rim` with the depth in place of the height: the contour
     pixels whose outward direction lies within 45° of the image direction in
     which the depth (a plane fitted over the mask) grows; with ``height``,
-    only those at least ``BASE`` above the table.
+    only those at least ``BASE`` above the table. ``nearest``: as for
+    :func:`_top_rim`.
     """
-    far = _top_rim(mask, np.where(mask, depth, 0.0))
+    far = _top_rim(mask, np.where(mask, depth, 0.0), nearest)
     return far if height is None else far & (np.asarray(height) >= BASE)
 
 
-def _step_weight(mask: np.ndarray, depth: np.ndarray, background: np.ndarray | None) -> np.ndarray:
+def _step_weight(
+    mask: np.ndarray, depth: np.ndarray, background: np.ndarray | None, nearest=None
+) -> np.ndarray:
     """Return ``1 - exp(-step / FAR_STEP)`` per pixel of ``mask``, the step to the background.
 
     ``step``: the depth of the nearest pixel outside ``mask`` in
     ``background`` less the pixel's own depth (negative steps count as 0; no
     reading there, or no ``background``: unbounded, a weight of 1).
+    ``nearest``: as for :func:`_top_rim`.
     """
     if background is None:
         return np.ones(mask.shape)
-    _, (ir, ic) = ndimage.distance_transform_edt(mask, return_indices=True)
+    ir, ic = _nearest_outside(mask) if nearest is None else nearest
     outside = np.asarray(background, dtype=np.float64)[ir, ic]
     step = np.where(outside > 0, outside - depth, np.inf)
     return 1.0 - np.exp(-np.maximum(step, 0.0) / FAR_STEP)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy import ndimage, optimize
 
-from ._sensor import BASE, _far_rim, _step_weight, _top_rim
+from ._sensor import BASE, _far_rim, _nearest_outside, _step_weight, _top_rim
 
 __all__ = ["estimate_parameters", "pixel_table"]
 
@@ -97,8 +97,9 @@ def _far_classes(match, side: np.ndarray, ring_out: np.ndarray, free: np.ndarray
     """
     render = match.render
     v0, v1, u0, u1 = match.window
-    far = _far_rim(render, match.depth, match.height) & side
-    weight = _step_weight(render, match.depth, match.frame_depth[v0:v1, u0:u1])
+    nearest = _nearest_outside(render)
+    far = _far_rim(render, match.depth, match.height, nearest) & side
+    weight = _step_weight(render, match.depth, match.frame_depth[v0:v1, u0:u1], nearest)
     _, (jr, jc) = ndimage.distance_transform_cdt(~side, metric="taxicab", return_indices=True)
     far_of = render & far[jr, jc] & side.any()
     w_of = np.where(render, weight[jr, jc], 0.0)

@@ -259,10 +259,13 @@ def test_default_and_published_estimators():
     assert cal.estimator.gamma == "auto"
 
 
-@pytest.mark.parametrize("unknown_score", ["probability", "learned", "distance"])
-def test_scikit_learn_estimator_checks_on_plain_arrays(unknown_score):
+@pytest.mark.parametrize(
+    ("unknown_score", "refit"),
+    [("probability", True), ("learned", True), ("distance", True), ("probability", False)],
+)
+def test_scikit_learn_estimator_checks_on_plain_arrays(unknown_score, refit):
     lib = ObjectUnityLibrary(
-        LogisticRegression(), slice_components=None, unknown_score=unknown_score
+        LogisticRegression(), slice_components=None, unknown_score=unknown_score, refit=refit
     )
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

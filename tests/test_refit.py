@@ -3,13 +3,11 @@
 from __future__ import annotations
 
 import pickle
-import warnings
 
 import numpy as np
 import pytest
 from sklearn.base import clone
 from sklearn.linear_model import LogisticRegression
-from sklearn.utils.estimator_checks import check_estimator
 
 from skslice import DescriptorBatch, ObjectUnityLibrary, default_estimator
 from skslice._library import calibration_split, lowest_quantile, threshold_kinds
@@ -177,14 +175,3 @@ def test_refit_changes_nothing_without_held_out_views():
     np.testing.assert_array_equal(a.predict_proba(X), b.predict_proba(X))
     with pytest.raises(ValueError, match="refit"):
         ObjectUnityLibrary(refit="yes").fit(X, y)
-
-
-def test_scikit_learn_estimator_checks_without_refit():
-    # with refit=True, the default: tests/test_library.py
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, refit=False)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        results = check_estimator(lib, on_fail=None)
-    failed = [r["check_name"] for r in results if r["status"] == "failed"]
-    assert len(results) > 40
-    assert failed == []
