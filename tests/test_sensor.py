@@ -455,24 +455,31 @@ def test_fractional_top_erosion():
 
 
 def test_default_model_is_the_model_before_top_erosion():
-    # checksums of the frames and view the model made before top_erosion existed
-    import hashlib
-
+    # what the model made before top_erosion existed: pixels per label and their depth sums (mm)
+    # of one frame, and one view's cloud; within a few pixels, not bit for bit, as open3d's ray
+    # casting and numpy's vector maths round differently on other processors (the exact checksums
+    # of these arrays differ between machines with the code unchanged)
     import open3d as o3d
 
     from skslice import render_view
 
     assert SensorModel().top_erosion == 0.0
-    frames, _ = sensor_frames(SensorModel(), n_scenes=1, seed=3)
-    h = hashlib.sha256()
-    for f in frames:
-        h.update(np.ascontiguousarray(f.depth).tobytes())
-        h.update(np.ascontiguousarray(f.labels).tobytes())
-    assert h.hexdigest() == "d558029df27044a96e9e2275638347b81b3bbf7dc36f014c3baa75d224a6555e"
+    assert SensorModel().far_erosion == 0.0
+    (frame,), _ = sensor_frames(SensorModel(), n_scenes=1, seed=3)
+    labels = frame.labels.ravel()
+    count = np.bincount(labels, minlength=6)
+    depth_sum = np.bincount(labels, weights=frame.depth.ravel().astype(np.float64), minlength=6)
+    expected_count = [287, 105524, 193829, 3674, 1867, 2019]
+    expected_sum = [0, 216264502, 200109445, 3528952, 1823408, 2104165]
+    np.testing.assert_allclose(count, expected_count, rtol=0.004, atol=2)
+    np.testing.assert_allclose(depth_sum, expected_sum, rtol=0.004, atol=2)
+    assert (frame.depth[frame.labels == 0] == 0).all()
     box = o3d.geometry.TriangleMesh.create_box(0.12, 0.08, 0.05)
     cloud = render_view(box, 30, 60, noise=SensorModel(), random_state=0)
-    digest = hashlib.sha256(np.ascontiguousarray(cloud.points).tobytes()).hexdigest()
-    assert digest == "0791d2414df68347fb30a8de1794f0bce2a71a347a22f5a2328255344411ea9b"
+    assert abs(len(cloud.points) - 3059) <= 12
+    np.testing.assert_allclose(cloud.points.mean(axis=0), [-0.00159, 0.00041, 0.97326], atol=2e-4)
+    np.testing.assert_allclose(cloud.points.min(axis=0), [-0.06464, -0.05411, 0.925], atol=1e-3)
+    np.testing.assert_allclose(cloud.points.max(axis=0), [0.06399, 0.05247, 1.046], atol=1e-3)
     # the development fit differs from the default in top_erosion only
     dev = SensorModel.dev_fit()
     assert dev.top_erosion == 0.04
