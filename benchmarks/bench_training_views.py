@@ -60,8 +60,15 @@ OCID = (
     else next((p for p in _NEAR if p.is_dir()), _NEAR[0])
 )
 
-#: The sensor model the configurations "+ model" train with: the bundled fit to the dev frames.
-MODEL = SensorModel()
+#: The sensor model the configurations "+ model" train with: the fit to the dev frames without
+#: the far rim's erosion (the bundled default up to 0.2.0).
+MODEL = SensorModel(far_erosion=0.0)
+
+#: The same with the far erosion fitted on the dev frames (``SensorModel(far_erosion=1).fit``).
+FAR_MODEL = SensorModel(far_erosion=0.78)
+
+#: The far erosion with the table band fitted through it (3.8 mm against 4.1 mm).
+FAR_BAND_MODEL = SensorModel(far_erosion=0.78, table_band=0.0038)
 
 #: name -> training configuration fields.
 CONFIGS = {
@@ -96,6 +103,19 @@ CONFIGS = {
         "noise_fraction": 0.0,
         "n_views": 108,
     },
+    # the same through the model with the far rim's erosion, and with the band fitted through it
+    "grid+table-far-model-108": {
+        "views": "grid+table",
+        "noise": FAR_MODEL,
+        "noise_fraction": 0.0,
+        "n_views": 108,
+    },
+    "grid+table-far-band-model-108": {
+        "views": "grid+table",
+        "noise": FAR_BAND_MODEL,
+        "noise_fraction": 0.0,
+        "n_views": 108,
+    },
     # measured at a58d1a2, where focal_jitter acted on the table views only (since c3e4ac4 it
     # jitters the grid part too)
     "grid+table+occluders-model-54+focal": {
@@ -110,7 +130,14 @@ CONFIGS = {
 }
 
 #: The noise models of the two scene test sets.
-SCENE_NOISE = {"scenes": DepthNoise(), "scenes_model": MODEL}
+SCENE_NOISE = {"scenes": DepthNoise(), "scenes_model": MODEL, "scenes_far": FAR_MODEL}
+
+#: Column labels of the scene test sets.
+SCENE_LABELS = {
+    "scenes": "scenes",
+    "scenes_model": "model scenes",
+    "scenes_far": "far-model scenes",
+}
 
 #: Focal-length scales the real frames are also read with (per-sequence protocol).
 FOCAL_SHIFTS = (0.97, 1.03)
@@ -287,7 +314,7 @@ def _cell(score) -> str:
 def _columns(r, seqs, short) -> list:
     """Return a row's ``(header, score)`` pairs, score ``(k, n)`` or None where not measured."""
     cols = [("held-out views", r.get("held_out"))]
-    for key, label in (("scenes", "scenes"), ("scenes_model", "model scenes")):
+    for key, label in SCENE_LABELS.items():
         by_hidden = r.get(f"{key}_by_hidden", [None] * len(HIDDEN_BINS))
         cols.append((f"{label}, all", r.get(key)))
         cols += [
@@ -411,9 +438,9 @@ def main(argv=None) -> None:
     meshes = load_meshes(names)
     tests = _tests(meshes, args)
     _log(
-        f"tests: {len(tests['held_out'][1])} held-out views, {len(tests['scenes'][1])} and "
-        f"{len(tests['scenes_model'][1])} scene objects of {args.scenes} scenes "
-        "(DepthNoise, SensorModel), real: "
+        f"tests: {len(tests['held_out'][1])} held-out views, "
+        + ", ".join(f"{len(tests[k][1])} {k}" for k in SCENE_NOISE)
+        + f" objects of {args.scenes} scenes each, real: "
         + ", ".join(f"{k} {len(v[1])}" for k, v in tests["real"].items())
     )
     size = {}
@@ -439,7 +466,7 @@ def _tests(meshes, args) -> dict:
     """Return the test sets (read from ``args.tests_cache`` when it holds them)."""
     import pickle
 
-    key = (sorted(meshes), args.scenes, FOCAL_SHIFTS)
+    key = (sorted(meshes), args.scenes, FOCAL_SHIFTS, tuple(SCENE_NOISE))
     if args.tests_cache is not None and args.tests_cache.exists():
         cached = pickle.loads(args.tests_cache.read_bytes())
         if cached["key"] == key:
