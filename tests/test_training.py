@@ -143,7 +143,7 @@ def test_a_union_of_views_is_its_grid_part_and_its_table_part():
     model = skslice.SensorModel()
     cfg = TrainingConfig(views="grid+table+occluders", n_views=5, noise=model, noise_fraction=0)
     grid, table = cfg.parts()
-    assert grid == cfg.replace(views="grid")
+    assert grid == cfg.replace(views="grid", noise=None)  # noise_fraction 0: exact grid views
     assert table == cfg.replace(views="table+occluders", noise_fraction=1.0)
     assert grid.view_options()["noise_fraction"] == 0.0
     assert table.table_options() == {**cfg.table_options(), "occluders": 0.5}

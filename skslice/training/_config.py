@@ -281,7 +281,8 @@ class TrainingConfig:
         -------
         parts : tuple of TrainingConfig
             ``(self,)`` for "grid", "table" and "table+occluders"; for "grid+table" (and
-            "grid+table+occluders") the grid's configuration (``views="grid"``) and the
+            "grid+table+occluders") the grid's configuration (``views="grid"``, and
+            ``noise=None`` when ``noise_fraction`` is 0: its views are exact) and the
             table's (``views="table"`` or "table+occluders", ``noise_fraction=1``,
             ``n_views`` the union's table views per mesh), every other field unchanged:
             :func:`~skslice.training.training_set` of the union is the grid's training set
@@ -291,7 +292,9 @@ class TrainingConfig:
             return (self,)
         table = self.views.removeprefix("grid+")
         n_views = self.table_options()["n_views"]
-        return self.replace(views="grid"), self.replace(
+        # with noise_fraction 0 no grid view goes through the noise: the grid part has none
+        grid_noise = self.noise if self.noise_fraction > 0 else None
+        return self.replace(views="grid", noise=grid_noise), self.replace(
             views=table, noise_fraction=1.0, n_views=n_views
         )
 
