@@ -223,6 +223,26 @@ def test_union_training_set_is_the_grid_set_then_the_table_set(meshes, mirror):
     assert all(_same(a, b) for a, b in zip(X, again))
 
 
+@pytest.mark.parametrize(
+    "noise", [DepthNoise(), skslice.SensorModel(far_erosion=0.78)], ids=["depth", "far"]
+)
+def test_a_union_through_any_noise_has_an_exact_grid_part(meshes, noise):
+    # the grid part of noise_fraction 0 carries no noise (it failed the unused-noise check)
+    cfg = _union(noise=noise)
+    grid, table = cfg.parts()
+    assert grid.noise is None
+    assert grid.noise_fraction == 0.0
+    assert table.noise == noise
+    assert table.table_options()["noise"] == noise
+    X, _y = training_set(meshes, cfg)
+    exact, _ = training_set(meshes, _union(views="grid", noise=None))
+    assert len(X) == len(exact) + 2 * 2 * 4 * 2  # 2 table views per mesh, 4 mirrors, copies
+    assert all(_same(a, b) for a, b in zip(X[: len(exact)], exact, strict=False))
+    # the table part went through the noise: not the default model's views
+    default, _ = training_set(meshes, _union())
+    assert not all(_same(a, b) for a, b in zip(X[len(exact) :], default[len(exact) :]))
+
+
 def test_union_groups_follow_the_grid_groups_with_the_table_groups(meshes):
     cfg = _union(occluded_copies=2)
     # 2 meshes x (6 grid + 2 table viewpoints) x 4 mirrorings x 3 copies
