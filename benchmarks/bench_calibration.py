@@ -20,7 +20,8 @@ occluded, of each part of the training set) the share of unknowns answered unkno
 objects rejected. ``--threshold-kinds`` compares how the
 libraries are told the kinds of their views; ``--trees`` the classifier; ``--refit on
 off`` the models refitted on every view after calibration or not
-(``ObjectUnityLibrary(refit=...)``).
+(``ObjectUnityLibrary(refit=...)``), ``--refit cv5`` the temperature and thresholds
+cross-fitted over 5 folds (``calibration_folds=5``).
 
 A method ``calibration:score[:inputs]`` (``temperature:learned:all``) fits a library with that
 ``unknown_score`` and the learned score's inputs of ``INPUTS``; every known-object score a library
@@ -122,6 +123,25 @@ def view_kinds(rule: str, X, cfg) -> np.ndarray | None:
     return None if rule == "none" else training_view_kinds(len(X), cfg)
 
 
+def refit_params(value: str) -> dict:
+    """Return the library parameters of a ``--refit`` value.
+
+    "default": none; "on" / "off": ``refit``; "cvK": ``calibration_folds=K`` (the
+    temperature and thresholds cross-fitted over K folds, the models fitted on every view).
+    """
+    if value == "default":
+        return {}
+    if value.startswith("cv"):
+        return {"refit": True, "calibration_folds": int(value[2:])}
+    return {"refit": value == "on"}
+
+
+def _refit_value(value: str) -> str:
+    if value in ("default", "on", "off") or (value.startswith("cv") and value[2:].isdigit()):
+        return value
+    raise argparse.ArgumentTypeError(f"--refit takes default, on, off or cvK, got {value!r}")
+
+
 def fit_libraries(
     meshes,
     step,
@@ -167,7 +187,7 @@ def fit_libraries(
             known_score_inputs=INPUTS[inputs] if inputs else None,
             size_tolerance=size_tolerance,
             n_jobs=n_jobs,
-            **({} if refit == "default" else {"refit": refit == "on"}),
+            **refit_params(refit),
         ).fit(F, y, groups=groups, view_kinds=kinds[rule])
         lib = libs[key]
         fit_time = time.perf_counter() - t0
@@ -409,10 +429,12 @@ def main() -> None:
         "--refit",
         nargs="+",
         default=["default"],
-        choices=["default", "on", "off"],
+        type=_refit_value,
         help="ObjectUnityLibrary(refit=...) of the libraries: the models refitted on every "
-        "view after calibration, or not (default: the library's default); several: one "
-        "library of each calibrated method per value",
+        "view after calibration, or not (default: the library's default); cvK: the "
+        "temperature and thresholds cross-fitted over K folds (calibration_folds=K), the "
+        "models fitted on every view; several: one library of each calibrated method per "
+        "value",
     )
     ap.add_argument(
         "--extent-quantile",

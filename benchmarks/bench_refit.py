@@ -16,7 +16,9 @@ Run (heavy: about 5 minutes for the descriptors, then the two fits, on two cores
 
     flock /tmp/skslice-heavy.lock python -m benchmarks.bench_refit --cache /tmp/refit.joblib
 
-``--cache FILE`` keeps the descriptors (joblib) between runs.
+``--cache FILE`` keeps the descriptors (joblib) between runs; ``--folds 5`` adds a library
+whose temperature and thresholds are cross-fitted over 5 folds of the viewpoints
+(``calibration_folds=5``), its models fitted on every view.
 """
 
 from __future__ import annotations
@@ -54,10 +56,14 @@ def descriptors(n_jobs: int) -> dict:
     }
 
 
-def measure(d: dict, refit: bool, n_jobs: int) -> dict:
-    """Fit the image and library steps with ``refit`` and answer the held-out views."""
+def measure(d: dict, refit: bool, n_jobs: int, folds: int | None = None) -> dict:
+    """Fit the image and library steps with ``refit`` (and ``calibration_folds=folds``).
+
+    Then answer the held-out views.
+    """
     t0 = time.perf_counter()
-    tail = slicing_pipeline(n_jobs=n_jobs, library__refit=refit)[3:]
+    params = {"library__refit": refit, "library__calibration_folds": folds}
+    tail = slicing_pipeline(n_jobs=n_jobs, **params)[3:]
     tail.fit(d["D"], d["y"], library__groups=d["g"], library__view_kinds=d["k"])
     seconds = time.perf_counter() - t0
     lib = tail.named_steps["library"]
@@ -66,7 +72,7 @@ def measure(d: dict, refit: bool, n_jobs: int) -> dict:
     conf = lib.predict_confidence(F)
     right = pred == d["yt"]
     return {
-        "refit": refit,
+        "refit": refit if folds is None else f"folds={folds}",
         "n": int(right.size),
         "right": int(right.sum()),
         "ece": expected_calibration_error(right, conf),
@@ -82,6 +88,20 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--n-jobs", type=int, default=2)
     ap.add_argument("--cache", default=None, help="joblib file of the descriptors")
+    ap.add_argument(
+        "--refit",
+        nargs="*",
+        default=["off", "on"],
+        choices=["off", "on"],
+        help="the libraries with one calibration split: refit=False, refit=True (default both)",
+    )
+    ap.add_argument(
+        "--folds",
+        type=int,
+        nargs="*",
+        default=[],
+        help="also a library cross-fitted over each of these fold counts (calibration_folds)",
+    )
     args = ap.parse_args()
     warnings.filterwarnings("ignore")
     if args.cache and Path(args.cache).exists():
@@ -93,7 +113,8 @@ def main() -> None:
     print(f"{len(d['y'])} training views, {len(d['yt'])} held-out views", flush=True)
     cols = ["refit", "n", "right", "ece", "wrong_confident", "unknown_at_auto"]
     cols += ["temperature", "auto_threshold", "fit_seconds"]
-    rows = [measure(d, refit, args.n_jobs) for refit in (False, True)]
+    rows = [measure(d, refit == "on", args.n_jobs) for refit in args.refit]
+    rows += [measure(d, True, args.n_jobs, k) for k in args.folds]
     print("| " + " | ".join(cols) + " |")
     print("|" + " --- |" * len(cols))
     for r in rows:

@@ -276,6 +276,28 @@ def _rewrap(old, new):
     return new
 
 
+def _merge_consultations(parts: dict, rows: np.ndarray) -> dict:
+    """Join consultations of disjoint subsets of ``rows`` into one, in the order of ``rows``.
+
+    ``parts`` maps a key to ``(subset, consultation)``, the subset's rows in
+    increasing order and its :meth:`ObjectUnityLibrary._consult_untempered`.
+    """
+    where = {r: i for i, r in enumerate(rows.tolist())}
+    out = {}
+    for subset, c in parts.values():
+        at = [where[r] for r in subset.tolist()]
+        for name, value in c.items():
+            if isinstance(value, np.ndarray):
+                if name not in out:
+                    out[name] = np.empty((rows.size, *value.shape[1:]), dtype=value.dtype)
+                out[name][at] = value
+            else:
+                slots = out.setdefault(name, [None] * rows.size)
+                for i, v in zip(at, value):
+                    slots[i] = v
+    return out
+
+
 def _uses_distances(columns) -> bool:
     """Return whether the learned score's input ``columns`` include a distance."""
     return any(FEATURES[j].startswith("log_distance") for j in columns)
@@ -315,6 +337,45 @@ def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.n
     if classes_held < 2:
         held[:] = False
     return held
+
+
+def crossfit_folds(y, groups, n_folds: int, random_state: int = 0) -> np.ndarray:
+    """Deal each class's groups into ``n_folds`` folds for cross-fitting; -1: never held out.
+
+    The groups of a class are shuffled (one generator for all classes, in
+    the order of the classes) and dealt in turn, so that each fold holds
+    ``1 / n_folds`` of every class's groups, give or take one. Whole groups
+    go to one fold (a view, its mirrorings and its occluded copies). A class
+    with fewer than five groups, or fewer than ``n_folds``, is never held
+    out (-1); when fewer than two classes would be held out, nothing is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._library import crossfit_folds
+    >>> y = np.repeat(["a", "b"], 20)
+    >>> fold = crossfit_folds(y, np.arange(40) // 2, 5)
+    >>> np.bincount(fold).tolist(), bool(fold[0] == fold[1])
+    ([8, 8, 8, 8, 8], True)
+    """
+    y = np.asarray(y)
+    groups = np.asarray(groups)
+    n_folds = int(n_folds)
+    fold = np.full(y.size, -1, dtype=np.int64)
+    rng = np.random.default_rng(random_state)
+    classes_held = 0
+    for c in np.unique(y):
+        rows = y == c
+        ids = np.unique(groups[rows])
+        if ids.size < max(5, n_folds):
+            continue
+        order = rng.permutation(ids)
+        of_group = dict(zip(order.tolist(), (np.arange(order.size) % n_folds).tolist()))
+        fold[rows] = [of_group[g] for g in groups[rows].tolist()]
+        classes_held += 1
+    if classes_held < 2:
+        fold[:] = -1
+    return fold
 
 
 def lowest_quantile(scores, kinds) -> float:
@@ -486,7 +547,20 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "temperature". With ``refit`` the models are then refitted on all
         views.
     calibration_fraction : float, default=0.2
-        Share of each object's view groups held out for calibration.
+        Share of each object's view groups held out for calibration (one
+        split; not used with ``calibration_folds``).
+    calibration_folds : int or None, default=None
+        None: one calibration split (``calibration_fraction``). An integer
+        ``K >= 2``: cross-fitting. Every object's view groups are dealt into
+        ``K`` folds (:func:`skslice._library.crossfit_folds`: whole groups, a
+        viewpoint never straddles two folds); the views of each fold are
+        answered by models fitted on the other folds, and the answer's
+        temperature and the automatic unknown thresholds are taken on these
+        answers to every training view; the models shipped are fitted on
+        every view. Each model is fitted ``K + 1`` times. It needs
+        ``calibration="temperature"``, ``refit=True`` and an
+        ``unknown_score`` of "probability" or "sized". See :doc:`/calibration`
+        for the measurement against one split.
     size_check : float or None, default=0.01
         Level of the size check: a candidate class whose training views make
         the observed size less plausible than this (:class:`SizeModel`
@@ -774,6 +848,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             None,
         ],
         "calibration_fraction": [Interval(Real, 0, 1, closed="neither")],
+        "calibration_folds": [None, Interval(Integral, 2, None, closed="left")],
         "size_check": [Interval(Real, 0, 1, closed="left"), None],
         "size_tolerance": [Interval(Real, 0, None, closed="neither")],
         "unknown_threshold": [Interval(Real, 0, 1, closed="both"), StrOptions({"auto"}), None],
@@ -797,6 +872,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         max_pca_samples: int = 20000,
         calibration: str | None = "temperature",
         calibration_fraction: float = 0.2,
+        calibration_folds: int | None = None,
         size_check: float | None = 0.01,
         size_tolerance: float = 0.2,
         unknown_threshold: float | None = None,
@@ -817,6 +893,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         self.max_pca_samples = max_pca_samples
         self.calibration = calibration
         self.calibration_fraction = calibration_fraction
+        self.calibration_folds = calibration_folds
         self.size_check = size_check
         self.size_tolerance = size_tolerance
         self.unknown_threshold = unknown_threshold
@@ -846,6 +923,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if "refit" not in state:
             # written before ``refit`` existed: its models were fitted without the held-out views
             state = {**state, "refit": False}
+        if "calibration_folds" not in state:
+            # written before ``calibration_folds`` existed: one calibration split
+            state = {**state, "calibration_folds": None}
         super().__setstate__(state)
 
     def __sklearn_tags__(self):
@@ -948,16 +1028,20 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 f"view_kinds must have shape ({len(batch)},), got {np.shape(view_kinds)}"
             )
         kinds = threshold_kinds(view_kinds, batch.occluded)
-        held = (
-            np.zeros(len(batch), dtype=bool)
-            if self.calibration is None
-            else calibration_split(y, groups, float(self.calibration_fraction))
-        )
+        folds = self._check_folds(y, groups)
+        if self.calibration is None:
+            held = np.zeros(len(batch), dtype=bool)
+        elif folds is None:
+            held = calibration_split(y, groups, float(self.calibration_fraction))
+        else:
+            held = folds >= 0
         self.n_slices_ = batch.n_slices
         self.slice_pca_ = self._fit_slice_pca(batch)
         features, width = self._reduce(batch)
         sets = self._view_sets_of(batch)
-        jobs, fitted, members = self._fit_models(estimator, batch, features, width, y, ~held)
+        # cross-fitted: the models shipped are fitted on every view at once
+        fit_rows = ~held if folds is None else np.ones(len(batch), dtype=bool)
+        jobs, fitted, members = self._fit_models(estimator, batch, features, width, y, fit_rows)
         if not jobs:
             raise ValueError(
                 f"no training sample belongs to any of the view sets {sets!r}; "
@@ -981,9 +1065,62 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 batch.face_areas, batch.occluded, y, self.classes_
             )
         )
-        consulted = self._calibrate_answers(batch, features, width, y, held, kinds)
+        oof = None
+        if folds is not None and held.any():
+            oof = self._crossfit_answers(estimator, batch, features, width, y, folds)
+        consulted = self._calibrate_answers(batch, features, width, y, held, kinds, oof)
         self._fit_scores(estimator, batch, features, width, y, groups, held, kinds, consulted)
         return self
+
+    def _check_folds(self, y, groups) -> np.ndarray | None:
+        """Return the cross-fitting folds (:func:`crossfit_folds`), None for one split."""
+        if self.calibration_folds is None or self.calibration is None:
+            return None
+        if self.calibration != "temperature":
+            raise ValueError(
+                "calibration_folds cross-fits the answer's temperature: it needs "
+                f'calibration="temperature", got {self.calibration!r}'
+            )
+        if self.unknown_score in ("learned", "distance"):
+            raise ValueError(
+                "calibration_folds does not fit the learned or distance scores; use "
+                f'unknown_score="probability" or "sized", got {self.unknown_score!r}'
+            )
+        if not self.refit:
+            raise ValueError(
+                "calibration_folds fits the models on every view (refit=True); got refit=False"
+            )
+        return crossfit_folds(y, groups, int(self.calibration_folds))
+
+    def _crossfit_answers(self, estimator, batch, features, width, y, folds) -> dict:
+        """Return the untempered answers to every held-out view from models blind to its fold.
+
+        For each fold, models fitted on the views of the other folds (and on
+        the views never held out) answer the fold's views, as
+        :meth:`_consult_untempered` answers; the answers are returned in the
+        order of the held-out views (``folds >= 0``).
+        """
+        rows = np.flatnonzero(folds >= 0)
+        shipped = self.estimators_
+        parts = {}
+        try:
+            for f in np.unique(folds[rows]).tolist():
+                jobs, fitted, _ = self._fit_models(
+                    estimator, batch, features, width, y, folds != f
+                )
+                self.estimators_ = {key: est for (key, _), est in zip(jobs, fitted)}
+                if set(self.estimators_) != set(shipped):
+                    raise ValueError(
+                        f"fold {f} holds every view of a view set; use fewer calibration_folds"
+                    )
+                mine = rows[folds[rows] == f]
+                parts[f] = (
+                    mine,
+                    self._consult_untempered(_Rows(batch, mine), features[mine], width),
+                )
+        finally:
+            self.estimators_ = shipped
+        return _merge_consultations(parts, rows)
 
     def _fit_scores(self, estimator, batch, features, width, y, groups, held, kinds, consulted):
         """Fit the other known-object scores and their thresholds, then refit (``refit``).
@@ -1009,7 +1146,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             self._fit_known_score(
                 estimator, batch, features, width, y, groups, held, kinds, consulted
             )
-        if self.refit and held.any():
+        if self.refit and held.any() and self.calibration_folds is None:
             # every calibration and threshold is taken: the models now see every view
             self._refit_models(estimator, batch, features, width, y)
             if novelty:
@@ -1182,7 +1319,9 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         k = [plan[b][1] for plan, b in zip(d["plans"], d["best"])]
         return novelty.distances(features, k, d["top"])
 
-    def _calibrate_answers(self, batch, features, width, y, held, kinds) -> dict | None:
+    def _calibrate_answers(
+        self, batch, features, width, y, held, kinds, consulted=None
+    ) -> dict | None:
         """Fit the answer's temperature and the automatic unknown threshold on held-out views.
 
         The library answers the held-out views as at prediction (the most
@@ -1191,8 +1330,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         ``auto_threshold_`` is then the :func:`lowest_quantile` of their
         combined probabilities over the kinds of views (:data:`UNKNOWN_THRESHOLD`
         when no view is held out), ``auto_thresholds_`` each kind's quantile.
-        Returns the held-out views' :meth:`_consult_untempered` (None when no
-        view is held out), for the other thresholds to reuse.
+        ``consulted``: the held-out views' answers when already made (the
+        cross-fitted ones of ``calibration_folds``). Returns the held-out views'
+        :meth:`_consult_untempered` (None when no view is held out), for the
+        other thresholds to reuse.
         """
         self.temperature_ = 1.0
         self.auto_threshold_ = UNKNOWN_THRESHOLD
@@ -1201,7 +1342,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if rows.size == 0 or np.unique(y[rows]).size < 2:
             return None
         sub = _Rows(batch, rows)
-        consulted = self._consult_untempered(sub, features[rows], width)
+        if consulted is None:
+            consulted = self._consult_untempered(sub, features[rows], width)
         if self.calibration == "temperature":
             index = np.searchsorted(self.classes_, y[rows])
             bounds = (MIN_TEMPERATURE, 50.0)
