@@ -32,7 +32,9 @@ import joblib
 import numpy as np
 
 from benchmarks.bench_training_views import held_out
-from skslice import expected_calibration_error, slicing_pipeline
+from skslice import ObjectUnityLibrary, expected_calibration_error, slicing_pipeline
+from skslice._calibration import TemperatureScaling
+from skslice._library import MIN_TEMPERATURE
 from skslice.datasets import load_meshes, mesh_names
 from skslice.training import TrainingConfig, training_groups, training_set, training_view_kinds
 
@@ -56,21 +58,52 @@ def descriptors(n_jobs: int) -> dict:
     }
 
 
+class RecordingLibrary(ObjectUnityLibrary):
+    """The library, keeping the answers its temperature was fitted on (``answers_``)."""
+
+    def _calibrate_answers(self, batch, features, width, y, held, kinds, consulted=None):
+        out = super()._calibrate_answers(batch, features, width, y, held, kinds, consulted)
+        rows = np.flatnonzero(held)
+        whole = np.array([o is not True for o in np.asarray(batch.occluded, dtype=object)])
+        if out is not None:
+            self.answers_ = (out["answer"], np.searchsorted(self.classes_, y[rows]), whole[rows])
+        return out
+
+
+def kind_temperatures(lib) -> dict:
+    """Return the temperature fitted on the whole and on the occluded calibration answers."""
+    answer, index, whole = lib.answers_
+    out = {}
+    for name, rows in (("whole", whole), ("occluded", ~whole)):
+        if rows.any():
+            scaling = TemperatureScaling(bounds=(MIN_TEMPERATURE, 50.0))
+            out[name] = scaling.fit(answer[rows], index[rows]).temperature_
+    return out
+
+
 def measure(d: dict, refit: bool, n_jobs: int, folds: int | None = None) -> dict:
     """Fit the image and library steps with ``refit`` (and ``calibration_folds=folds``).
 
-    Then answer the held-out views.
+    Then answer the held-out views; also with the temperature the whole calibration views
+    alone would take (they are whole views, as the held-out ones).
     """
     t0 = time.perf_counter()
-    params = {"library__refit": refit, "library__calibration_folds": folds}
-    tail = slicing_pipeline(n_jobs=n_jobs, **params)[3:]
-    tail.fit(d["D"], d["y"], library__groups=d["g"], library__view_kinds=d["k"])
-    seconds = time.perf_counter() - t0
+    tail = slicing_pipeline(n_jobs=n_jobs)[3:]
+    tail.set_params(library=RecordingLibrary(n_jobs=n_jobs, refit=refit, calibration_folds=folds))
+    F = tail[:-1].fit_transform(d["D"], d["y"])
+    t1 = time.perf_counter()
+    tail[-1].fit(F, d["y"], groups=d["g"], view_kinds=d["k"])
+    t2 = time.perf_counter()
     lib = tail.named_steps["library"]
     F = tail[:-1].transform(d["Dt"])
     pred = lib.predict(F)
     conf = lib.predict_confidence(F)
     right = pred == d["yt"]
+    by_kind = kind_temperatures(lib)
+    T = lib.temperature_
+    lib.temperature_ = by_kind["whole"]
+    ece_whole = expected_calibration_error(right, lib.predict_confidence(F))
+    lib.temperature_ = T
     return {
         "refit": refit if folds is None else f"folds={folds}",
         "n": int(right.size),
@@ -80,7 +113,11 @@ def measure(d: dict, refit: bool, n_jobs: int, folds: int | None = None) -> dict
         "unknown_at_auto": int(np.sum(conf < lib.auto_threshold_)),
         "temperature": lib.temperature_,
         "auto_threshold": lib.auto_threshold_,
-        "fit_seconds": seconds,
+        "fit_seconds": t2 - t0,
+        "library_seconds": t2 - t1,
+        "T_whole": by_kind["whole"],
+        "T_occluded": by_kind.get("occluded", float("nan")),
+        "ece_at_T_whole": ece_whole,
     }
 
 
@@ -112,7 +149,8 @@ def main() -> None:
             joblib.dump(d, args.cache)
     print(f"{len(d['y'])} training views, {len(d['yt'])} held-out views", flush=True)
     cols = ["refit", "n", "right", "ece", "wrong_confident", "unknown_at_auto"]
-    cols += ["temperature", "auto_threshold", "fit_seconds"]
+    cols += ["temperature", "auto_threshold", "fit_seconds", "library_seconds"]
+    cols += ["T_whole", "T_occluded", "ece_at_T_whole"]
     rows = [measure(d, refit == "on", args.n_jobs) for refit in args.refit]
     rows += [measure(d, True, args.n_jobs, k) for k in args.folds]
     print("| " + " | ".join(cols) + " |")
