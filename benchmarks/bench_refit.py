@@ -81,9 +81,7 @@ def kind_temperatures(lib) -> dict:
     return out
 
 
-def measure(
-    d: dict, refit: bool, n_jobs: int, folds: int | None = None, calibration: str = "temperature"
-) -> dict:
+def measure(d: dict, refit: bool, n_jobs: int, folds: int | None = None) -> dict:
     """Fit the image and library steps with ``refit`` (and ``calibration_folds=folds``).
 
     Then answer the held-out views; also with the temperature the whole calibration views
@@ -91,10 +89,7 @@ def measure(
     """
     t0 = time.perf_counter()
     tail = slicing_pipeline(n_jobs=n_jobs)[3:]
-    lib = RecordingLibrary(
-        n_jobs=n_jobs, refit=refit, calibration_folds=folds, calibration=calibration
-    )
-    tail.set_params(library=lib)
+    tail.set_params(library=RecordingLibrary(n_jobs=n_jobs, refit=refit, calibration_folds=folds))
     F = tail[:-1].fit_transform(d["D"], d["y"])
     t1 = time.perf_counter()
     tail[-1].fit(F, d["y"], groups=d["g"], view_kinds=d["k"])
@@ -110,7 +105,6 @@ def measure(
     ece_whole = expected_calibration_error(right, lib.predict_confidence(F))
     lib.temperature_ = T
     return {
-        "calibration": calibration,
         "refit": refit if folds is None else f"folds={folds}",
         "n": int(right.size),
         "right": int(right.sum()),
@@ -139,13 +133,6 @@ def main() -> None:
         help="the libraries with one calibration split: refit=False, refit=True (default both)",
     )
     ap.add_argument(
-        "--calibration",
-        nargs="+",
-        default=["temperature"],
-        choices=["temperature", "occlusion-temperature"],
-        help="the libraries' calibration (each row of --refit and --folds once per value)",
-    )
-    ap.add_argument(
         "--folds",
         type=int,
         nargs="*",
@@ -161,13 +148,11 @@ def main() -> None:
         if args.cache:
             joblib.dump(d, args.cache)
     print(f"{len(d['y'])} training views, {len(d['yt'])} held-out views", flush=True)
-    cols = ["calibration", "refit", "n", "right", "ece", "wrong_confident", "unknown_at_auto"]
+    cols = ["refit", "n", "right", "ece", "wrong_confident", "unknown_at_auto"]
     cols += ["temperature", "auto_threshold", "fit_seconds", "library_seconds"]
     cols += ["T_whole", "T_occluded", "ece_at_T_whole"]
-    rows = []
-    for cal in args.calibration:
-        rows += [measure(d, r == "on", args.n_jobs, calibration=cal) for r in args.refit]
-        rows += [measure(d, True, args.n_jobs, k, calibration=cal) for k in args.folds]
+    rows = [measure(d, r == "on", args.n_jobs) for r in args.refit]
+    rows += [measure(d, True, args.n_jobs, k) for k in args.folds]
     print("| " + " | ".join(cols) + " |")
     print("|" + " --- |" * len(cols))
     for r in rows:

@@ -534,19 +534,12 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         images as they are (the published method).
     max_pca_samples : int, default=20000
         At most this many slice images (evenly spaced) fit the slice PCA.
-    calibration : {"temperature", "occlusion-temperature", "model-temperature", \
-            "sigmoid", "isotonic"} or None
+    calibration : {"temperature", "model-temperature", "sigmoid", "isotonic"} or None
         How probabilities are calibrated, on held-out training views
         (``calibration_fraction`` of the viewpoints of every object, whole
         groups, see :meth:`fit`; the models are fitted on the rest).
         "temperature": one temperature for the library's answers (the
-        winning model's probability vector; ``temperature_``).
-        "occlusion-temperature": one temperature for the answers to whole
-        samples (``temperature_``) and one for those to occluded samples
-        (``occluded_temperature_``), each fitted on the held-out views of its
-        kind: the occluded copies are answered less surely than the whole
-        views, and one temperature for both leaves the whole views'
-        answers underconfident (see :doc:`/calibration`). Per model, each
+        winning model's probability vector; ``temperature_``). Per model, each
         on its own: "model-temperature" (temperature scaling), "sigmoid" or
         "isotonic" (:class:`~sklearn.calibration.CalibratedClassifierCV` on
         the frozen model); the most confident calibrated model then wins.
@@ -675,11 +668,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         winning model's probabilities ``p`` become ``p ** (1 / T)``,
         renormalised; 1 otherwise. At least ``MIN_TEMPERATURE`` (0.8): a
         small held-out split answered all right would otherwise make every
-        answer certain. With ``calibration="occlusion-temperature"``, the
-        temperature of the answers to whole samples.
-    occluded_temperature_ : float
-        The temperature of the answers to occluded samples: ``temperature_``
-        but with ``calibration="occlusion-temperature"``.
+        answer certain.
     auto_threshold_ : float
         The threshold of ``unknown_threshold="auto"``: the 5 %
         (``AUTO_FALSE_REJECTS``) quantile of the combined probabilities of the
@@ -855,15 +844,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         "slice_components": [None, Interval(Integral, 1, None, closed="left")],
         "max_pca_samples": [Interval(Integral, 1, None, closed="left")],
         "calibration": [
-            StrOptions(
-                {
-                    "temperature",
-                    "occlusion-temperature",
-                    "model-temperature",
-                    "sigmoid",
-                    "isotonic",
-                }
-            ),
+            StrOptions({"temperature", "model-temperature", "sigmoid", "isotonic"}),
             None,
         ],
         "calibration_fraction": [Interval(Real, 0, 1, closed="neither")],
@@ -1095,10 +1076,10 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         """Return the cross-fitting folds (:func:`crossfit_folds`), None for one split."""
         if self.calibration_folds is None or self.calibration is None:
             return None
-        if self.calibration not in ("temperature", "occlusion-temperature"):
+        if self.calibration != "temperature":
             raise ValueError(
                 "calibration_folds cross-fits the answer's temperature: it needs "
-                f'calibration="temperature" or "occlusion-temperature", got {self.calibration!r}'
+                f'calibration="temperature", got {self.calibration!r}'
             )
         if self.unknown_score in ("learned", "distance"):
             raise ValueError(
@@ -1306,7 +1287,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             if k > 1 and (s, k - 1) in self.estimators_:
                 lower.setdefault((s, k - 1), []).append(i)
         index = {label: j for j, label in enumerate(self.classes_)}
-        T = self._temperatures(batch.occluded)
+        T = getattr(self, "temperature_", 1.0)
         for key, members in lower.items():
             members = np.array(members)
             est = self.estimators_[key]
@@ -1314,8 +1295,8 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
                 p = est.predict_proba(features[members, : key[1] * width])
             full = np.zeros((members.size, self.classes_.size))
             full[:, [index[label] for label in est.classes_]] = p
-            if (T[members] != 1.0).any():
-                full = _temper(full, T[members][:, None])
+            if T != 1.0:
+                full = _temper(full, T)
             agreement[members] = full[np.arange(members.size), d["top"][members]]
         occluded = np.array([o is True for o in batch.occluded], dtype=float)
         observed = np.minimum(np.asarray(batch.n_observed_slices), self.n_slices_)
@@ -1355,7 +1336,6 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         other thresholds to reuse.
         """
         self.temperature_ = 1.0
-        self.occluded_temperature_ = 1.0
         self.auto_threshold_ = UNKNOWN_THRESHOLD
         self.auto_thresholds_ = {}
         rows = np.flatnonzero(held)
@@ -1364,35 +1344,18 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         sub = _Rows(batch, rows)
         if consulted is None:
             consulted = self._consult_untempered(sub, features[rows], width)
-        if self.calibration in ("temperature", "occlusion-temperature"):
-            self._fit_temperatures(consulted["answer"], y[rows], sub.occluded)
+        if self.calibration == "temperature":
+            index = np.searchsorted(self.classes_, y[rows])
+            bounds = (MIN_TEMPERATURE, 50.0)
+            scaling = TemperatureScaling(bounds=bounds).fit(consulted["answer"], index)
+            self.temperature_ = scaling.temperature_
+            self.calibrated_ = True
         conf = self._answer(sub, features[rows], width, consulted)["confidence"]
         self.auto_threshold_ = lowest_quantile(conf, kinds[rows])
         self.auto_thresholds_ = {
             str(k): lowest_quantile(conf[kinds[rows] == k], None) for k in np.unique(kinds[rows])
         }
         return consulted
-
-    def _fit_temperatures(self, answers, y, occluded) -> None:
-        """Fit ``temperature_`` and ``occluded_temperature_`` on held-out ``answers`` of ``y``.
-
-        One temperature for every answer (``calibration="temperature"``), or
-        with "occlusion-temperature" one for the answers to whole views and
-        one for those to occluded views; a state with fewer than
-        ``MIN_KIND_VIEWS`` held-out views takes the temperature of all.
-        """
-        index = np.searchsorted(self.classes_, y)
-        bounds = (MIN_TEMPERATURE, 50.0)
-        T = TemperatureScaling(bounds=bounds).fit(answers, index).temperature_
-        self.temperature_ = self.occluded_temperature_ = T
-        self.calibrated_ = True
-        if self.calibration != "occlusion-temperature":
-            return
-        occluded = np.array([o is True for o in occluded], dtype=bool)
-        for state, rows in (("temperature_", ~occluded), ("occluded_temperature_", occluded)):
-            if rows.sum() >= MIN_KIND_VIEWS:
-                scaling = TemperatureScaling(bounds=bounds).fit(answers[rows], index[rows])
-                setattr(self, state, scaling.temperature_)
 
     def _fit_slice_pca(self, batch: DescriptorBatch):
         if self.slice_components is None:
@@ -1486,7 +1449,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         (tempered) probabilities, the winner, per consultation whether it was
         of the turned view, and the features (rows of the winning orientation).
         """
-        return self._tempered(self._consult_untempered(batch, features, width), batch.occluded)
+        return self._tempered(self._consult_untempered(batch, features, width))
 
     def _consult_untempered(self, batch, features, width) -> dict:
         """Return :meth:`_consult_orientations` before the answer's temperature."""
@@ -1530,26 +1493,13 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
             "features": chosen,
         }
 
-    def _temperatures(self, occluded) -> np.ndarray:
-        """Return the answer's temperature of each sample (by ``occluded``, a flag per sample).
-
-        ``temperature_`` for all of them, but ``occluded_temperature_`` for the
-        occluded samples (``calibration="occlusion-temperature"``).
-        """
+    def _tempered(self, c: dict) -> dict:
+        """Return the consultation ``c`` with every vector scaled by ``temperature_``."""
         T = getattr(self, "temperature_", 1.0)
-        T_occluded = getattr(self, "occluded_temperature_", T)
-        return np.where([o is True for o in occluded], T_occluded, T).astype(float)
-
-    def _tempered(self, c: dict, occluded) -> dict:
-        """Return the consultation ``c`` with every vector scaled by its sample's temperature.
-
-        ``occluded``: whether each sample is occluded (:meth:`_temperatures`).
-        """
-        T = self._temperatures(occluded)
-        if (T == 1.0).all():
+        if T == 1.0:
             return c
-        raw = [list(_temper(np.array(ps), t)) for ps, t in zip(c["probs"], T.tolist())]
-        answer = _temper(c["answer"], T[:, None]).reshape(len(raw), -1)
+        raw = [list(_temper(np.array(ps), T)) for ps in c["probs"]]
+        answer = _temper(c["answer"], T).reshape(len(raw), -1)
         return {**c, "probs": raw, "answer": answer}
 
     def _decide(self, X) -> dict:
@@ -1607,7 +1557,7 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         """
         if consulted is None:
             consulted = self._consult_untempered(batch, features, width)
-        c = self._tempered(consulted, batch.occluded)
+        c = self._tempered(consulted)
         plans, probs, best = c["plans"], c["probs"], c["best"]
         p = c["answer"]
         if self.size_model_ is not None and self.size_check is not None:

@@ -1,4 +1,4 @@
-"""The answer's temperature cross-fitted (``calibration_folds``) and by occlusion state."""
+"""ObjectUnityLibrary(calibration_folds=K): the temperature and thresholds cross-fitted."""
 
 from __future__ import annotations
 
@@ -15,10 +15,8 @@ from test_refit import make_views
 from skslice import ObjectUnityLibrary
 from skslice._calibration import TemperatureScaling
 from skslice._library import (
-    MIN_KIND_VIEWS,
     MIN_TEMPERATURE,
     _Rows,
-    calibration_split,
     crossfit_folds,
     lowest_quantile,
     threshold_kinds,
@@ -77,13 +75,11 @@ def test_out_of_fold_answers_never_come_from_a_model_that_saw_the_group():
     assert lib.auto_threshold_ == pytest.approx(0.25)
 
 
-@pytest.mark.parametrize("calibration", ["temperature", "occlusion-temperature"])
-def test_temperature_and_threshold_are_those_of_the_out_of_fold_answers(calibration):
+def test_temperature_and_threshold_are_those_of_the_out_of_fold_answers():
     X, y, groups = make_views(n_per_class=60, seed=2)
     base = LogisticRegression(max_iter=500)
     params = dict(estimator=base, slice_components=None, size_check=None)
-    lib = ObjectUnityLibrary(calibration=calibration, calibration_folds=3, **params)
-    lib.fit(X, y, groups=groups)
+    lib = ObjectUnityLibrary(calibration_folds=3, **params).fit(X, y, groups=groups)
     folds = crossfit_folds(y, groups, 3)
     order = np.flatnonzero(folds >= 0)
     answers = np.zeros((y.size, 4))
@@ -94,31 +90,17 @@ def test_temperature_and_threshold_are_those_of_the_out_of_fold_answers(calibrat
         mine = np.flatnonzero(folds == f)
         answers[mine] = part.predict_proba(X[mine])
     index = np.searchsorted(lib.classes_, y)
-    occluded = np.asarray(X.occluded, dtype=bool)
-    states = [np.ones(y.size, dtype=bool)] * 2
-    if calibration == "occlusion-temperature":
-        states = [~occluded, occluded]
-    T = []
-    for rows in states:
-        rows = order[rows[order]]
-        scaling = TemperatureScaling(bounds=(MIN_TEMPERATURE, 50.0))
-        T.append(scaling.fit(answers[rows], index[rows]).temperature_)
-    assert lib.temperature_ == pytest.approx(T[0], rel=1e-9)
-    assert lib.occluded_temperature_ == pytest.approx(T[1], rel=1e-9)
-    assert (T[0] != T[1]) == (calibration == "occlusion-temperature")
-    t = np.where(occluded, T[1], T[0])[:, None]
-    scaled = answers ** (1 / t)
-    conf = (scaled / scaled.sum(axis=1, keepdims=True)).max(axis=1)
+    scaling = TemperatureScaling(bounds=(MIN_TEMPERATURE, 50.0)).fit(answers[order], index[order])
+    assert lib.temperature_ == pytest.approx(scaling.temperature_, rel=1e-9)
+    conf = scaling.transform(answers).max(axis=1)
     kinds = threshold_kinds(None, X.occluded)
     assert lib.auto_threshold_ == pytest.approx(lowest_quantile(conf, kinds), rel=1e-9)
-    # the shipped models: fitted on every view, as a library without calibration;
-    # each sample's answer scaled by the temperature of its state
+    # the shipped models: fitted on every view, as a library without calibration
     plain = ObjectUnityLibrary(calibration=None, **params).fit(X, y)
-    raw = lib.predict_proba(X) ** lib._temperatures(X.occluded)[:, None]
+    raw = lib.predict_proba(X) ** lib.temperature_
     np.testing.assert_allclose(
         raw / raw.sum(axis=1, keepdims=True), plain.predict_proba(X), rtol=1e-6, atol=1e-9
     )
-    np.testing.assert_array_equal(lib.predict(X), plain.predict(X))
 
 
 def test_the_default_is_one_split_unchanged():
@@ -190,42 +172,3 @@ def test_scikit_learn_estimator_checks_with_folds():
     failed = [r["check_name"] for r in results if r["status"] == "failed"]
     assert len(results) > 40
     assert failed == []
-
-
-def test_occlusion_temperatures_on_one_split_and_their_fallback():
-    X, y, groups = make_views(n_per_class=60, seed=4)
-    base = LogisticRegression(max_iter=500)
-    one = ObjectUnityLibrary(base, refit=False).fit(X, y, groups=groups)
-    two = ObjectUnityLibrary(base, calibration="occlusion-temperature", refit=False)
-    two.fit(X, y, groups=groups)
-    assert one.occluded_temperature_ == one.temperature_
-    assert two.occluded_temperature_ != two.temperature_
-    # the same models, each state scaled by its own temperature
-    occluded = np.asarray(X.occluded, dtype=bool)
-    for rows, T in ((~occluded, two.temperature_), (occluded, two.occluded_temperature_)):
-        Xr = X[np.flatnonzero(rows)]
-        a = one.predict_proba(Xr) ** one.temperature_
-        b = two.predict_proba(Xr) ** T
-        np.testing.assert_allclose(
-            a / a.sum(axis=1, keepdims=True), b / b.sum(axis=1, keepdims=True), rtol=1e-6
-        )
-    # too few held-out occluded views (fewer than MIN_KIND_VIEWS): the temperature of all
-    whole = np.flatnonzero(~occluded | (np.arange(y.size) % 8 == 1))
-    Xw, yw, gw = X[whole], y[whole], groups[whole]
-    held = calibration_split(yw, gw, 0.2)
-    assert np.sum(held & np.asarray(Xw.occluded, dtype=bool)) < MIN_KIND_VIEWS
-    few = ObjectUnityLibrary(base, calibration="occlusion-temperature").fit(Xw, yw, groups=gw)
-    ref = ObjectUnityLibrary(base).fit(Xw, yw, groups=gw)
-    assert few.occluded_temperature_ == ref.temperature_
-    assert few.temperature_ != ref.temperature_
-
-
-def test_a_library_saved_before_occlusion_temperatures_loads_as_it_answered():
-    X, y, groups = make_views()
-    lib = ObjectUnityLibrary(LogisticRegression(max_iter=500)).fit(X, y, groups=groups)
-    state = lib.__getstate__()
-    del state["occluded_temperature_"]
-    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
-    old.__setstate__(state)
-    np.testing.assert_array_equal(old.predict_proba(X), lib.predict_proba(X))
-    np.testing.assert_array_equal(old.predict_confidence(X), lib.predict_confidence(X))
