@@ -33,7 +33,14 @@ from sklearn.utils.validation import (
 
 from ._calibration import TemperatureScaling
 from ._descriptor import DeferredDescriptorBatch, DescriptorBatch
-from ._open_set import DEFAULT_INPUTS, FEATURES, FeatureNovelty, KnownScore, answer_features
+from ._open_set import (
+    DEFAULT_INPUTS,
+    FEATURES,
+    FeatureNovelty,
+    KnownScore,
+    answer_features,
+    slice_votes,
+)
 from ._size import SizeModel
 from ._trees import stack_trees, unstack_trees
 from ._view_sets import candidate_view_sets
@@ -1307,12 +1314,55 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         if self.size_model_ is not None and self.size_check is not None:
             every = np.ones(len(occluded), dtype=bool).tolist()
             upper = self.size_model_.pvalues(batch.face_areas, every, self.size_tolerance)
+        used = {FEATURES[j] for j in self._used_score_columns()}
+        votes = joint = None
+        if used & {"log_vote_mean", "log_vote_min", "vote_share"}:
+            votes = self._slice_votes(features, width, d, occluded > 0, observed)
+        if used & {"log_size_joint_answer", "log_size_joint_best"} and upper is not None:
+            joint = self.size_model_.joint_pvalues(batch.face_areas, batch.occluded)
         # the entropy is that of the answer's vector (with combine="mean", the models' mean)
         answer = {**d, "probs": [[a] for a in d["answer"]], "best": [0] * len(d["answer"])}
         distances = self._distances(features, d)
         return answer_features(
-            answer, agreement, occluded, observed / self.n_slices_, distances, upper
+            answer, agreement, occluded, observed / self.n_slices_, distances, upper, votes, joint
         )
+
+    def _used_score_columns(self) -> np.ndarray:
+        """Return the columns the fitted learned score reads (those to fit, before it is)."""
+        score = getattr(self, "known_score_", None)
+        if score is not None:
+            return getattr(score, "columns_", np.arange(score.mean_.size))
+        return self._known_score_columns()
+
+    def _slice_votes(self, features, width, d, occluded, observed) -> np.ndarray:
+        """Return :func:`~skslice._open_set.slice_votes` of the answers.
+
+        The models of every slice count of the answering model's view set
+        (tempered as the answer) give the answer's probability; an occluded
+        sample counts those of its observed slices only.
+        """
+        n, K = len(d["top"]), self.n_slices_
+        probability = np.zeros((n, K))
+        hits = np.zeros((n, K), dtype=bool)
+        index = {label: j for j, label in enumerate(self.classes_)}
+        T = getattr(self, "temperature_", 1.0)
+        sets = np.array([str(plan[b][0]) for plan, b in zip(d["plans"], d["best"])])
+        for s in np.unique(sets):
+            members = np.flatnonzero(sets == s)
+            view_set = d["plans"][members[0]][d["best"][members[0]]][0]
+            for k in range(1, K + 1):
+                est = self.estimators_.get((view_set, k))
+                if est is None:
+                    continue
+                with _few_threads(members.size):
+                    p = est.predict_proba(features[members, : k * width])
+                full = np.zeros((members.size, self.classes_.size))
+                full[:, [index[label] for label in est.classes_]] = p
+                full = _temper(full, T) if T != 1.0 else full
+                probability[members, k - 1] = full[np.arange(members.size), d["top"][members]]
+                hits[members, k - 1] = full.argmax(axis=1) == d["top"][members]
+        last = np.where(occluded, np.maximum(observed, 1), K)
+        return slice_votes(probability, hits, np.arange(K)[None, :] < last[:, None])
 
     def _distances(self, features, d) -> np.ndarray | None:
         """Return :meth:`FeatureNovelty.distances` of the answers, None without ``novelty_``."""

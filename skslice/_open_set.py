@@ -26,6 +26,11 @@ FEATURES = (
     "log_distance_any",
     "log_size_upper_answer",
     "log_size_upper_best",
+    "log_vote_mean",
+    "log_vote_min",
+    "vote_share",
+    "log_size_joint_answer",
+    "log_size_joint_best",
 )
 
 #: The inputs of the learned score when ``known_score_inputs`` is None.
@@ -48,7 +53,14 @@ FAR = 1e3
 
 
 def answer_features(
-    decision: dict, agreement, occluded, observed_share, distances=None, size_upper=None
+    decision: dict,
+    agreement,
+    occluded,
+    observed_share,
+    distances=None,
+    size_upper=None,
+    votes=None,
+    size_joint=None,
 ) -> np.ndarray:
     """Return what each answer looks like, one row per sample (columns :data:`FEATURES`).
 
@@ -60,7 +72,13 @@ def answer_features(
     normalised distance to the answer's and to any class's training views,
     None for none known (columns of 0); ``size_upper`` the size plausibilities
     with every box taken as an upper bound (only a box too large counts, as
-    for an occluded cloud), None: ``decision``'s. Nothing depends on the
+    for an occluded cloud), None: ``decision``'s; ``votes`` (three columns,
+    see :func:`slice_votes`) the mean and the lowest probability of the
+    answer over the models of every slice count and the share of them whose
+    answer it is, None: columns of 0 (the first two as logs); ``size_joint``
+    the size plausibilities of the three extents together
+    (:meth:`~skslice._size.SizeModel.joint_pvalues`), None: ``decision``'s
+    per-dimension ones. Nothing depends on the
     number of classes except through the entropy, which is divided by its
     largest value.
     """
@@ -94,7 +112,55 @@ def answer_features(
         np.log(np.maximum(upper[rows, top], FLOOR)),
         np.log(np.maximum(upper.max(axis=1), FLOOR)),
     ]
+    if votes is None:
+        columns += [np.zeros(n)] * 3
+    else:
+        v = np.asarray(votes, dtype=float).reshape(n, 3)
+        columns += [np.log(np.maximum(v[:, 0], FLOOR)), np.log(np.maximum(v[:, 1], FLOOR))]
+        columns.append(v[:, 2])
+    joint = size if size_joint is None else np.asarray(size_joint, dtype=float)
+    columns += [
+        np.log(np.maximum(joint[rows, top], FLOOR)),
+        np.log(np.maximum(joint.max(axis=1), FLOOR)),
+    ]
     return np.column_stack(columns)
+
+
+def slice_votes(probabilities, hits, used) -> np.ndarray:
+    """Return how the models of every slice count agree with an answer, one row per sample.
+
+    Parameters
+    ----------
+    probabilities : ndarray of shape (n_samples, n_slices)
+        The probability the model of each slice count (of the answering
+        model's view set) gives the answer.
+    hits : ndarray of bool, shape (n_samples, n_slices)
+        Whether the answer is that model's most probable class.
+    used : ndarray of bool, shape (n_samples, n_slices)
+        The slice counts that count: every one for a whole view, those of
+        the observed slices for an occluded one (at least the first).
+
+    Returns
+    -------
+    votes : ndarray of shape (n_samples, 3)
+        The mean and the lowest of ``probabilities`` over the slice counts
+        used, and the share of them whose answer it is.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from skslice._open_set import slice_votes
+    >>> p = np.array([[0.9, 0.6, 0.3]])
+    >>> slice_votes(p, p > 0.5, np.array([[True, True, False]])).round(2).tolist()
+    [[0.75, 0.6, 1.0]]
+    """
+    used = np.asarray(used, dtype=bool)
+    count = np.maximum(used.sum(axis=1), 1)
+    p = np.asarray(probabilities, dtype=float)
+    mean = np.where(used, p, 0.0).sum(axis=1) / count
+    low = np.where(used, p, np.inf).min(axis=1)
+    share = np.where(used, np.asarray(hits, dtype=bool), False).sum(axis=1) / count
+    return np.column_stack([mean, np.where(np.isfinite(low), low, 0.0), share])
 
 
 class KnownScore:

@@ -60,6 +60,7 @@ class SizeModel:
     view, upper ``min(1, 2 (1 - F))`` for an occluded one (``F`` the smoothed
     distribution function). A class with no usable training view, or a sample
     without a measured box, gets 1 (no evidence either way).
+    ``joint_pvalues`` judges the three extents together instead.
 
     Parameters
     ----------
@@ -81,7 +82,73 @@ class SizeModel:
             rows = np.log(ext[ok & (y == c)])
             # mirrorings share their box: keep each measurement once
             self.log_extents_.append(np.unique(rows, axis=0) if rows.size else rows)
+        self.joint_reference_ = [self._reference(V) for V in self.log_extents_]
         return self
+
+    def _reference(self, V: np.ndarray) -> np.ndarray | None:
+        """Sorted leave-one-out kernel densities of a class's own views (None: under 2)."""
+        if V.shape[0] < 2:
+            return None
+        h = self.tolerance
+        K = np.exp(-((V[:, None, :] - V[None, :, :]) ** 2).sum(axis=2) / (2.0 * h * h))
+        np.fill_diagonal(K, 0.0)
+        return np.sort(K.sum(axis=1) / (V.shape[0] - 1))
+
+    def joint_pvalues(self, face_areas, occluded) -> np.ndarray:
+        """Plausibility of each sample's box under each class, the three extents together.
+
+        The Gaussian kernel density (width ``tolerance`` in every log extent)
+        of the class's training views at the observed log extents, as the
+        share of the class's own views whose leave-one-out density is at most
+        as high: a box between two typical ones of a class, which the
+        per-dimension check of :meth:`pvalues` passes, can still be one of no
+        view of it. An occluded sample gets :meth:`pvalues` (its box is only
+        an upper bound); a class with fewer than two training views, or a
+        sample without a measured box, gets 1.
+
+        Parameters
+        ----------
+        face_areas : array-like of shape (n, 3)
+            The face areas of the samples' boxes.
+        occluded : sequence of bool
+            Whether each sample is occluded.
+
+        Returns
+        -------
+        pvalues : ndarray of shape (n, n_classes)
+            Values in [0, 1].
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from skslice._size import SizeModel
+        >>> rng = np.random.default_rng(0)
+        >>> ext = np.exp(rng.normal(0, 0.05, (50, 3))) * [0.2, 0.1, 0.05]
+        >>> areas = np.column_stack([ext[:, 1] * ext[:, 2], ext[:, 0] * ext[:, 2],
+        ...                          ext[:, 0] * ext[:, 1]])
+        >>> sm = SizeModel(0.1).fit(areas, [False] * 50, [0] * 50, [0])
+        >>> p = sm.joint_pvalues(areas[:2] * [[1, 1, 1], [4, 4, 4]], [False, False])
+        >>> bool(p[0, 0] > 0.1), bool(p[1, 0] < 0.01)
+        (True, True)
+        """
+        obs = np.log(sorted_extents(face_areas))
+        n = obs.shape[0]
+        P = np.ones((n, self.classes_.size))
+        ok = np.isfinite(obs).all(axis=1)
+        h = self.tolerance
+        references = getattr(self, "joint_reference_", None)
+        if references is None:  # a model saved before the joint check
+            references = [self._reference(V) for V in self.log_extents_]
+        for j, (V, ref) in enumerate(zip(self.log_extents_, references)):
+            if ref is None or not ok.any():
+                continue
+            d2 = ((obs[ok][:, None, :] - V[None, :, :]) ** 2).sum(axis=2)
+            density = np.exp(-d2 / (2.0 * h * h)).mean(axis=1)
+            P[ok, j] = np.searchsorted(ref, density, side="right") / ref.size
+        occ = np.array([o is True for o in occluded], dtype=bool)
+        if occ.any():
+            P[occ] = self.pvalues(np.asarray(face_areas)[occ], [True] * int(occ.sum()))
+        return P
 
     def cdf(self, face_areas, tolerance: float | None = None) -> np.ndarray:
         """Smoothed distribution function per (sample, class, dimension); NaN when unknown."""

@@ -499,12 +499,26 @@ def test_answer_features_against_a_direct_computation():
     ]
     dist = np.log(np.array([[1.0, 0.5], [3.0, 3.0]]) + 0.05)
     size = np.array(expected)[:, 3:5]
-    np.testing.assert_allclose(F, np.hstack([expected, dist, size]))
-    # without distances, their columns are 0; the sizes as upper bounds in the last two
+    # without votes, their columns are 0; without joint sizes, the per-dimension ones
+    np.testing.assert_allclose(F, np.hstack([expected, dist, size, np.zeros((2, 3)), size]))
+    # without distances, their columns are 0; the sizes as upper bounds next
     upper = np.array([[0.9, 1.0, 1.0], [1.0, 0.5, 1.0]])
     np.testing.assert_allclose(
-        answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5], size_upper=upper),
+        answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5], size_upper=upper)[:, :12],
         np.hstack([expected, np.zeros((2, 2)), np.log([[0.9, 1.0], [0.5, 1.0]])]),
+    )
+    # the votes (mean, lowest, share: the first two as logs) and the joint sizes last
+    votes = np.array([[0.8, 0.5, 1.0], [0.3, 0.0, 0.5]])
+    joint = np.array([[0.05, 0.9, 0.2], [1.0, 0.02, 0.0]])
+    F = answer_features(
+        d, [0.6, 0.25], [False, True], [1.0, 0.5], votes=votes, size_joint=joint
+    )
+    np.testing.assert_allclose(
+        F[:, 12:],
+        [
+            [np.log(0.8), np.log(0.5), 1.0, np.log(0.05), np.log(0.9)],
+            [np.log(0.3), np.log(1e-3), 0.5, np.log(0.02), np.log(1.0)],
+        ],
     )
 
 
