@@ -77,7 +77,13 @@ ANSWER = ["log_probability", "margin", "entropy", "log_agreement", "occluded", "
 SIZE = ["log_size_answer", "log_size_best"]
 UPPER = ["log_size_upper_answer", "log_size_upper_best"]
 DISTANCE = ["log_distance_answer", "log_distance_any"]
+VOTE = ["log_vote_mean", "log_vote_min", "vote_share"]
+JOINT = ["log_size_joint_answer", "log_size_joint_best"]
 INPUTS = {
+    "vote": ANSWER + SIZE + VOTE,
+    "joint": ANSWER + SIZE + JOINT,
+    "vote+joint": ANSWER + SIZE + VOTE + JOINT,
+    "no-size+vote": ANSWER + VOTE,
     "no-size": ANSWER,
     "distance": ANSWER + DISTANCE,
     "all": ANSWER + SIZE + DISTANCE,
@@ -382,8 +388,8 @@ def unknown_scores(lib, F, y, label):
         }
         if 0 < k.sum() < k.size:
             # an upper bound, not a method: the threshold chosen on these known clouds
-            t5 = np.quantile(s[k], 0.05)
-            row["best_rejected@5"] = float(np.mean(s[~k] < t5))
+            for q in (2, 5, 10):
+                row[f"best_rejected@{q}"] = float(np.mean(s[~k] < np.quantile(s[k], q / 100)))
         out.append(row)
     lib.set_params(unknown_score="probability", unknown_threshold=None)
     return out
@@ -608,14 +614,17 @@ def main() -> None:
     print(
         "\nknown-object scores (unknown_score) on the same library: AUROC (known against "
         'unknown), at "auto" false rejects / wrong / unknowns rejected, and the best possible '
-        "(threshold at 5 % false rejects chosen on the set itself: an upper bound):"
+        "(unknowns rejected at 2, 5 and 10 % false rejects, the threshold chosen on the set "
+        "itself: an upper bound):"
     )
     for r in scores:
         print(
             f"{r['calibration']:>20s} {r['set']:<15s} {r['score']:<11s} AUROC {fmt(r['auroc'])}"
             f"  auto {r['threshold']:.3f}: false rejects {r['false_rejects']}/{r['n_known']}"
             f"  wrong {r['wrong']}/{r['n_known']}  rejected {r['rejected']}/{r['n_unknown']}"
-            f"  best possible {fmt(r.get('best_rejected@5'))}  ({r['seconds']:.2f} s)"
+            f"  best possible at 2/5/10 % {fmt(r.get('best_rejected@2'))}/"
+            f"{fmt(r.get('best_rejected@5'))}/{fmt(r.get('best_rejected@10'))}"
+            f"  ({r['seconds']:.2f} s)"
         )
     print(f"total {time.perf_counter() - t_start:.0f} s")
     if args.out:

@@ -25,6 +25,7 @@ from skslice._library import (
     AUTO_FALSE_REJECTS,
     MIN_KIND_VIEWS,
     MIN_TEMPERATURE,
+    _temper,
     calibration_split,
     default_groups,
     lowest_quantile,
@@ -510,9 +511,7 @@ def test_answer_features_against_a_direct_computation():
     # the votes (mean, lowest, share: the first two as logs) and the joint sizes last
     votes = np.array([[0.8, 0.5, 1.0], [0.3, 0.0, 0.5]])
     joint = np.array([[0.05, 0.9, 0.2], [1.0, 0.02, 0.0]])
-    F = answer_features(
-        d, [0.6, 0.25], [False, True], [1.0, 0.5], votes=votes, size_joint=joint
-    )
+    F = answer_features(d, [0.6, 0.25], [False, True], [1.0, 0.5], votes=votes, size_joint=joint)
     np.testing.assert_allclose(
         F[:, 12:],
         [
@@ -744,3 +743,76 @@ def test_the_quantile_box_keeps_the_size_of_views_with_stray_points(q):
     else:
         assert (p >= 0.01).all()
         np.testing.assert_allclose(np.median(sorted_extents(stray)[:, 2]), 0.03, rtol=0.25)
+
+
+def _areas(ext):
+    ext = np.asarray(ext, dtype=float)
+    return np.column_stack([ext[:, 1] * ext[:, 2], ext[:, 0] * ext[:, 2], ext[:, 0] * ext[:, 1]])
+
+
+def test_joint_size_check_refuses_a_box_between_two_typical_ones():
+    # one class of two shapes: long and thin (20 x 5 x 4 cm), short and thick (10 x 9 x 8 cm)
+    rng = np.random.default_rng(0)
+    shapes = np.repeat([[0.20, 0.05, 0.04], [0.10, 0.09, 0.08]], 60, axis=0)
+    ext = shapes * np.exp(rng.normal(scale=0.03, size=shapes.shape))
+    sm = SizeModel(0.1).fit(_areas(ext), [False] * 120, ["a"] * 120, ["a"])
+    # long and thick: every extent is one the class has, the three together are not
+    query = _areas([[0.20, 0.09, 0.08], [0.20, 0.05, 0.04], [0.10, 0.09, 0.08]])
+    per_dimension = sm.pvalues(query, [False] * 3)[:, 0]
+    joint = sm.joint_pvalues(query, [False] * 3)[:, 0]
+    assert per_dimension[0] > 0.3
+    assert joint[0] < 0.01
+    assert (joint[1:] > 0.2).all()
+    # the p-value is the share of the class's views of lower leave-one-out density
+    V = np.unique(np.log(sorted_extents(_areas(ext))), axis=0)
+    K = np.exp(-((V[:, None] - V[None]) ** 2).sum(axis=2) / (2 * 0.1**2))
+    np.fill_diagonal(K, 0.0)
+    loo = K.sum(axis=1) / (len(V) - 1)
+    q = np.log(sorted_extents(query[1:2]))
+    dens = np.exp(-((q - V) ** 2).sum(axis=1) / (2 * 0.1**2)).mean()
+    assert joint[1] == pytest.approx(np.mean(loo <= dens))
+    # an occluded box is an upper bound, as in pvalues; a model saved before the check still works
+    occluded = [True, False, False]
+    np.testing.assert_array_equal(
+        sm.joint_pvalues(query, occluded)[0], sm.pvalues(query[:1], [True])[0]
+    )
+    del sm.joint_reference_
+    np.testing.assert_allclose(sm.joint_pvalues(query, [False] * 3)[:, 0], joint)
+
+
+def test_slice_votes_are_those_of_every_slice_count_model():
+    from skslice._open_set import FEATURES
+
+    X, y = _clusters()
+    inputs = ["log_probability", "log_vote_mean", "log_vote_min", "vote_share"]
+    lib = ObjectUnityLibrary(
+        LogisticRegression(),
+        slice_components=None,
+        size_check=None,
+        unknown_score="learned",
+        known_score_inputs=inputs,
+    ).fit(X, y, groups=np.arange(y.size))
+    assert [FEATURES[j] for j in lib.known_score_.columns_] == inputs
+    Xt, _ = _clusters(10, seed=5)
+    Xt = DescriptorBatch(
+        Xt.features, [2] * 30 + [1] * 30, (2, 2), occluded=[False] * 30 + [True] * 30
+    )
+    batch, features, width = lib._consult(Xt)
+    d = lib._answer(batch, features, width)
+    F = lib._answer_features(batch, features, width, d)
+    top = d["top"]
+    probs = []
+    for k in (1, 2):
+        P = lib.estimators_[("all", k)].predict_proba(d["features"][:, : k * width])
+        probs.append(_temper(P, lib.temperature_))
+    P = np.column_stack([q[np.arange(len(top)), top] for q in probs])
+    hits = np.column_stack([q.argmax(axis=1) == top for q in probs])
+    whole = np.arange(60) < 30  # whole views: both slice counts; occluded ones observe one
+    mean = np.where(whole, P.mean(axis=1), P[:, 0])
+    share = np.where(whole, hits.mean(axis=1), hits[:, 0])
+    low = np.where(whole, P.min(axis=1), P[:, 0])
+    np.testing.assert_allclose(
+        F[:, FEATURES.index("log_vote_mean")], np.log(np.maximum(mean, 1e-3))
+    )
+    np.testing.assert_allclose(F[:, FEATURES.index("log_vote_min")], np.log(np.maximum(low, 1e-3)))
+    np.testing.assert_allclose(F[:, FEATURES.index("vote_share")], share)
