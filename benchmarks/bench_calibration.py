@@ -83,6 +83,7 @@ INPUTS = {
     "vote": ANSWER + SIZE + VOTE,
     "joint": ANSWER + SIZE + JOINT,
     "vote+joint": ANSWER + SIZE + VOTE + JOINT,
+    "joint+upper": ANSWER + SIZE + JOINT + UPPER,
     "no-size+vote": ANSWER + VOTE,
     "no-size": ANSWER,
     "distance": ANSWER + DISTANCE,

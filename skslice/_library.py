@@ -624,7 +624,14 @@ class ObjectUnityLibrary(ClassifierMixin, BaseEstimator):
         training views' projected features in the library (``novelty_``);
         ``"log_size_upper_answer"`` and ``"log_size_upper_best"`` are the size
         plausibilities with every box an upper bound (only a box too large
-        counts). Measured in :doc:`/calibration`.
+        counts); ``"log_size_joint_answer"`` and ``"log_size_joint_best"``
+        those of the three extents together (``SizeModel.joint_pvalues``);
+        ``"log_vote_mean"``, ``"log_vote_min"`` and ``"vote_share"`` how the
+        models of every slice count agree with the answer. Measured in
+        :doc:`/calibration`: the joint sizes reject more unknown objects of
+        synthetic scenes (56 against 47 of 103 at ``"auto"``, with the upper
+        bounds too) and more known real instances (9 against 5 of 32); the
+        votes add nothing.
     refit : bool, default=True
         After :meth:`fit` has taken the calibration (the answer's temperature,
         or each model's calibrator) and the automatic unknown thresholds on
