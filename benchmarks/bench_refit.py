@@ -10,7 +10,10 @@ with the groups and view kinds ``train_library`` passes, and answers 1,800 other
 30 degree grid offset by 10 degrees, whole and exact: ``bench_training_views.held_out``):
 right answers, expected calibration error (10 bins), wrong answers with probability >= 0.9,
 views answered unknown at ``unknown_threshold="auto"``, the temperature and thresholds, and
-the time of each fit. One run.
+the time of each fit (the image step and the library, and the library alone), and the
+temperatures the library's calibration answers of whole views alone and of occluded copies
+alone would take (``T_whole``, ``T_occluded``; ``ece_at_T_whole``: the ECE of the 1,800 views,
+all whole, at ``T_whole``). One run. ``benchmarks/results/refit.md`` holds the runs.
 
 Run (heavy: about 5 minutes for the descriptors, then the two fits, on two cores)::
 
@@ -18,7 +21,8 @@ Run (heavy: about 5 minutes for the descriptors, then the two fits, on two cores
 
 ``--cache FILE`` keeps the descriptors (joblib) between runs; ``--folds 5`` adds a library
 whose temperature and thresholds are cross-fitted over 5 folds of the viewpoints
-(``calibration_folds=5``), its models fitted on every view.
+(``calibration_folds=5``), its models fitted on every view; ``--refit on`` (or ``off``, or
+nothing) chooses the libraries of one split. Peak memory about 19 GB.
 """
 
 from __future__ import annotations
