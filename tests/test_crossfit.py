@@ -3,14 +3,12 @@
 from __future__ import annotations
 
 import pickle
-import warnings
 
 import numpy as np
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin, clone
 from sklearn.linear_model import LogisticRegression
-from sklearn.utils.estimator_checks import check_estimator
-from test_refit import make_views
+from test_refit import make_views, written_before
 
 from skslice import ObjectUnityLibrary
 from skslice._calibration import TemperatureScaling
@@ -156,19 +154,6 @@ def test_folds_pickle_clone_and_old_states_load_with_one_split():
     assert single.temperature_ == lib.temperature_
     np.testing.assert_array_equal(single.predict_proba(X), lib.predict_proba(X))
     one = ObjectUnityLibrary().fit(X, y, groups=groups)
-    state = one.__getstate__()
-    del state["calibration_folds"]
-    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
-    old.__setstate__(state)
+    old = written_before(one, "calibration_folds")
     assert old.get_params()["calibration_folds"] is None
     np.testing.assert_array_equal(old.predict_proba(X), one.predict_proba(X))
-
-
-def test_scikit_learn_estimator_checks_with_folds():
-    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, calibration_folds=3)
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        results = check_estimator(lib, on_fail=None)
-    failed = [r["check_name"] for r in results if r["status"] == "failed"]
-    assert len(results) > 40
-    assert failed == []

@@ -13,6 +13,7 @@ from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.exceptions import NotFittedError
 from sklearn.linear_model import LogisticRegression
 from sklearn.utils.estimator_checks import check_estimator
+from test_refit import written_before
 
 from skslice import (
     DescriptorBatch,
@@ -229,10 +230,7 @@ def test_clone_pickle_joblib(tmp_path):
 def test_a_library_written_before_combine_answers_as_then():
     X, y = make_batch()
     lib = ObjectUnityLibrary(LogisticRegression()).fit(X, y)
-    state = lib.__getstate__()
-    del state["combine"]  # as a file written before the parameter existed
-    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
-    old.__setstate__(state)
+    old = written_before(lib, "combine")
     assert old.combine == "max"
     Xt, _ = make_batch(n_per_class=2, seed=1, occluded=[True, False] * 3, observed=[1] * 6)
     np.testing.assert_array_equal(
@@ -260,13 +258,17 @@ def test_default_and_published_estimators():
 
 
 @pytest.mark.parametrize(
-    ("unknown_score", "refit"),
-    [("probability", True), ("learned", True), ("distance", True), ("probability", False)],
+    "params",
+    [
+        {"unknown_score": "probability"},
+        {"unknown_score": "learned"},
+        {"unknown_score": "distance"},
+        {"unknown_score": "probability", "refit": False},
+        {"unknown_score": "probability", "calibration_folds": 3},
+    ],
 )
-def test_scikit_learn_estimator_checks_on_plain_arrays(unknown_score, refit):
-    lib = ObjectUnityLibrary(
-        LogisticRegression(), slice_components=None, unknown_score=unknown_score, refit=refit
-    )
+def test_scikit_learn_estimator_checks_on_plain_arrays(params):
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None, **params)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         results = check_estimator(lib, on_fail=None)

@@ -15,6 +15,15 @@ from skslice._library import calibration_split, lowest_quantile, threshold_kinds
 K = 3
 
 
+def written_before(lib, name):
+    """Return ``lib`` as loaded from a file written before parameter ``name`` existed."""
+    state = lib.__getstate__()
+    del state[name]
+    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
+    old.__setstate__(state)
+    return old
+
+
 def make_views(n_per_class=40, seed=0, n_classes=4):
     """Classes told apart by every slice prefix (noisy); every other view occluded."""
     rng = np.random.default_rng(seed)
@@ -160,10 +169,7 @@ def test_refit_pickles_clones_and_old_states_load_without_it():
     np.testing.assert_array_equal(single.predict_proba(X), lib.predict_proba(X))
     # a library written before the parameter existed: fitted without the held-out views
     off = _fit(X, y, groups, refit=False)
-    state = off.__getstate__()
-    del state["refit"]
-    old = ObjectUnityLibrary.__new__(ObjectUnityLibrary)
-    old.__setstate__(state)
+    old = written_before(off, "refit")
     assert old.get_params()["refit"] is False
     np.testing.assert_array_equal(old.predict_proba(X), off.predict_proba(X))
 
