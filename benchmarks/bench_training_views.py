@@ -5,8 +5,9 @@ fields), the library's accuracy on
 
 - held-out synthetic views (``render_view`` at the 30 degree grid offset by 10 degrees, no noise);
 - objects of synthetic cluttered scenes (``make_cluttered_scenes`` of the same objects, clouds
-  by ``extract_objects``), by hidden fraction, twice: with ``DepthNoise()`` and through the
-  fitted ``SensorModel()`` (the scenes that look like the real camera's frames);
+  by ``extract_objects``), by hidden fraction, three times: with ``DepthNoise()``, through the
+  fitted ``SensorModel(far_erosion=0)`` and through ``SensorModel(far_erosion=0.78)`` (the
+  scenes that look like the real camera's frames, without and with the far rim's erosion);
 - the real dev OCID frames, per sequence, in both protocols: a library of the sequence's
   annotated objects that have a mesh, and one library of all the objects;
 
