@@ -102,10 +102,7 @@ class DescriptorBatch:
             )
         self._features = features
         self.n_observed_slices = np.asarray(n_observed_slices, dtype=np.int64).reshape(n)
-        if occluded is None:
-            occluded = [None] * n
-        self.occluded = np.empty(n, dtype=object)
-        self.occluded[:] = list(occluded)
+        self.occluded = _occlusion_flags([None] * n if occluded is None else occluded)
         self.view_sets = np.empty(n, dtype=object)
         self.view_sets[:] = [tuple(v) for v in view_sets] if view_sets is not None else [()] * n
         self.face_areas = (
@@ -353,6 +350,20 @@ def _object_array(values) -> np.ndarray:
     return out
 
 
+def _occlusion_flags(values) -> np.ndarray:
+    """Return the occlusion flags as an object array of True, False and None.
+
+    numpy booleans become Python ones, so that every ``flag is True`` test of
+    the library reads an occluded sample as occluded; anything else is refused.
+    """
+    flags = []
+    for v in values:
+        if v is not None and not isinstance(v, (bool, np.bool_)):
+            raise TypeError(f"occluded must hold True, False or None per sample, got {v!r}")
+        flags.append(None if v is None else bool(v))
+    return _object_array(flags)
+
+
 class DiagramBatch:
     """The per-slice diagrams of many views in flat arrays, and what the library needs of each.
 
@@ -390,7 +401,7 @@ class DiagramBatch:
         self.points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
         self.slice_sizes = np.asarray(slice_sizes, dtype=np.int64)
         self.n_slices = np.asarray(n_slices, dtype=np.int64)
-        self.occluded = _object_array(occluded)
+        self.occluded = _occlusion_flags(occluded)
         self.view_sets = _object_array(view_sets)
         self.face_areas = np.asarray(face_areas, dtype=np.float64).reshape(-1, 3)
         self.viewed_face = np.asarray(viewed_face, dtype=np.int64)

@@ -275,3 +275,19 @@ def test_scikit_learn_estimator_checks_on_plain_arrays(params):
     failed = [r["check_name"] for r in results if r["status"] == "failed"]
     assert len(results) > 40
     assert failed == []
+
+
+def test_occlusion_flags_as_numpy_booleans_count_as_occluded():
+    X, y = make_batch()
+    lib = ObjectUnityLibrary(LogisticRegression(), slice_components=None).fit(X, y)
+    flags = [True, False] * 3
+    plain, _ = make_batch(n_per_class=2, seed=1, occluded=flags, observed=[1] * 6)
+    numpy, _ = make_batch(n_per_class=2, seed=1, occluded=np.array(flags), observed=[1] * 6)
+    assert list(numpy.occluded) == flags
+    assert all(type(o) is bool for o in numpy.occluded)
+    np.testing.assert_array_equal(lib.predict_proba(numpy), lib.predict_proba(plain))
+    # an occluded cloud seen through one slice is answered as occluded, not as a whole view
+    whole, _ = make_batch(n_per_class=2, seed=1, occluded=[False] * 6, observed=[1] * 6)
+    assert not np.array_equal(lib.predict_proba(numpy), lib.predict_proba(whole))
+    with pytest.raises(TypeError, match="occluded must hold True, False or None"):
+        make_batch(n_per_class=2, occluded=[1, 0, 1, 0, 1, 0])
