@@ -310,6 +310,29 @@ def _uses_distances(columns) -> bool:
     return any(FEATURES[j].startswith("log_distance") for j in columns)
 
 
+def _shuffled_class_groups(y, groups, min_groups: int, random_state: int) -> list:
+    """Per class with at least ``min_groups`` groups: its rows and each row's rank of group.
+
+    The groups of each such class are shuffled (one generator for all
+    classes, in the order of the classes); ``rank[i]`` is the place of row
+    ``i``'s group in its class's shuffled order. When fewer than two classes
+    qualify, the list is empty (nothing is held out).
+    """
+    y = np.asarray(y)
+    groups = np.asarray(groups)
+    rng = np.random.default_rng(random_state)
+    out = []
+    for c in np.unique(y):
+        rows = np.flatnonzero(y == c)
+        ids, of_row = np.unique(groups[rows], return_inverse=True)
+        if ids.size < min_groups:
+            continue
+        place = np.empty(ids.size, dtype=np.int64)
+        place[np.searchsorted(ids, rng.permutation(ids))] = np.arange(ids.size)
+        out.append((rows, place[of_row], ids.size))
+    return out if len(out) >= 2 else []
+
+
 def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.ndarray:
     """Which samples to hold out for calibration: a ``fraction`` of each class's groups.
 
@@ -327,22 +350,9 @@ def calibration_split(y, groups, fraction: float, random_state: int = 0) -> np.n
     >>> int(held.sum()), bool(held[0] == held[1])
     (8, True)
     """
-    y = np.asarray(y)
-    groups = np.asarray(groups)
-    held = np.zeros(y.size, dtype=bool)
-    rng = np.random.default_rng(random_state)
-    classes_held = 0
-    for c in np.unique(y):
-        rows = y == c
-        ids = np.unique(groups[rows])
-        if ids.size < 5:
-            continue
-        n_out = max(1, round(fraction * ids.size))
-        out = rng.permutation(ids)[:n_out]
-        held |= rows & np.isin(groups, out)
-        classes_held += 1
-    if classes_held < 2:
-        held[:] = False
+    held = np.zeros(np.asarray(y).size, dtype=bool)
+    for rows, rank, n_groups in _shuffled_class_groups(y, groups, 5, random_state):
+        held[rows] = rank < max(1, round(fraction * n_groups))
     return held
 
 
@@ -365,23 +375,10 @@ def crossfit_folds(y, groups, n_folds: int, random_state: int = 0) -> np.ndarray
     >>> np.bincount(fold).tolist(), bool(fold[0] == fold[1])
     ([8, 8, 8, 8, 8], True)
     """
-    y = np.asarray(y)
-    groups = np.asarray(groups)
     n_folds = int(n_folds)
-    fold = np.full(y.size, -1, dtype=np.int64)
-    rng = np.random.default_rng(random_state)
-    classes_held = 0
-    for c in np.unique(y):
-        rows = y == c
-        ids = np.unique(groups[rows])
-        if ids.size < max(5, n_folds):
-            continue
-        order = rng.permutation(ids)
-        of_group = dict(zip(order.tolist(), (np.arange(order.size) % n_folds).tolist()))
-        fold[rows] = [of_group[g] for g in groups[rows].tolist()]
-        classes_held += 1
-    if classes_held < 2:
-        fold[:] = -1
+    fold = np.full(np.asarray(y).size, -1, dtype=np.int64)
+    for rows, rank, _ in _shuffled_class_groups(y, groups, max(5, n_folds), random_state):
+        fold[rows] = rank % n_folds
     return fold
 
 
